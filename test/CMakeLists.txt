@@ -1,0 +1,25 @@
+include(GoogleTest)
+
+# One test executable per library module: test/<module>/*_test.cc ->
+# dynojepp_<module>_test. Tests mirror dynojepp/<module>/.
+file(GLOB DYNOJEPP_TEST_MODULES LIST_DIRECTORIES true
+     RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(module ${DYNOJEPP_TEST_MODULES})
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${module})
+    file(GLOB module_tests CONFIGURE_DEPENDS
+         ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cc)
+    if(module_tests)
+      dynojepp_add_test(NAME dynojepp_${module}_test SOURCES ${module_tests})
+    endif()
+  endif()
+endforeach()
+
+# The installed package: install this build to a scratch prefix, then
+# configure, build and run test/package_consumer against it.
+add_test(NAME package_consumer
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package_consumer
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/package_consumer_work
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/run_consumer.cmake)
+set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)
