@@ -2,7 +2,7 @@ include(GoogleTest)
 
 # One test executable per library module: test/<module>/*_test.cc ->
 # dynojepp_<module>_test. Tests mirror dynojepp/<module>/.
-file(GLOB DYNOJEPP_TEST_MODULES LIST_DIRECTORIES true
+file(GLOB DYNOJEPP_TEST_MODULES LIST_DIRECTORIES true CONFIGURE_DEPENDS
      RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(module ${DYNOJEPP_TEST_MODULES})
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${module})
