@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <utility>
 
+#include "dynojepp/graph/source_snapshot.h"
+
 namespace dynojepp {
 
 DirectedCostFunction::DirectedCostFunction(ceres::CostFunction* inner,
@@ -42,11 +44,37 @@ DirectedCostFunction::~DirectedCostFunction() {
 bool DirectedCostFunction::Evaluate(double const* const* parameters,
                                     double* residuals,
                                     double** jacobians) const {
+  const int num_blocks = static_cast<int>(is_source_.size());
+  // At most a handful of blocks per factor; avoid a heap allocation per call.
+  constexpr int kMaxInline = 16;
+  if (snapshot_ != nullptr && snapshot_->engaged()) {
+    const std::vector<const double*>* frozen = snapshot_->FrozenSources(this);
+    // Not collected by Engage(): the factor was added after it, or the
+    // snapshot was engaged on another problem. Fail the evaluation loudly
+    // rather than mix frozen and live sources.
+    if (frozen == nullptr) return false;
+    const double* inline_params[kMaxInline];
+    std::vector<const double*> heap_params;
+    const double** params = inline_params;
+    if (num_blocks > kMaxInline) {
+      heap_params.resize(num_blocks);
+      params = heap_params.data();
+    }
+    for (int i = 0; i < num_blocks; ++i) {
+      params[i] = is_source_[i] ? (*frozen)[i] : parameters[i];
+    }
+    return EvaluateAt(params, residuals, jacobians);
+  }
+  return EvaluateAt(parameters, residuals, jacobians);
+}
+
+bool DirectedCostFunction::EvaluateAt(double const* const* parameters,
+                                      double* residuals,
+                                      double** jacobians) const {
   if (jacobians == nullptr) {
     return inner_->Evaluate(parameters, residuals, nullptr);
   }
   const int num_blocks = static_cast<int>(is_source_.size());
-  // At most a handful of blocks per factor; avoid a heap allocation per call.
   constexpr int kMaxInline = 16;
   double* inline_jacobians[kMaxInline];
   std::vector<double*> heap_jacobians;
@@ -73,6 +101,14 @@ bool DirectedCostFunction::Evaluate(double const* const* parameters,
 ceres::CostFunction* MakeDirected(ceres::CostFunction* inner,
                                   std::vector<int> source_blocks) {
   return new DirectedCostFunction(inner, std::move(source_blocks));
+}
+
+ceres::CostFunction* MakeDirected(ceres::CostFunction* inner,
+                                  std::vector<int> source_blocks,
+                                  const SourceSnapshot* snapshot) {
+  auto* directed = new DirectedCostFunction(inner, std::move(source_blocks));
+  directed->set_snapshot(snapshot);
+  return directed;
 }
 
 }  // namespace dynojepp

@@ -12,6 +12,13 @@
 // policy decides), never of a factor class. The inner cost is asked only for
 // the Jacobians that are not zeroed, so no derivative work is spent on the
 // sources.
+//
+// Optionally the factor is bound to a SourceSnapshot (source_snapshot.h): while
+// that snapshot is engaged (during DirectedSolver::Solve with the frozen-source
+// merit policy) the factor reads its sources' values frozen at the last
+// linearisation point instead of their live values, which keeps Ceres' step
+// acceptance consistent with the zeroed Jacobians. Unbound, or with the
+// snapshot disengaged, it reads live values.
 #ifndef DYNOJEPP_GRAPH_DIRECTED_COST_FUNCTION_H_
 #define DYNOJEPP_GRAPH_DIRECTED_COST_FUNCTION_H_
 
@@ -22,6 +29,8 @@
 #include "ceres/types.h"
 
 namespace dynojepp {
+
+class SourceSnapshot;
 
 class DirectedCostFunction final : public ceres::CostFunction {
  public:
@@ -41,16 +50,29 @@ class DirectedCostFunction final : public ceres::CostFunction {
   const std::vector<int>& source_blocks() const { return source_blocks_; }
   bool IsSource(int block) const { return is_source_[block]; }
 
+  // Binds the factor to `snapshot` (not owned; nullptr unbinds).
+  void set_snapshot(const SourceSnapshot* snapshot) { snapshot_ = snapshot; }
+  const SourceSnapshot* snapshot() const { return snapshot_; }
+
  private:
+  bool EvaluateAt(double const* const* parameters,
+                  double* residuals,
+                  double** jacobians) const;
+
   ceres::CostFunction* inner_;
   ceres::Ownership ownership_;
   std::vector<int> source_blocks_;
   std::vector<bool> is_source_;
+  const SourceSnapshot* snapshot_ = nullptr;
 };
 
 // Convenience: new DirectedCostFunction(inner, sources) taking ownership.
 ceres::CostFunction* MakeDirected(ceres::CostFunction* inner,
                                   std::vector<int> source_blocks);
+// The same, bound to `snapshot` (see set_snapshot()).
+ceres::CostFunction* MakeDirected(ceres::CostFunction* inner,
+                                  std::vector<int> source_blocks,
+                                  const SourceSnapshot* snapshot);
 
 }  // namespace dynojepp
 

@@ -37,11 +37,11 @@ inline const char* ModuleName(Module m) {
 // Adds `cost` (with optional `loss`) over `blocks` as a factor owned by
 // `owner`; returns the residual block id. Ownership of cost and loss passes to
 // the callee.
-using AddFactorFn = std::function<ceres::ResidualBlockId(
-    Module owner,
-    ceres::CostFunction* cost,
-    ceres::LossFunction* loss,
-    const std::vector<double*>& blocks)>;
+using AddFactorFn =
+    std::function<ceres::ResidualBlockId(Module owner,
+                                         ceres::CostFunction* cost,
+                                         ceres::LossFunction* loss,
+                                         const std::vector<double*>& blocks)>;
 
 }  // namespace dynojepp
 

@@ -62,9 +62,11 @@ TEST(DirectedCostFunctionTest, ZeroesSourcesAndKeepsEverythingElse) {
   EXPECT_EQ(directed.num_residuals(), 4);
   EXPECT_EQ(directed.parameter_block_sizes(), inner->parameter_block_sizes());
 
-  const std::vector<std::vector<bool>> requests = {
-      {true, true, true}, {true, false, false}, {false, true, false},
-      {false, false, true}, {false, false, false}};
+  const std::vector<std::vector<bool>> requests = {{true, true, true},
+                                                   {true, false, false},
+                                                   {false, true, false},
+                                                   {false, false, true},
+                                                   {false, false, false}};
   for (const auto& requested : requests) {
     const Evaluation ref = EvaluateWith(*inner, params, {true, true, true});
     const Evaluation got = EvaluateWith(directed, params, requested);
@@ -92,7 +94,8 @@ TEST(DirectedCostFunctionTest, NoCrossTermsInTheProblemJacobian) {
   double b[3] = {0.7, 2.0, -0.4};
   double c[1] = {1.5};
   ceres::Problem problem;
-  problem.AddResidualBlock(MakeDirected(NewCoupled(), {0, 2}), nullptr, a, b, c);
+  problem.AddResidualBlock(
+      MakeDirected(NewCoupled(), {0, 2}), nullptr, a, b, c);
   ceres::Problem::EvaluateOptions options;
   options.parameter_blocks = {a, b, c};
   ceres::CRSMatrix jacobian;
@@ -117,7 +120,8 @@ TEST(DirectedCostFunctionTest, NoCrossTermsInTheProblemJacobian) {
 TEST(DirectedCostFunctionTest, DoesNotOwnWhenAskedNotTo) {
   std::unique_ptr<ceres::CostFunction> inner(NewCoupled());
   {
-    DirectedCostFunction directed(inner.get(), {1}, ceres::DO_NOT_TAKE_OWNERSHIP);
+    DirectedCostFunction directed(
+        inner.get(), {1}, ceres::DO_NOT_TAKE_OWNERSHIP);
     EXPECT_EQ(&directed.inner(), inner.get());
   }
   EXPECT_EQ(inner->num_residuals(), 4);  // Still alive.
@@ -125,7 +129,8 @@ TEST(DirectedCostFunctionTest, DoesNotOwnWhenAskedNotTo) {
 
 TEST(DirectedCostFunctionDeathTest, RejectsInvalidSources) {
   EXPECT_DEATH(DirectedCostFunction(NewCoupled(), {3}), "invalid or repeated");
-  EXPECT_DEATH(DirectedCostFunction(NewCoupled(), {1, 1}), "invalid or repeated");
+  EXPECT_DEATH(DirectedCostFunction(NewCoupled(), {1, 1}),
+               "invalid or repeated");
 }
 
 }  // namespace

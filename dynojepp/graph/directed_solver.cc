@@ -1,0 +1,158 @@
+#include "dynojepp/graph/directed_solver.h"
+
+#include <chrono>
+#include <cstdio>
+#include <utility>
+
+namespace dynojepp {
+namespace {
+
+// The true cost at the current parameter values; false if evaluation fails.
+bool TrueCost(ceres::Problem* problem, double* cost) {
+  ceres::Problem::EvaluateOptions options;
+  return problem->Evaluate(options, cost, nullptr, nullptr, nullptr);
+}
+
+}  // namespace
+
+const char* DirectedPolicyName(DirectedPolicy policy) {
+  switch (policy) {
+    case DirectedPolicy::kPlainLM:
+      return "plain_lm";
+    case DirectedPolicy::kNonmonotonic:
+      return "nonmonotonic";
+    case DirectedPolicy::kFrozenAtLinearisation:
+      return "frozen_at_linearisation";
+    case DirectedPolicy::kFrozenPerSolve:
+      return "frozen_per_solve";
+  }
+  return "unknown";
+}
+
+std::string SolveReport::BriefReport() const {
+  char buffer[256];
+  std::snprintf(
+      buffer,
+      sizeof(buffer),
+      "%s: %d round(s), %d iterations (%d accepted, %d rejected), %s, "
+      "cost %.6e -> %.6e, %.3f ms",
+      DirectedPolicyName(policy),
+      rounds,
+      iterations,
+      successful_steps,
+      unsuccessful_steps,
+      ceres::TerminationTypeToString(termination),
+      initial_cost,
+      final_cost,
+      1e3 * time_seconds);
+  return buffer;
+}
+
+DirectedSolver::DirectedSolver(DirectedPolicy policy, int max_rounds)
+    : policy_(policy), max_rounds_(max_rounds < 1 ? 1 : max_rounds) {
+  snapshot_.set_refresh_at_linearisation(
+      policy == DirectedPolicy::kFrozenAtLinearisation);
+}
+
+bool DirectedSolver::UsesSnapshot() const {
+  return policy_ == DirectedPolicy::kFrozenAtLinearisation ||
+         policy_ == DirectedPolicy::kFrozenPerSolve;
+}
+
+ceres::Problem::Options DirectedSolver::ProblemOptions(
+    ceres::Problem::Options base) const {
+  if (policy_ == DirectedPolicy::kFrozenAtLinearisation) {
+    // The snapshot is only read, never written, by the evaluations; the
+    // const_cast is the price of Ceres' non-const callback pointer.
+    base.evaluation_callback = const_cast<SourceSnapshot*>(&snapshot_);
+  }
+  return base;
+}
+
+ceres::Solver::Options DirectedSolver::SolverOptions() const {
+  ceres::Solver::Options options;
+  options.minimizer_type = ceres::TRUST_REGION;
+  options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  options.use_nonmonotonic_steps = policy_ == DirectedPolicy::kNonmonotonic;
+  return options;
+}
+
+ceres::CostFunction* DirectedSolver::MakeDirected(
+    ceres::CostFunction* inner, std::vector<int> source_blocks) const {
+  return dynojepp::MakeDirected(
+      inner, std::move(source_blocks), UsesSnapshot() ? &snapshot_ : nullptr);
+}
+
+SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
+                                  ceres::Problem* problem) {
+  const auto start = std::chrono::steady_clock::now();
+  SolveReport report;
+  report.policy = policy_;
+  const bool per_linearisation =
+      policy_ == DirectedPolicy::kFrozenAtLinearisation;
+  if (per_linearisation && options.use_inner_iterations) {
+    report.message =
+        "inner iterations are incompatible with the evaluation "
+        "callback of the frozen-at-linearisation policy";
+    return report;
+  }
+  const int callbacks_before = snapshot_.num_callbacks();
+  if (!TrueCost(problem, &report.initial_cost)) {
+    report.message = "the initial cost could not be evaluated";
+    return report;
+  }
+  if (per_linearisation && snapshot_.num_callbacks() == callbacks_before) {
+    report.message =
+        "the problem was not built with "
+        "DirectedSolver::ProblemOptions() (no evaluation "
+        "callback), so the frozen-at-linearisation policy cannot "
+        "work";
+    return report;
+  }
+
+  ceres::Solver::Options solver_options = options;
+  if (policy_ == DirectedPolicy::kNonmonotonic) {
+    solver_options.use_nonmonotonic_steps = true;
+  }
+  if (UsesSnapshot() && !snapshot_.Engage(*problem, &report.message)) {
+    return report;
+  }
+  const int rounds =
+      policy_ == DirectedPolicy::kFrozenPerSolve ? max_rounds_ : 1;
+  for (int round = 0; round < rounds; ++round) {
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, problem, &summary);
+    ++report.rounds;
+    report.successful_steps += summary.num_successful_steps;
+    report.unsuccessful_steps += summary.num_unsuccessful_steps;
+    report.termination = summary.termination_type;
+    report.message = summary.message;
+    if (summary.termination_type == ceres::FAILURE ||
+        summary.termination_type == ceres::USER_FAILURE ||
+        policy_ != DirectedPolicy::kFrozenPerSolve) {
+      break;
+    }
+    // Re-solve with the sources frozen at their new values until they stop
+    // moving (Ceres' own step-size criterion, on the sources). In a directed
+    // graph the upstream blocks do not depend on the downstream ones, so the
+    // second round normally only moves the downstream blocks.
+    const double change = snapshot_.Refreeze();
+    const double tolerance =
+        solver_options.parameter_tolerance *
+        (snapshot_.MaxAbsSource() + solver_options.parameter_tolerance);
+    if (change <= tolerance) break;
+  }
+  if (UsesSnapshot()) snapshot_.Disengage();
+
+  report.iterations = report.successful_steps + report.unsuccessful_steps;
+  if (!TrueCost(problem, &report.final_cost)) {
+    report.termination = ceres::FAILURE;
+    report.message += " (the final cost could not be evaluated)";
+  }
+  report.time_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  return report;
+}
+
+}  // namespace dynojepp

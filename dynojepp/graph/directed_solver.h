@@ -1,0 +1,161 @@
+// How to solve a problem that contains directed factors (DESIGN.md §2, "Known
+// pitfall: the trust-region merit function").
+//
+// Zeroing source Jacobians makes Ceres' linear model disagree with the true
+// change of cost whenever a source block moves, so monotonic
+// Levenberg-Marquardt rejects steps and can stop short. Four policies were
+// measured (`dynojepp_toy --policy_report` prints the table; the problems are
+// in dynojepp/toy/policy_problems.h; the reference is the sequential solve
+// with tolerances 1e-15/1e-14/1e-14):
+//
+//   kPlainLM                Ceres defaults (monotonic LM on the true cost).
+//   kNonmonotonic           use_nonmonotonic_steps = true.
+//   kFrozenAtLinearisation  merit with the sources frozen at every
+//                           linearisation point (SourceSnapshot as the
+//                           Problem's EvaluationCallback).
+//   kFrozenPerSolve         merit with the sources frozen for a whole
+//                           ceres::Solve; re-frozen and re-solved until they
+//                           stop moving (Ceres' parameter_tolerance test on
+//                           the sources, at most max_rounds solves).
+//
+// Measured with tight tolerances, Ceres 2.1 (rounds, iterations/rejected,
+// est = max |estimate - estimation-only optimum|, plan = max |downstream -
+// sequential solve|, grad = max |gradient of the downstream cost w.r.t. the
+// downstream blocks with the estimate fixed| at the end):
+//
+//   1D toy (DESIGN.md §2; initial grad 1.1e2)
+//     plain LM                 1   24/6    est 2.3e-9  plan 1.7e-5  grad 5.4e-3
+//     nonmonotonic             1    6/0    est 2.3e-9  plan 1.7e-5  grad 5.6e-3
+//     frozen at linearisation  1   13/11   est 2.6e-5  plan 6.5e-2  grad 3.2e+1
+//     frozen per solve         3    8/0    est 2e-14   plan 2.5e-9  grad 1.8e-7
+//   SE(3) chain + planar plan (initial grad 2.5e2)
+//     plain LM                 1   56/4    est 2.8e-10 plan 4.5e-9  grad 1.5e-7
+//     nonmonotonic             1   51/0    est 2.8e-10 plan 8.0e-9  grad 1.3e-7
+//     frozen at linearisation  1   54/4    est 2.8e-10 plan 3.4e-8  grad 2.8e-7
+//     frozen per solve         2  111/17   est 2.8e-10 plan 1.1e-8  grad 1.2e-7
+//
+// Why plain LM (and non-monotonic steps) stall on the 1D toy: once the
+// estimate is within ~1e-9 of its optimum, each step still moves the source
+// x1 by a fraction of that, and the directed motion factor's true cost
+// changes by d f_plan / d x1 * dx1, which exceeds the model decrease the
+// planning step earns; steps are rejected (or, non-monotonic, accepted
+// without progress) and the solver ends 1.7e-5 short in the plan.
+// Why the per-linearisation merit fails: Ceres 2.1's TrustRegionStepEvaluator
+// keeps the accepted candidate's cost, computed with the *old* snapshot, as
+// the reference for the next step; refreshing the snapshot shifts the cost by
+// f_dir(s_old, t) - f_dir(s_new, t), so after a large source move every step
+// is rejected (1D: 11 of 13) and it stops far from the fixed point.
+//
+// The library default is kFrozenPerSolve: within one ceres::Solve the
+// objective Ceres sees is consistent with the zeroed Jacobians, so no step is
+// rejected because of directedness, and its fixed point is exactly the
+// acceptance criterion (estimate = estimation-only optimum, downstream
+// first-order optimal given it). It is the only policy that reached the fixed
+// point on the 1D toy. Its price is the extra round: from a cold start the
+// first round plans against the initial sources (SE(3) chain: 111 iterations
+// against plain LM's 56). In a receding-horizon loop the sources start at the
+// previous window's estimate, so the extra round is short; max_rounds = 1
+// gives the plan for the previous estimate with no extra solve.
+//
+// Use:
+//   DirectedSolver solver;                       // must outlive `problem`
+//   ceres::Problem problem(solver.ProblemOptions());
+//   problem.AddResidualBlock(solver.MakeDirected(cost, {0}), nullptr, x_k,
+//   x_kp1); SolveReport report = solver.Solve(solver.SolverOptions(),
+//   &problem);
+// Factors made with the plain MakeDirected(cost, sources) are directed but not
+// bound to the snapshot: under the frozen policies they read live sources
+// (that is kPlainLM behaviour for those factors).
+#ifndef DYNOJEPP_GRAPH_DIRECTED_SOLVER_H_
+#define DYNOJEPP_GRAPH_DIRECTED_SOLVER_H_
+
+#include <string>
+#include <vector>
+
+#include "ceres/problem.h"
+#include "ceres/solver.h"
+#include "dynojepp/graph/directed_cost_function.h"
+#include "dynojepp/graph/source_snapshot.h"
+
+namespace dynojepp {
+
+enum class DirectedPolicy {
+  kPlainLM = 0,
+  kNonmonotonic = 1,
+  kFrozenAtLinearisation = 2,
+  kFrozenPerSolve = 3,
+};
+
+constexpr DirectedPolicy kDefaultDirectedPolicy =
+    DirectedPolicy::kFrozenPerSolve;
+
+const char* DirectedPolicyName(DirectedPolicy policy);
+
+// What a solve did. Costs are of the true objective (directed factors reading
+// live sources), recomputed after the solve, so they are comparable across
+// policies.
+struct SolveReport {
+  DirectedPolicy policy = kDefaultDirectedPolicy;
+  int rounds = 0;      // ceres::Solve calls (kFrozenPerSolve re-solves)
+  int iterations = 0;  // successful + unsuccessful steps, over all rounds
+  int successful_steps = 0;
+  int unsuccessful_steps = 0;  // rejected steps
+  ceres::TerminationType termination = ceres::FAILURE;
+  std::string message;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double time_seconds = 0.0;
+
+  // CONVERGENCE or NO_CONVERGENCE (iteration limit): the parameter blocks hold
+  // the solver's last accepted iterate.
+  bool usable() const {
+    return termination == ceres::CONVERGENCE ||
+           termination == ceres::NO_CONVERGENCE;
+  }
+  std::string BriefReport() const;
+};
+
+class DirectedSolver {
+ public:
+  // max_rounds bounds the re-solves of kFrozenPerSolve.
+  explicit DirectedSolver(DirectedPolicy policy = kDefaultDirectedPolicy,
+                          int max_rounds = 5);
+  DirectedSolver(const DirectedSolver&) = delete;
+  DirectedSolver& operator=(const DirectedSolver&) = delete;
+
+  DirectedPolicy policy() const { return policy_; }
+
+  // `base` with the evaluation callback the policy needs. The Problem must be
+  // constructed with these options and must not outlive this object.
+  ceres::Problem::Options ProblemOptions(
+      ceres::Problem::Options base = ceres::Problem::Options()) const;
+
+  // Recommended solver options for the policy: Ceres defaults (LM, the
+  // default tolerances, which callers tighten for reference solves) plus
+  // use_nonmonotonic_steps for kNonmonotonic.
+  ceres::Solver::Options SolverOptions() const;
+
+  // A directed factor (sources = indices into inner's parameter blocks),
+  // bound to this solver's snapshot under the frozen-source policies.
+  ceres::CostFunction* MakeDirected(ceres::CostFunction* inner,
+                                    std::vector<int> source_blocks) const;
+
+  // Solves `problem` (built with ProblemOptions()). Fails with a message,
+  // without touching the parameters, when the policy needs the callback and
+  // the problem was built without it, or the options enable inner iterations.
+  SolveReport Solve(const ceres::Solver::Options& options,
+                    ceres::Problem* problem);
+
+  const SourceSnapshot& snapshot() const { return snapshot_; }
+
+ private:
+  bool UsesSnapshot() const;
+
+  DirectedPolicy policy_;
+  int max_rounds_;
+  SourceSnapshot snapshot_;
+};
+
+}  // namespace dynojepp
+
+#endif  // DYNOJEPP_GRAPH_DIRECTED_SOLVER_H_

@@ -1,0 +1,149 @@
+#include "dynojepp/graph/directed_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "ceres/ceres.h"
+#include "dynojepp/toy/policy_problems.h"
+#include "dynojepp/toy/toy_graph.h"
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+// r = b - a - 1.
+struct Step {
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    r[0] = b[0] - a[0] - T(1.0);
+    return true;
+  }
+};
+
+ToyGraph MakeGraph(const std::string& name) {
+  return name == "line_1d" ? MakeLineToyGraph() : MakePoseChainToyGraph();
+}
+
+class DefaultPolicyTest : public ::testing::TestWithParam<std::string> {};
+
+// The acceptance criterion of a directed solve (DESIGN.md §2): the estimate is
+// the estimation-only optimum and the downstream blocks are first-order
+// optimal given it. References are independent solves with tight tolerances.
+TEST_P(DefaultPolicyTest, ReachesTheSequentialFixedPoint) {
+  const ToyGraph graph = MakeGraph(GetParam());
+  BlockValues reference;
+  ASSERT_TRUE(SolveSequential(graph, &reference));
+
+  ToyInstance instance(graph, Flow::kDirected);
+  const SolveReport report = instance.Solve(TightSolverOptions());
+  ASSERT_TRUE(report.usable()) << report.message;
+  EXPECT_EQ(report.termination, ceres::CONVERGENCE) << report.message;
+  EXPECT_EQ(report.policy, kDefaultDirectedPolicy);
+  EXPECT_GT(report.iterations, 0);
+  EXPECT_EQ(report.iterations,
+            report.successful_steps + report.unsuccessful_steps);
+  EXPECT_GE(report.rounds, 1);
+  EXPECT_LE(report.final_cost, report.initial_cost);
+  EXPECT_NE(report.BriefReport().find("rejected"), std::string::npos);
+
+  EXPECT_LT(EstimationError(graph, instance.values(), reference), 1e-9);
+  const double g0 = DownstreamGradient(graph, graph.InitialValues());
+  const double g = DownstreamGradient(graph, instance.values());
+  ASSERT_GT(g0, 1.0);
+  EXPECT_LT(g / g0, 1e-8) << "gradient " << g << " initial " << g0;
+}
+
+INSTANTIATE_TEST_SUITE_P(Problems,
+                         DefaultPolicyTest,
+                         ::testing::Values("line_1d", "se3_chain"));
+
+// The estimation-only and sequential references themselves: the estimate has
+// zero gradient of the estimation cost.
+TEST(DirectedSolverTest, ReferencesAreStationary) {
+  for (const ToyGraph& graph : {MakeLineToyGraph(), MakePoseChainToyGraph()}) {
+    BlockValues reference;
+    ASSERT_TRUE(SolveSequential(graph, &reference));
+    ToyInstance estimation(
+        graph, Flow::kEstimationOnly, DirectedPolicy::kPlainLM, &reference);
+    std::vector<double> gradient;
+    double cost = 0.0;
+    ASSERT_TRUE(estimation.problem().Evaluate(
+        ceres::Problem::EvaluateOptions(), &cost, nullptr, &gradient, nullptr));
+    for (double gi : gradient) EXPECT_LT(std::abs(gi), 1e-7) << graph.name();
+    EXPECT_LT(DownstreamGradient(graph, reference), 1e-6) << graph.name();
+  }
+}
+
+// The chosen policy against Ceres' defaults on the DESIGN toy, both with tight
+// tolerances: plain LM rejects steps and stalls short of the fixed point
+// (measured: 6 rejected, downstream 1.7e-5 off); the frozen-source merit
+// rejects none and reaches it.
+TEST(DirectedSolverTest,
+     DefaultPolicyBeatsPlainLevenbergMarquardtOnTheLineToy) {
+  const ToyGraph graph = MakeLineToyGraph();
+  BlockValues reference;
+  ASSERT_TRUE(SolveSequential(graph, &reference));
+
+  ToyInstance plain(graph, Flow::kDirected, DirectedPolicy::kPlainLM);
+  const SolveReport plain_report = plain.Solve(TightSolverOptions());
+  ToyInstance chosen(graph, Flow::kDirected, kDefaultDirectedPolicy);
+  const SolveReport chosen_report = chosen.Solve(TightSolverOptions());
+
+  EXPECT_GT(plain_report.unsuccessful_steps, 0);
+  EXPECT_EQ(chosen_report.unsuccessful_steps, 0);
+  EXPECT_GT(DownstreamError(graph, plain.values(), reference), 1e-6);
+  EXPECT_LT(DownstreamError(graph, chosen.values(), reference), 1e-8);
+  EXPECT_GT(DownstreamGradient(graph, plain.values()), 1e-3);
+  EXPECT_LT(DownstreamGradient(graph, chosen.values()), 1e-5);
+}
+
+TEST(DirectedSolverTest, EveryPolicyIsMeasured) {
+  std::vector<PolicyMeasurement> m;
+  ASSERT_TRUE(MeasurePolicies(MakeLineToyGraph(), &m));
+  ASSERT_EQ(m.size(), 8u);  // 2 tolerance settings x 4 policies
+  const std::string table = PolicyTable(m);
+  for (const char* name : {"plain_lm",
+                           "nonmonotonic",
+                           "frozen_at_linearisation",
+                           "frozen_per_solve"}) {
+    EXPECT_NE(table.find(name), std::string::npos) << name;
+  }
+  for (const PolicyMeasurement& pm : m) {
+    EXPECT_EQ(pm.report.iterations,
+              pm.report.successful_steps + pm.report.unsuccessful_steps);
+  }
+}
+
+TEST(DirectedSolverTest, PerLinearisationPolicyNeedsTheCallback) {
+  DirectedSolver solver(DirectedPolicy::kFrozenAtLinearisation);
+  double a = 0.0, b = 0.0;
+  ceres::Problem problem;  // Not built with solver.ProblemOptions().
+  problem.AddResidualBlock(
+      solver.MakeDirected(
+          new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
+      nullptr,
+      &a,
+      &b);
+  const SolveReport report = solver.Solve(solver.SolverOptions(), &problem);
+  EXPECT_FALSE(report.usable());
+  EXPECT_NE(report.message.find("ProblemOptions"), std::string::npos);
+}
+
+TEST(DirectedSolverTest, OptionsFollowThePolicy) {
+  EXPECT_TRUE(DirectedSolver(DirectedPolicy::kNonmonotonic)
+                  .SolverOptions()
+                  .use_nonmonotonic_steps);
+  EXPECT_FALSE(DirectedSolver().SolverOptions().use_nonmonotonic_steps);
+  EXPECT_NE(DirectedSolver(DirectedPolicy::kFrozenAtLinearisation)
+                .ProblemOptions()
+                .evaluation_callback,
+            nullptr);
+  EXPECT_EQ(DirectedSolver(DirectedPolicy::kPlainLM)
+                .ProblemOptions()
+                .evaluation_callback,
+            nullptr);
+}
+
+}  // namespace
+}  // namespace dynojepp
