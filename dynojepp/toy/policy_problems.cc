@@ -426,4 +426,28 @@ std::string PolicyTable(const std::vector<PolicyMeasurement>& measurements) {
   return table;
 }
 
+JsonValue PolicyJson(const std::vector<PolicyMeasurement>& measurements) {
+  JsonValue array = JsonValue::Array();
+  for (const PolicyMeasurement& m : measurements) {
+    JsonValue entry = JsonValue::Object();
+    entry.Set("problem", m.problem)
+        .Set("tolerances", m.tolerances)
+        .Set("policy", DirectedPolicyName(m.report.policy))
+        .Set("rounds", m.report.rounds)
+        .Set("iterations", m.report.iterations)
+        .Set("successful_steps", m.report.successful_steps)
+        .Set("rejected_steps", m.report.unsuccessful_steps)
+        .Set("termination",
+             ceres::TerminationTypeToString(m.report.termination))
+        .Set("estimation_error", m.estimation_error)
+        .Set("downstream_error", m.downstream_error)
+        .Set("downstream_gradient", m.downstream_gradient)
+        .Set("downstream_gradient_initial", m.downstream_gradient_initial)
+        .Set("final_cost", m.report.final_cost)
+        .Set("time_seconds", m.report.time_seconds);
+    array.Append(std::move(entry));
+  }
+  return array;
+}
+
 }  // namespace dynojepp

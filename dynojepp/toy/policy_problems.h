@@ -19,6 +19,7 @@
 
 #include "ceres/solver.h"
 #include "dynojepp/graph/directed_solver.h"
+#include "dynojepp/io/json_writer.h"
 #include "dynojepp/toy/toy_graph.h"
 
 namespace dynojepp {
@@ -45,6 +46,8 @@ bool MeasurePolicies(const ToyGraph& graph,
 
 // A fixed-width table of the measurements, one line each.
 std::string PolicyTable(const std::vector<PolicyMeasurement>& measurements);
+// The measurements as a JSON array (for summaries).
+JsonValue PolicyJson(const std::vector<PolicyMeasurement>& measurements);
 
 }  // namespace dynojepp
 
