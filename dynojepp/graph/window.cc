@@ -1,0 +1,219 @@
+#include "dynojepp/graph/window.h"
+
+#include <algorithm>
+#include <sstream>
+#include <utility>
+
+#include "dynojepp/graph/directed_cost_function.h"
+
+namespace dynojepp {
+
+std::string KeyToString(const Key& key) {
+  std::ostringstream s;
+  s << key.symbol << "(" << key.i << "," << key.j << ")";
+  return s.str();
+}
+
+Window::Window() {
+  ceres::Problem::Options options;
+  options.enable_fast_removal = true;
+  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(options);
+}
+
+Window::~Window() = default;
+
+double* Window::AddBlock(const Key& key,
+                         Module module,
+                         int64_t frame,
+                         int size,
+                         const double* init,
+                         const ceres::Manifold* manifold) {
+  if (size <= 0 || init == nullptr || blocks_.count(key) > 0) return nullptr;
+  if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
+  Block block;
+  block.storage.reset(new double[size]);
+  std::copy(init, init + size, block.storage.get());
+  block.info.key = key;
+  block.info.module = module;
+  block.info.frame = frame;
+  block.info.size = size;
+  block.info.tangent_size = manifold ? manifold->TangentSize() : size;
+  block.info.manifold = manifold;
+  block.info.data = block.storage.get();
+  double* data = block.info.data;
+  problem_->AddParameterBlock(
+      data, size, const_cast<ceres::Manifold*>(manifold));
+  key_of_data_[data] = key;
+  blocks_.emplace(key, std::move(block));
+  return data;
+}
+
+bool Window::RemoveBlock(const Key& key) {
+  auto it = blocks_.find(key);
+  if (it == blocks_.end()) return false;
+  double* data = it->second.info.data;
+  std::vector<ceres::ResidualBlockId> ids;
+  problem_->GetResidualBlocksForParameterBlock(data, &ids);
+  for (ceres::ResidualBlockId id : ids) factors_.erase(id);
+  problem_->RemoveParameterBlock(data);
+  key_of_data_.erase(data);
+  blocks_.erase(it);
+  return true;
+}
+
+bool Window::Has(const Key& key) const { return blocks_.count(key) > 0; }
+
+double* Window::Data(const Key& key) const {
+  const BlockInfo* info = Find(key);
+  return info ? info->data : nullptr;
+}
+
+const BlockInfo* Window::Find(const Key& key) const {
+  auto it = blocks_.find(key);
+  return it == blocks_.end() ? nullptr : &it->second.info;
+}
+
+const BlockInfo* Window::FindByData(const double* data) const {
+  auto it = key_of_data_.find(data);
+  return it == key_of_data_.end() ? nullptr : Find(it->second);
+}
+
+std::vector<Key> Window::Keys() const {
+  std::vector<Key> keys;
+  keys.reserve(blocks_.size());
+  for (const auto& kv : blocks_) keys.push_back(kv.first);
+  return keys;
+}
+
+std::vector<Key> Window::KeysOfModule(Module module) const {
+  std::vector<Key> keys;
+  for (const auto& kv : blocks_) {
+    if (kv.second.info.module == module) keys.push_back(kv.first);
+  }
+  return keys;
+}
+
+std::vector<Key> Window::KeysOfFrame(int64_t frame) const {
+  std::vector<Key> keys;
+  for (const auto& kv : blocks_) {
+    if (kv.second.info.frame == frame) keys.push_back(kv.first);
+  }
+  return keys;
+}
+
+void Window::SetConstant(const Key& key) {
+  if (double* d = Data(key)) problem_->SetParameterBlockConstant(d);
+}
+
+void Window::SetVariable(const Key& key) {
+  if (double* d = Data(key)) problem_->SetParameterBlockVariable(d);
+}
+
+bool Window::IsConstant(const Key& key) const {
+  const double* d = Data(key);
+  return d != nullptr && problem_->IsParameterBlockConstant(d);
+}
+
+ceres::ResidualBlockId Window::AddFactor(Module owner,
+                                         ceres::CostFunction* cost,
+                                         ceres::LossFunction* loss,
+                                         const std::vector<Key>& keys,
+                                         int64_t frame) {
+  std::vector<double*> blocks;
+  blocks.reserve(keys.size());
+  for (const Key& key : keys) blocks.push_back(Data(key));
+  return AddFactor(owner, cost, loss, blocks, frame);
+}
+
+ceres::ResidualBlockId Window::AddFactor(Module owner,
+                                         ceres::CostFunction* cost,
+                                         ceres::LossFunction* loss,
+                                         const std::vector<double*>& blocks,
+                                         int64_t frame) {
+  bool ok =
+      cost != nullptr && cost->parameter_block_sizes().size() == blocks.size();
+  std::vector<Key> keys;
+  for (size_t i = 0; ok && i < blocks.size(); ++i) {
+    const BlockInfo* info = FindByData(blocks[i]);
+    if (info == nullptr || info->size != cost->parameter_block_sizes()[i]) {
+      ok = false;
+    } else {
+      keys.push_back(info->key);
+    }
+  }
+  for (size_t a = 0; ok && a < blocks.size(); ++a) {
+    for (size_t b = a + 1; b < blocks.size(); ++b)
+      ok = ok && blocks[a] != blocks[b];
+  }
+  if (!ok) {
+    delete cost;
+    delete loss;
+    return nullptr;
+  }
+  FactorInfo factor;
+  factor.owner = owner;
+  factor.directed = dynamic_cast<const DirectedCostFunction*>(cost) != nullptr;
+  factor.keys = std::move(keys);
+  factor.frame = frame;
+  factor.id = problem_->AddResidualBlock(cost, loss, blocks);
+  factors_.emplace(factor.id, factor);
+  return factor.id;
+}
+
+bool Window::RemoveFactor(ceres::ResidualBlockId id) {
+  auto it = factors_.find(id);
+  if (it == factors_.end()) return false;
+  problem_->RemoveResidualBlock(id);
+  factors_.erase(it);
+  return true;
+}
+
+const FactorInfo* Window::Factor(ceres::ResidualBlockId id) const {
+  auto it = factors_.find(id);
+  return it == factors_.end() ? nullptr : &it->second;
+}
+
+std::vector<ceres::ResidualBlockId> Window::FactorsOf(const Key& key) const {
+  std::vector<ceres::ResidualBlockId> ids;
+  if (const double* d = Data(key)) {
+    problem_->GetResidualBlocksForParameterBlock(d, &ids);
+  }
+  return ids;
+}
+
+std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
+    Module owner) const {
+  std::vector<ceres::ResidualBlockId> ids;
+  for (const auto& kv : factors_) {
+    if (kv.second.owner == owner) ids.push_back(kv.first);
+  }
+  return ids;
+}
+
+void Window::RemoveModule(Module module) {
+  for (ceres::ResidualBlockId id : FactorsOfModule(module)) RemoveFactor(id);
+  for (const Key& key : KeysOfModule(module)) RemoveBlock(key);
+}
+
+AddFactorFn Window::MakeAddFactorFn(SourcePolicy policy) {
+  return [this, policy](Module owner,
+                        ceres::CostFunction* cost,
+                        ceres::LossFunction* loss,
+                        const std::vector<double*>& blocks) {
+    if (policy) {
+      std::vector<Module> modules;
+      for (double* b : blocks) {
+        const BlockInfo* info = FindByData(b);
+        modules.push_back(info ? info->module : owner);
+      }
+      std::vector<int> sources = policy(owner, modules);
+      if (!sources.empty()) cost = MakeDirected(cost, std::move(sources));
+    }
+    return AddFactor(owner, cost, loss, blocks);
+  };
+}
+
+}  // namespace dynojepp

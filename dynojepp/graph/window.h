@@ -1,0 +1,170 @@
+// The sliding window: owner of ONE long-lived ceres::Problem shared by the
+// three modules (estimation, prediction, planning).
+//
+// Every parameter block is keyed (Key) and tagged with the Module it belongs
+// to and a frame index (the time step it describes; for landmarks the frame of
+// first observation). Every residual block (factor) is tagged with its owner
+// Module and whether it is directed (its cost is a DirectedCostFunction). The
+// window owns the block storage (addresses are stable until removal), the
+// cost and loss functions (the Problem takes ownership) and never owns
+// manifolds: they are set with DO_NOT_TAKE_OWNERSHIP and must outlive the
+// window (use the shared instances, e.g. SharedSE3Manifold()).
+//
+// Other modules add their blocks and factors here too. The usual way is an
+// AddFactorFn (graph/module.h) made by MakeAddFactorFn(policy): the policy
+// picks the source blocks of each factor from its owner and its blocks'
+// modules, and the window wraps the cost with MakeDirected when there are any.
+// The Marginalizer reads the tags: only undirected estimation factors enter a
+// marginalisation prior; any other factor touching a marginalised block is
+// dropped with it.
+#ifndef DYNOJEPP_GRAPH_WINDOW_H_
+#define DYNOJEPP_GRAPH_WINDOW_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "ceres/cost_function.h"
+#include "ceres/loss_function.h"
+#include "ceres/manifold.h"
+#include "ceres/problem.h"
+#include "dynojepp/graph/module.h"
+
+namespace dynojepp {
+
+// A parameter-block key: a symbol naming the kind of variable and up to two
+// indices, e.g. {'x', k} a robot pose, {'h', object, k} an object motion,
+// {'l', track} a static point. Symbols used by estimation: see
+// estimation/keys.h. Other modules pick other symbols.
+struct Key {
+  char symbol = '?';
+  int64_t i = 0;
+  int64_t j = 0;
+
+  friend bool operator==(const Key& a, const Key& b) {
+    return a.symbol == b.symbol && a.i == b.i && a.j == b.j;
+  }
+  friend bool operator!=(const Key& a, const Key& b) { return !(a == b); }
+  friend bool operator<(const Key& a, const Key& b) {
+    if (a.symbol != b.symbol) return a.symbol < b.symbol;
+    if (a.i != b.i) return a.i < b.i;
+    return a.j < b.j;
+  }
+};
+
+std::string KeyToString(const Key& key);
+
+struct BlockInfo {
+  Key key;
+  Module module = Module::kEstimation;
+  int64_t frame = 0;
+  int size = 0;          // ambient size
+  int tangent_size = 0;  // manifold tangent size (= size when Euclidean)
+  const ceres::Manifold* manifold = nullptr;  // nullptr: Euclidean
+  double* data = nullptr;                     // owned by the window
+};
+
+struct FactorInfo {
+  ceres::ResidualBlockId id = nullptr;
+  Module owner = Module::kEstimation;
+  bool directed = false;
+  std::vector<Key> keys;
+  // A free tag for the owner's bookkeeping (estimation stores the frame that
+  // produced a measurement here; -1 if unused).
+  int64_t frame = -1;
+};
+
+// Picks the indices of a factor's source blocks from its owner and the modules
+// of its blocks (in order). Returning an empty list adds the factor undirected.
+using SourcePolicy = std::function<std::vector<int>(
+    Module owner, const std::vector<Module>& block_modules)>;
+
+class Window {
+ public:
+  Window();
+  ~Window();
+  Window(const Window&) = delete;
+  Window& operator=(const Window&) = delete;
+
+  // ---- Parameter blocks ----------------------------------------------------
+  // Adds a block with `size` doubles initialised from `init` and returns its
+  // storage; nullptr (nothing added) if the key exists. `manifold` may be
+  // nullptr (Euclidean); it is not owned and must outlive the window.
+  double* AddBlock(const Key& key,
+                   Module module,
+                   int64_t frame,
+                   int size,
+                   const double* init,
+                   const ceres::Manifold* manifold = nullptr);
+  // Removes the block and every factor that touches it. False if unknown.
+  bool RemoveBlock(const Key& key);
+
+  bool Has(const Key& key) const;
+  double* Data(const Key& key) const;  // nullptr if unknown
+  const BlockInfo* Find(const Key& key) const;
+  const BlockInfo* FindByData(const double* data) const;
+  // All keys (sorted), or those of one module / one frame.
+  std::vector<Key> Keys() const;
+  std::vector<Key> KeysOfModule(Module module) const;
+  std::vector<Key> KeysOfFrame(int64_t frame) const;
+
+  void SetConstant(const Key& key);
+  void SetVariable(const Key& key);
+  bool IsConstant(const Key& key) const;
+
+  // ---- Factors -------------------------------------------------------------
+  // Adds `cost` (and optional `loss`; both owned by the window's problem from
+  // now on) over the blocks `keys`, owned by `owner`. Directedness is read off
+  // the cost (a DirectedCostFunction is directed). Returns nullptr (cost and
+  // loss deleted) if a key is unknown or repeated, or the block sizes do not
+  // match.
+  ceres::ResidualBlockId AddFactor(Module owner,
+                                   ceres::CostFunction* cost,
+                                   ceres::LossFunction* loss,
+                                   const std::vector<Key>& keys,
+                                   int64_t frame = -1);
+  // The same, with the blocks given by their storage (as an AddFactorFn).
+  ceres::ResidualBlockId AddFactor(Module owner,
+                                   ceres::CostFunction* cost,
+                                   ceres::LossFunction* loss,
+                                   const std::vector<double*>& blocks,
+                                   int64_t frame = -1);
+  bool RemoveFactor(ceres::ResidualBlockId id);
+
+  const FactorInfo* Factor(ceres::ResidualBlockId id) const;
+  std::vector<ceres::ResidualBlockId> FactorsOf(const Key& key) const;
+  std::vector<ceres::ResidualBlockId> FactorsOfModule(Module owner) const;
+  int NumFactors() const { return static_cast<int>(factors_.size()); }
+  int NumBlocks() const { return static_cast<int>(blocks_.size()); }
+
+  // Removes every factor owned by `module` and every block belonging to it
+  // (e.g. to rebuild the prediction and planning graphs at each step).
+  void RemoveModule(Module module);
+
+  // An AddFactorFn bound to this window: the policy chooses the sources of
+  // each factor (none if `policy` is empty) and the cost is wrapped with
+  // MakeDirected if there are any. Blocks must have been added beforehand.
+  AddFactorFn MakeAddFactorFn(SourcePolicy policy = nullptr);
+
+  ceres::Problem& problem() { return *problem_; }
+  const ceres::Problem& problem() const { return *problem_; }
+
+ private:
+  struct Block {
+    BlockInfo info;
+    std::unique_ptr<double[]> storage;
+  };
+
+  std::unique_ptr<ceres::Problem> problem_;
+  std::map<Key, Block> blocks_;
+  std::unordered_map<const double*, Key> key_of_data_;
+  std::unordered_map<ceres::ResidualBlockId, FactorInfo> factors_;
+};
+
+}  // namespace dynojepp
+
+#endif  // DYNOJEPP_GRAPH_WINDOW_H_

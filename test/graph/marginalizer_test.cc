@@ -1,0 +1,385 @@
+#include "dynojepp/graph/marginalizer.h"
+
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "../factors/estimation_jacobian_check.h"
+#include "ceres/autodiff_cost_function.h"
+#include "ceres/covariance.h"
+#include "ceres/solver.h"
+#include "dynojepp/factors/odometry_factor.h"
+#include "dynojepp/factors/pose_prior_factor.h"
+#include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/graph/directed_cost_function.h"
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+using Mat2 = Eigen::Matrix2d;
+
+// A linear factor r = S (sum_i A_i x_i - z) over 2D blocks.
+struct Linear2 {
+  std::vector<Mat2> A;
+  Vec2 z;
+  Mat2 S;
+};
+
+class LinearCost : public ceres::CostFunction {
+ public:
+  explicit LinearCost(Linear2 f) : f_(std::move(f)) {
+    set_num_residuals(2);
+    for (size_t i = 0; i < f_.A.size(); ++i) {
+      mutable_parameter_block_sizes()->push_back(2);
+    }
+  }
+  bool Evaluate(double const* const* x,
+                double* residuals,
+                double** jacobians) const override {
+    Vec2 e = -f_.z;
+    for (size_t i = 0; i < f_.A.size(); ++i) {
+      e += f_.A[i] * Eigen::Map<const Vec2>(x[i]);
+    }
+    Eigen::Map<Vec2> r(residuals);
+    r = f_.S * e;
+    if (jacobians) {
+      for (size_t i = 0; i < f_.A.size(); ++i) {
+        if (jacobians[i] == nullptr) continue;
+        Eigen::Map<Eigen::Matrix<double, 2, 2, Eigen::RowMajor>> J(
+            jacobians[i]);
+        J = f_.S * f_.A[i];
+      }
+    }
+    return true;
+  }
+
+ private:
+  Linear2 f_;
+};
+
+Mat2 RandomMat(std::mt19937* rng, double diag) {
+  std::normal_distribution<double> n(0.0, 0.3);
+  Mat2 m;
+  m << diag + n(*rng), n(*rng), n(*rng), diag + n(*rng);
+  return m;
+}
+
+Vec2 RandomVec(std::mt19937* rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  return Vec2(n(*rng), n(*rng));
+}
+
+// A linear-Gaussian SLAM chain: poses x_k (2D), a prior on x_0, odometry
+// x_k - x_{k-1}, absolute measurements every third frame, and landmarks l_j
+// each seen by four consecutive frames (l_j - x_k).
+struct ChainFactor {
+  Linear2 f;
+  std::vector<Key> keys;
+  int64_t frame;
+};
+
+std::vector<ChainFactor> MakeChain(int frames, std::mt19937* rng) {
+  std::vector<ChainFactor> out;
+  auto add = [&](std::vector<Key> keys, std::vector<Mat2> A, int64_t frame) {
+    ChainFactor c;
+    c.f.A = std::move(A);
+    c.f.z = RandomVec(rng);
+    c.f.S = RandomMat(rng, 2.0).triangularView<Eigen::Upper>();
+    c.keys = std::move(keys);
+    c.frame = frame;
+    out.push_back(std::move(c));
+  };
+  add({{'x', 0}}, {RandomMat(rng, 1.0)}, 0);
+  for (int k = 1; k < frames; ++k) {
+    add({{'x', k - 1}, {'x', k}}, {-Mat2::Identity(), RandomMat(rng, 1.0)}, k);
+    if (k % 3 == 0) add({{'x', k}}, {RandomMat(rng, 1.0)}, k);
+    // Landmark j = k / 2 is seen by frames 2j .. 2j + 3.
+    for (int j = std::max(0, (k - 3 + 1) / 2); 2 * j <= k; ++j) {
+      add({{'x', k}, {'l', j}}, {-Mat2::Identity(), RandomMat(rng, 1.0)}, k);
+    }
+  }
+  return out;
+}
+
+void SolveTight(ceres::Problem* problem) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 100;
+  // Converged when the gradient is at round-off level (the Hessians here have
+  // eigenvalues of order one, so the estimate is within ~1e-12).
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-13;
+  options.parameter_tolerance = 1e-16;
+  options.initial_trust_region_radius = 1e12;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  ASSERT_LT(summary.iterations.back().gradient_max_norm, 1e-9);
+}
+
+Mat2 Covariance2(ceres::Problem* problem, const double* block) {
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance covariance(options);
+  std::vector<std::pair<const double*, const double*>> pairs = {{block, block}};
+  EXPECT_TRUE(covariance.Compute(pairs, problem));
+  Eigen::Matrix<double, 2, 2, Eigen::RowMajor> c;
+  covariance.GetCovarianceBlock(block, block, c.data());
+  return c;
+}
+
+class LinearChainTest : public ::testing::TestWithParam<int> {};
+
+// Fixed-lag smoothing with marginalisation equals the batch solution of the
+// in-window variables (means and marginal covariances) on a linear-Gaussian
+// problem, whatever the linearisation points.
+TEST_P(LinearChainTest, FixedLagEqualsBatch) {
+  const int lag = GetParam();
+  constexpr int kFrames = 30;
+  std::mt19937 rng(7);
+  const std::vector<ChainFactor> chain = MakeChain(kFrames, &rng);
+
+  Window window;
+  Marginalizer marginalizer;
+  std::map<Key, int64_t> last_seen;  // last frame whose factors touch a key
+  for (const ChainFactor& c : chain) {
+    for (const Key& key : c.keys) last_seen[key] = c.frame;
+  }
+  std::normal_distribution<double> noise(0.0, 5.0);
+  int64_t oldest = 0;
+  int marginalizations = 0;
+  for (int k = 0; k < kFrames; ++k) {
+    for (const ChainFactor& c : chain) {
+      if (c.frame != k) continue;
+      for (const Key& key : c.keys) {
+        if (!window.Has(key)) {
+          // Deliberately poor initial values: the prior must not care.
+          const Vec2 init = 10.0 * RandomVec(&rng);
+          window.AddBlock(key, Module::kEstimation, k, 2, init.data());
+        }
+      }
+      ASSERT_NE(
+          window.AddFactor(
+              Module::kEstimation, new LinearCost(c.f), nullptr, c.keys, k),
+          nullptr);
+    }
+    SolveTight(&window.problem());
+    if (k - oldest + 1 > lag) {
+      // Marginalise the oldest pose and every landmark not seen after it.
+      std::vector<Key> marg = {{'x', oldest}};
+      for (const Key& key : window.Keys()) {
+        if (key.symbol == 'l' && last_seen[key] <= oldest) marg.push_back(key);
+      }
+      // Perturb the linearisation point: the linear prior is exact anyway
+      // (and away from the optimum g_M != 0, so every term of the Schur
+      // complement matters).
+      for (const Key& key : window.Keys()) {
+        double* d = window.Data(key);
+        d[0] += noise(rng);
+        d[1] += noise(rng);
+      }
+      Marginalizer::Report report;
+      std::string error;
+      ASSERT_TRUE(marginalizer.Marginalize(marg, &window, &report, &error))
+          << error;
+      EXPECT_GT(report.prior_rank, 0);
+      ++marginalizations;
+      ++oldest;
+      SolveTight(&window.problem());
+    }
+  }
+  EXPECT_EQ(marginalizations, kFrames - lag);
+
+  // Batch over everything.
+  Window batch;
+  for (const ChainFactor& c : chain) {
+    for (const Key& key : c.keys) {
+      if (!batch.Has(key)) {
+        const Vec2 zero = Vec2::Zero();
+        batch.AddBlock(key, Module::kEstimation, c.frame, 2, zero.data());
+      }
+    }
+    batch.AddFactor(Module::kEstimation, new LinearCost(c.f), nullptr, c.keys);
+  }
+  SolveTight(&batch.problem());
+
+  int compared = 0;
+  for (const Key& key : window.Keys()) {
+    const Vec2 a = Eigen::Map<const Vec2>(window.Data(key));
+    const Vec2 b = Eigen::Map<const Vec2>(batch.Data(key));
+    EXPECT_LT((a - b).norm(), 1e-9) << KeyToString(key);
+    const Mat2 ca = Covariance2(&window.problem(), window.Data(key));
+    const Mat2 cb = Covariance2(&batch.problem(), batch.Data(key));
+    EXPECT_LT((ca - cb).norm(), 1e-9) << KeyToString(key) << "\n"
+                                      << ca << "\n"
+                                      << cb;
+    ++compared;
+  }
+  EXPECT_GE(compared, lag);
+}
+
+INSTANTIATE_TEST_SUITE_P(Lags, LinearChainTest, ::testing::Values(1, 3, 8));
+
+// Directed factors and factors owned by other modules never enter the prior.
+TEST(Marginalizer, OnlyUndirectedEstimationFactorsEnterThePrior) {
+  std::mt19937 rng(3);
+  auto build = [&](Window* w, bool with_others) {
+    std::mt19937 r(5);
+    const Vec2 zero = Vec2::Zero();
+    for (int k = 0; k < 3; ++k)
+      w->AddBlock({'x', k}, Module::kEstimation, k, 2, zero.data());
+    w->AddBlock({'u', 0}, Module::kPlanning, 0, 2, zero.data());
+    Linear2 prior{{Mat2::Identity()}, RandomVec(&r), Mat2::Identity()};
+    w->AddFactor(Module::kEstimation,
+                 new LinearCost(prior),
+                 nullptr,
+                 std::vector<Key>{{'x', 0}});
+    for (int k = 1; k < 3; ++k) {
+      Linear2 odo{{-Mat2::Identity(), Mat2::Identity()},
+                  RandomVec(&r),
+                  RandomMat(&r, 1.0)};
+      w->AddFactor(Module::kEstimation,
+                   new LinearCost(odo),
+                   nullptr,
+                   std::vector<Key>{{'x', k - 1}, {'x', k}});
+    }
+    if (with_others) {
+      // Planning factor between x_0 and x_1 (not directed) and a directed
+      // estimation-owned one: both must be ignored.
+      Linear2 p{{Mat2::Identity(), Mat2::Identity()},
+                RandomVec(&rng),
+                3 * Mat2::Identity()};
+      w->AddFactor(Module::kPlanning,
+                   new LinearCost(p),
+                   nullptr,
+                   std::vector<Key>{{'x', 0}, {'x', 1}});
+      w->AddFactor(Module::kEstimation,
+                   MakeDirected(new LinearCost(p), {0}),
+                   nullptr,
+                   std::vector<Key>{{'x', 0}, {'u', 0}});
+    }
+  };
+  Window plain, mixed;
+  build(&plain, false);
+  build(&mixed, true);
+  Marginalizer m;
+  Marginalizer::Report rp, rm;
+  std::string error;
+  ASSERT_TRUE(m.Marginalize({{'x', 0}}, &plain, &rp, &error));
+  ASSERT_TRUE(m.Marginalize({{'x', 0}}, &mixed, &rm, &error));
+  EXPECT_EQ(rm.num_dropped_factors, 2);
+  EXPECT_EQ(rp.num_dropped_factors, 0);
+  EXPECT_EQ(rm.kept_dim, rp.kept_dim);  // u_0 is not in the prior
+  EXPECT_LT((rm.marginal_hessian - rp.marginal_hessian).norm(), 1e-12);
+  EXPECT_FALSE(mixed.Has({'x', 0}));
+  EXPECT_TRUE(mixed.Has({'u', 0}));
+  // Only the prior and the x1-x2 odometry remain (the planning factors went
+  // with x_0).
+  EXPECT_EQ(mixed.NumFactors(), 2);
+}
+
+TEST(Marginalizer, UnknownKeyLeavesTheWindowUnchanged) {
+  Window w;
+  const Vec2 zero = Vec2::Zero();
+  w.AddBlock({'x', 0}, Module::kEstimation, 0, 2, zero.data());
+  std::string error;
+  EXPECT_FALSE(
+      Marginalizer().Marginalize({{'x', 0}, {'x', 7}}, &w, nullptr, &error));
+  EXPECT_NE(error.find("x(7,0)"), std::string::npos) << error;
+  EXPECT_TRUE(w.Has({'x', 0}));
+}
+
+// The SE(3) prior's Jacobians are exact away from the linearisation point.
+TEST(MarginalPriorFactor, JacobiansMatchNumericAwayFromX0) {
+  std::mt19937 rng(9);
+  using testing_util::StateKind;
+  for (StateKind kind :
+       {StateKind::kIdentity, StateKind::kNearIdentity, StateKind::kRandom}) {
+    std::vector<MarginalPriorFactor::BlockSpec> specs(2);
+    const SE3d x0 = testing_util::RandomPose(&rng, kind);
+    specs[0].size = 7;
+    specs[0].tangent_size = 6;
+    specs[0].manifold = SharedSE3Manifold();
+    specs[0].x0 = testing_util::PoseArray(x0);
+    specs[1].size = 3;
+    specs[1].tangent_size = 3;
+    specs[1].x0 = {1.0, 2.0, 3.0};
+    Eigen::MatrixXd J = Eigen::MatrixXd::Random(9, 9);
+    Eigen::VectorXd r0 = Eigen::VectorXd::Random(9);
+    MarginalPriorFactor prior(specs, J, r0);
+    const SE3d x = x0 * SE3d::Exp(0.5 * testing_util::RandomTangent(
+                                            &rng, testing_util::Scale(kind)));
+    testing_util::ExpectJacobiansMatchNumeric(
+        prior, {testing_util::PoseArray(x), {1.5, 2.0, 2.5}}, {true, false});
+  }
+}
+
+// The SE(3) marginal prior stays symmetric positive semi-definite over 1000
+// marginalisations of a pose chain with loop-free odometry and absolute fixes.
+TEST(Marginalizer, PriorStaysPositiveSemiDefiniteOver1000Marginalizations) {
+  std::mt19937 rng(21);
+  Window w;
+  Marginalizer m;
+  const Matrix6d S = 10.0 * Matrix6d::Identity();
+  SE3d truth;
+  auto add_pose = [&](int k, const SE3d& init) {
+    double a[7];
+    init.ToArray(a);
+    w.AddBlock({'x', k}, Module::kEstimation, k, 7, a, SharedSE3Manifold());
+  };
+  add_pose(0, truth);
+  w.AddFactor(Module::kEstimation,
+              PosePriorFactor::Create(truth, 100.0 * Matrix6d::Identity()),
+              nullptr,
+              std::vector<Key>{{'x', 0}});
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 10;
+  options.logging_type = ceres::SILENT;
+  constexpr int kLag = 4;
+  double worst_negative = 0.0;
+  for (int k = 1; k <= 1000 + kLag; ++k) {
+    Vector6d v;
+    v << 0.3, 0.0, 0.0, 0.01, 0.02, 0.1;
+    const SE3d step = SE3d::Exp(v);
+    const SE3d Z =
+        step * SE3d::Exp(0.01 * testing_util::RandomTangent(&rng, 1.0));
+    const SE3d prev = SE3d::FromArray(w.Data({'x', k - 1}));
+    add_pose(k, prev * Z);
+    w.AddFactor(Module::kEstimation,
+                OdometryFactor::Create(Z, S),
+                nullptr,
+                std::vector<Key>{{'x', k - 1}, {'x', k}});
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &w.problem(), &summary);
+    if (k >= kLag) {
+      Marginalizer::Report report;
+      std::string error;
+      ASSERT_TRUE(m.Marginalize({{'x', k - kLag}}, &w, &report, &error))
+          << error;
+      const Eigen::MatrixXd& H = report.marginal_hessian;
+      ASSERT_EQ(H.rows(), 6);
+      EXPECT_EQ((H - H.transpose()).norm(), 0.0);
+      worst_negative = std::min(worst_negative,
+                                report.min_eigenvalue / report.max_eigenvalue);
+      EXPECT_GE(report.min_eigenvalue, -1e-9 * report.max_eigenvalue)
+          << "marginalisation " << k;
+      EXPECT_EQ(report.prior_rank, 6);
+      const auto* prior = dynamic_cast<const MarginalPriorFactor*>(
+          w.problem().GetCostFunctionForResidualBlock(report.prior));
+      ASSERT_NE(prior, nullptr);
+      const Eigen::MatrixXd Hp = prior->Hessian();
+      EXPECT_LT((Hp - H).norm(), 1e-9 * H.norm());
+    }
+  }
+  EXPECT_EQ(w.NumBlocks(), kLag);
+  EXPECT_GE(worst_negative, -1e-12);
+}
+
+}  // namespace
+}  // namespace dynojepp
