@@ -1,0 +1,581 @@
+#include "dynojepp/estimation/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+#include "Eigen/Geometry"
+#include "ceres/covariance.h"
+#include "ceres/loss_function.h"
+#include "dynojepp/estimation/keys.h"
+#include "dynojepp/factors/global_pose_factor.h"
+#include "dynojepp/factors/hybrid_motion_factor.h"
+#include "dynojepp/factors/object_smoothing_factor.h"
+#include "dynojepp/factors/odometry_factor.h"
+#include "dynojepp/factors/pose_prior_factor.h"
+#include "dynojepp/factors/sqrt_information.h"
+#include "dynojepp/factors/static_point_factor.h"
+#include "dynojepp/geometry/se3_manifold.h"
+
+namespace dynojepp {
+namespace {
+
+template <typename... Args>
+std::string Str(Args&&... args) {
+  std::ostringstream s;
+  (s << ... << args);
+  return s.str();
+}
+
+bool IsFinitePose(const SE3d& T) {
+  return T.translation().allFinite() && T.rotation().coeffs().allFinite() &&
+         std::abs(T.rotation().norm() - 1.0) < 1e-6;
+}
+
+template <int N>
+bool IsCovariance(const Eigen::Matrix<double, N, N>& c) {
+  Eigen::Matrix<double, N, N> s;
+  return SqrtInformation<N>(c, &s);
+}
+
+template <int N>
+Eigen::Matrix<double, N, N> SqrtInfo(const Eigen::Matrix<double, N, N>& c) {
+  Eigen::Matrix<double, N, N> s = Eigen::Matrix<double, N, N>::Identity();
+  SqrtInformation<N>(c, &s);  // validated before use
+  return s;
+}
+
+SE3d FromMatrix(const Eigen::Matrix4d& m) {
+  Eigen::Quaterniond q(Eigen::Matrix3d(m.topLeftCorner<3, 3>()));
+  q.normalize();
+  return SE3d(q, m.topRightCorner<3, 1>());
+}
+
+}  // namespace
+
+SE3d DefaultTBodyCamera() {
+  // Columns: the camera's x (right), y (down) and z (forward) axes in the
+  // body (x forward, y left, z up).
+  Eigen::Matrix3d R;
+  R << 0, 0, 1,  //
+      -1, 0, 0,  //
+      0, -1, 0;
+  return SE3d(Eigen::Quaterniond(R), Eigen::Vector3d::Zero());
+}
+
+EstimatorOptions::EstimatorOptions() {
+  solver.linear_solver_type = ceres::SPARSE_SCHUR;
+  solver.max_num_iterations = 10;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+}
+
+Status Estimator::ValidateOptions(const EstimatorOptions& o) {
+  if (o.window_size < 2) {
+    return Status::Error(
+        Str("options.window_size: ", o.window_size, " (must be >= 2)"));
+  }
+  if (!IsFinitePose(o.T_body_camera)) {
+    return Status::Error(
+        "options.T_body_camera: not a finite unit-quaternion pose");
+  }
+  if (!IsFinitePose(o.initial_pose)) {
+    return Status::Error(
+        "options.initial_pose: not a finite unit-quaternion pose");
+  }
+  if (!IsCovariance<6>(o.initial_pose_covariance)) {
+    return Status::Error(
+        "options.initial_pose_covariance: not symmetric positive definite");
+  }
+  if (!IsCovariance<6>(o.keyframe_motion_covariance)) {
+    return Status::Error(
+        "options.keyframe_motion_covariance: not symmetric positive definite");
+  }
+  if (!IsCovariance<6>(o.smoothing_covariance)) {
+    return Status::Error(
+        "options.smoothing_covariance: not symmetric positive definite");
+  }
+  if (!(o.huber_threshold > 0.0) || !std::isfinite(o.huber_threshold)) {
+    return Status::Error("options.huber_threshold: must be finite and > 0");
+  }
+  if (o.min_object_points < 1) {
+    return Status::Error("options.min_object_points: must be >= 1");
+  }
+  std::string why;
+  if (!o.solver.IsValid(&why)) return Status::Error("options.solver: " + why);
+  return Status::Ok();
+}
+
+Estimator::Estimator(const EstimatorOptions& options)
+    : options_(options),
+      options_status_(ValidateOptions(options)),
+      marginalizer_(options.marginalizer) {}
+
+Status Estimator::Validate(const FrameInput& in) const {
+  if (!options_status_.ok()) return options_status_;
+  if (!frames_.empty() && in.frame <= frames_.back()) {
+    return Status::Error(Str(
+        "frame: ", in.frame, " is not after the last frame ", frames_.back()));
+  }
+  if (!frames_.empty() && !in.odometry) {
+    return Status::Error(
+        Str("odometry: required for every frame after the first (frame ",
+            in.frame,
+            ")"));
+  }
+  if (in.odometry) {
+    if (!IsFinitePose(in.odometry->T_prev_curr)) {
+      return Status::Error(
+          Str("odometry.T_prev_curr: not a finite unit-quaternion pose (frame ",
+              in.frame,
+              ")"));
+    }
+    if (!IsCovariance<6>(in.odometry->covariance)) {
+      return Status::Error(
+          Str("odometry.covariance: not symmetric positive definite (frame ",
+              in.frame,
+              ")"));
+    }
+  }
+  if (in.global_pose) {
+    const GlobalPoseMeasurement& g = *in.global_pose;
+    if (!g.p_world.allFinite()) {
+      return Status::Error(
+          Str("global_pose.p_world: not finite (frame ", in.frame, ")"));
+    }
+    if (!IsCovariance<3>(g.position_covariance)) {
+      return Status::Error(
+          Str("global_pose.position_covariance: not symmetric positive "
+              "definite (frame ",
+              in.frame,
+              ")"));
+    }
+    if (g.has_yaw && (!std::isfinite(g.yaw) || !std::isfinite(g.yaw_sigma) ||
+                      !(g.yaw_sigma > 0.0))) {
+      return Status::Error(
+          Str("global_pose.yaw: yaw and yaw_sigma must be finite, yaw_sigma > "
+              "0 (frame ",
+              in.frame,
+              ")"));
+    }
+  }
+  std::set<int64_t> tracks;
+  for (size_t i = 0; i < in.points.size(); ++i) {
+    const PointObservation& p = in.points[i];
+    const std::string field = Str("points[", i, "]");
+    if (p.object_id < 0 && p.object_id != kStaticObject) {
+      return Status::Error(Str(field,
+                               ".object_id: ",
+                               p.object_id,
+                               " is not an object id (objects are >= 0, static "
+                               "points kStaticObject = -1)"));
+    }
+    if (!p.p_camera.allFinite()) {
+      return Status::Error(
+          Str(field, ".p_camera: not finite (track ", p.track_id, ")"));
+    }
+    if (!IsCovariance<3>(p.covariance)) {
+      return Status::Error(
+          Str(field,
+              ".covariance: not symmetric positive definite (track ",
+              p.track_id,
+              ")"));
+    }
+    if (!tracks.insert(p.track_id).second) {
+      return Status::Error(Str(field,
+                               ".track_id: ",
+                               p.track_id,
+                               " appears twice in frame ",
+                               in.frame));
+    }
+    auto it = track_object_.find(p.track_id);
+    if (it != track_object_.end() && it->second != p.object_id) {
+      return Status::Error(
+          Str(field,
+              ".object_id: track ",
+              p.track_id,
+              " belonged to ",
+              it->second == kStaticObject ? std::string("the static scene")
+                                          : Str("object ", it->second),
+              ", now ",
+              p.object_id == kStaticObject ? std::string("static")
+                                           : Str("object ", p.object_id)));
+    }
+  }
+  return Status::Ok();
+}
+
+Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
+  Status status = Validate(in);
+  if (!status.ok()) return status;
+  FrameSummary local;
+  FrameSummary& sum = summary ? *summary : local;
+  sum = FrameSummary();
+  sum.frame = in.frame;
+
+  const int64_t k = in.frame;
+  const bool first = frames_.empty();
+  const int64_t prev = first ? -1 : frames_.back();
+  const int64_t prev2 = frames_.size() >= 2 ? frames_[frames_.size() - 2] : -1;
+
+  // The robot pose.
+  const SE3d X_init = first ? options_.initial_pose
+                            : poses_.at(prev) * in.odometry->T_prev_curr;
+  double buffer[7];
+  X_init.ToArray(buffer);
+  window_.AddBlock(
+      PoseKey(k), Module::kEstimation, k, 7, buffer, SharedSE3Manifold());
+  if (first) {
+    window_.AddFactor(
+        Module::kEstimation,
+        PosePriorFactor::Create(options_.initial_pose,
+                                SqrtInfo<6>(options_.initial_pose_covariance)),
+        nullptr,
+        std::vector<Key>{PoseKey(k)},
+        k);
+  } else {
+    window_.AddFactor(
+        Module::kEstimation,
+        OdometryFactor::Create(in.odometry->T_prev_curr,
+                               SqrtInfo<6>(in.odometry->covariance)),
+        nullptr,
+        std::vector<Key>{PoseKey(prev), PoseKey(k)},
+        k);
+  }
+  if (in.global_pose) {
+    const GlobalPoseMeasurement& g = *in.global_pose;
+    const Eigen::Matrix3d S = SqrtInfo<3>(g.position_covariance);
+    window_.AddFactor(Module::kEstimation,
+                      g.has_yaw
+                          ? GlobalPoseFactor::CreatePositionYaw(
+                                g.p_world, S, g.yaw, g.yaw_sigma)
+                          : GlobalPoseFactor::CreatePosition(g.p_world, S),
+                      nullptr,
+                      std::vector<Key>{PoseKey(k)},
+                      k);
+  }
+
+  // Measurements in the body frame.
+  const Eigen::Matrix3d R_bc =
+      options_.T_body_camera.rotation().toRotationMatrix();
+  auto to_body =
+      [&](const PointObservation& p, Eigen::Vector3d* z, Eigen::Matrix3d* S) {
+        *z = options_.T_body_camera * p.p_camera;
+        const Eigen::Matrix3d cov = R_bc * p.covariance * R_bc.transpose();
+        *S = SqrtInfo<3>(Eigen::Matrix3d(0.5 * (cov + cov.transpose())));
+      };
+  auto huber = [&]() { return new ceres::HuberLoss(options_.huber_threshold); };
+
+  std::map<int64_t, std::vector<size_t>> by_object;
+  for (size_t i = 0; i < in.points.size(); ++i) {
+    const PointObservation& p = in.points[i];
+    if (p.object_id != kStaticObject) {
+      by_object[p.object_id].push_back(i);
+      continue;
+    }
+    Eigen::Vector3d z;
+    Eigen::Matrix3d S;
+    to_body(p, &z, &S);
+    const Key key = StaticPointKey(p.track_id);
+    if (!window_.Has(key)) {
+      const Eigen::Vector3d m = X_init * z;
+      window_.AddBlock(key, Module::kEstimation, k, 3, m.data());
+    }
+    const auto id = window_.AddFactor(Module::kEstimation,
+                                      StaticPointFactor::Create(z, S),
+                                      huber(),
+                                      std::vector<Key>{PoseKey(k), key},
+                                      k);
+    observations_[k].push_back({key, id});
+    point_last_frame_[key] = k;
+  }
+
+  for (const auto& [object, indices] : by_object) {
+    if (static_cast<int>(indices.size()) < options_.min_object_points) continue;
+    std::vector<Eigen::Vector3d> z(indices.size());
+    std::vector<Eigen::Matrix3d> S(indices.size());
+    for (size_t n = 0; n < indices.size(); ++n)
+      to_body(in.points[indices[n]], &z[n], &S[n]);
+
+    ObjectState& o = objects_[object];
+    const bool continuing =
+        !first && o.last_frame == prev && window_.Has(MotionKey(object, prev));
+    SE3d H_init;
+    if (!continuing) {
+      // A new keyframe: L_e at the centroid of the first observed points.
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (const auto& zn : z) centroid += X_init * zn;
+      centroid /= static_cast<double>(z.size());
+      o.keyframe = k;
+      o.L_e = SE3d(Eigen::Quaterniond::Identity(), centroid);
+    } else {
+      // Align the object's known points, or roll the last motion forward.
+      Eigen::Matrix3Xd src(3, indices.size()), dst(3, indices.size());
+      int n_known = 0;
+      for (size_t n = 0; n < indices.size(); ++n) {
+        const double* m = window_.Data(
+            DynamicPointKey(in.points[indices[n]].track_id, o.keyframe));
+        if (m == nullptr) continue;
+        src.col(n_known) = o.L_e * Eigen::Vector3d(m[0], m[1], m[2]);
+        dst.col(n_known) = X_init * z[n];
+        ++n_known;
+      }
+      const SE3d H_prev = motions_.at({object, prev}).H;
+      H_init = H_prev;
+      auto it2 = motions_.find({object, prev2});
+      if (prev2 >= 0 && it2 != motions_.end() &&
+          it2->second.keyframe == o.keyframe) {
+        H_init = H_prev * it2->second.H.inverse() * H_prev;
+      }
+      if (n_known >= 3) {
+        const Eigen::Matrix3Xd s = src.leftCols(n_known),
+                               d = dst.leftCols(n_known);
+        const Eigen::Vector3d spread =
+            (s.colwise() - s.rowwise().mean()).jacobiSvd().singularValues();
+        if (spread[1] > 1e-3) {
+          const Eigen::Matrix4d T = Eigen::umeyama(s, d, false);
+          if (T.allFinite()) H_init = FromMatrix(T);
+        }
+      }
+    }
+    H_init.ToArray(buffer);
+    const Key motion = MotionKey(object, k);
+    window_.AddBlock(
+        motion, Module::kEstimation, k, 7, buffer, SharedSE3Manifold());
+    motions_[{object, k}] = MotionRecord{H_init, o.L_e, o.keyframe};
+    if (!continuing) {
+      window_.AddFactor(
+          Module::kEstimation,
+          PosePriorFactor::Create(
+              SE3d(), SqrtInfo<6>(options_.keyframe_motion_covariance)),
+          nullptr,
+          std::vector<Key>{motion},
+          k);
+    } else if (prev2 >= 0 && window_.Has(MotionKey(object, prev2)) &&
+               motions_.at({object, prev2}).keyframe == o.keyframe) {
+      window_.AddFactor(
+          Module::kEstimation,
+          ObjectSmoothingFactor::Create(
+              o.L_e, SqrtInfo<6>(options_.smoothing_covariance)),
+          nullptr,
+          std::vector<Key>{
+              MotionKey(object, prev2), MotionKey(object, prev), motion},
+          k);
+    }
+    for (size_t n = 0; n < indices.size(); ++n) {
+      const Key key =
+          DynamicPointKey(in.points[indices[n]].track_id, o.keyframe);
+      if (!window_.Has(key)) {
+        const Eigen::Vector3d m =
+            o.L_e.inverse() * (H_init.inverse() * (X_init * z[n]));
+        window_.AddBlock(key, Module::kEstimation, k, 3, m.data());
+      }
+      const auto id =
+          window_.AddFactor(Module::kEstimation,
+                            HybridMotionFactor::Create(z[n], S[n], o.L_e),
+                            huber(),
+                            std::vector<Key>{PoseKey(k), motion, key},
+                            k);
+      observations_[k].push_back({key, id});
+      point_last_frame_[key] = k;
+    }
+    o.last_frame = k;
+  }
+  for (const PointObservation& p : in.points)
+    track_object_[p.track_id] = p.object_id;
+  frames_.push_back(k);
+  window_frames_.push_back(k);
+  poses_[k] = X_init;
+
+  Solve(&sum);
+  StoreEstimates();
+  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
+    Status m = MarginalizeOldest(&sum);
+    if (!m.ok()) return m;
+  }
+  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
+  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
+  return Status::Ok();
+}
+
+void Estimator::Solve(FrameSummary* sum) {
+  ceres::Solver::Summary summary;
+  ceres::Solve(options_.solver, &window_.problem(), &summary);
+  sum->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  sum->initial_cost = summary.initial_cost;
+  sum->final_cost = summary.final_cost;
+  sum->solve_seconds = summary.total_time_in_seconds;
+}
+
+void Estimator::StoreEstimates() {
+  for (int64_t f : window_frames_) {
+    if (const double* d = window_.Data(PoseKey(f)))
+      poses_[f] = SE3d::FromArray(d);
+  }
+  for (auto& [id, record] : motions_) {
+    if (const double* d = window_.Data(MotionKey(id.first, id.second))) {
+      record.H = SE3d::FromArray(d);
+    }
+  }
+}
+
+Status Estimator::MarginalizeOldest(FrameSummary* sum) {
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t f = window_frames_.front();
+  std::vector<Key> marg = {PoseKey(f)};
+  for (const Key& key : window_.KeysOfFrame(f)) {
+    if (key.symbol == 'h') marg.push_back(key);
+  }
+  std::set<Key> marg_points;
+  for (auto it = point_last_frame_.begin(); it != point_last_frame_.end();) {
+    if (it->second <= f) {
+      marg.push_back(it->first);
+      marg_points.insert(it->first);
+      it = point_last_frame_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (options_.point_marginalization ==
+      PointMarginalization::kDropObservations) {
+    for (const auto& [key, id] : observations_[f]) {
+      if (marg_points.count(key) == 0 && window_.Factor(id) != nullptr)
+        window_.RemoveFactor(id);
+    }
+  }
+  observations_.erase(f);
+  Marginalizer::Report report;
+  std::string error;
+  if (!marginalizer_.Marginalize(marg, &window_, &report, &error)) {
+    return Status::Error("marginalisation of frame " + std::to_string(f) +
+                         ": " + error);
+  }
+  window_frames_.pop_front();
+  sum->marginalized = true;
+  sum->prior_rank = report.prior_rank;
+  sum->marginalize_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  return Status::Ok();
+}
+
+Result<SE3d> Estimator::Pose(int64_t frame) const {
+  auto it = poses_.find(frame);
+  if (it == poses_.end())
+    return Status::Error(Str("frame ", frame, ": unknown"));
+  return it->second;
+}
+
+Result<SE3d> Estimator::Motion(int64_t object, int64_t frame) const {
+  if (objects_.count(object) == 0)
+    return Status::Error(Str("object ", object, ": unknown"));
+  auto it = motions_.find({object, frame});
+  if (it == motions_.end()) {
+    return Status::Error(
+        Str("object ", object, ": no motion at frame ", frame));
+  }
+  return it->second.H;
+}
+
+Result<SE3d> Estimator::ObjectPose(int64_t object, int64_t frame) const {
+  if (objects_.count(object) == 0)
+    return Status::Error(Str("object ", object, ": unknown"));
+  auto it = motions_.find({object, frame});
+  if (it == motions_.end()) {
+    return Status::Error(
+        Str("object ", object, ": no motion at frame ", frame));
+  }
+  return it->second.H * it->second.L_e;
+}
+
+Result<SE3d> Estimator::FrameToFrameMotion(int64_t object,
+                                           int64_t frame) const {
+  Result<SE3d> L_k = ObjectPose(object, frame);
+  if (!L_k.ok()) return L_k.status();
+  auto it = std::lower_bound(frames_.begin(), frames_.end(), frame);
+  if (it == frames_.begin()) {
+    return Status::Error(Str("frame ", frame, ": no previous frame"));
+  }
+  Result<SE3d> L_prev = ObjectPose(object, *(it - 1));
+  if (!L_prev.ok()) return L_prev.status();
+  return *L_k * L_prev->inverse();
+}
+
+Result<Eigen::Vector3d> Estimator::StaticPoint(int64_t track) const {
+  const double* d = window_.Data(StaticPointKey(track));
+  if (d == nullptr)
+    return Status::Error(
+        Str("track ", track, ": no static point in the window"));
+  return Eigen::Vector3d(d[0], d[1], d[2]);
+}
+
+Result<Matrix6d> Estimator::Covariance(const Key& key) const {
+  const double* d = window_.Data(key);
+  if (d == nullptr)
+    return Status::Error(KeyToString(key) + ": not in the window");
+  ceres::Covariance::Options options;
+  ceres::Covariance covariance(options);
+  std::vector<std::pair<const double*, const double*>> pairs = {{d, d}};
+  if (!covariance.Compute(pairs,
+                          const_cast<ceres::Problem*>(&window_.problem()))) {
+    return Status::Error(KeyToString(key) +
+                         ": covariance failed (rank-deficient window)");
+  }
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+  covariance.GetCovarianceBlockInTangentSpace(d, d, c.data());
+  return Matrix6d(c);
+}
+
+Result<Matrix6d> Estimator::PoseCovariance(int64_t frame) const {
+  if (!window_.Has(PoseKey(frame))) {
+    return Status::Error(Str("frame ", frame, ": not in the window"));
+  }
+  return Covariance(PoseKey(frame));
+}
+
+Result<Matrix6d> Estimator::MotionCovariance(int64_t object,
+                                             int64_t frame) const {
+  if (objects_.count(object) == 0)
+    return Status::Error(Str("object ", object, ": unknown"));
+  if (!window_.Has(MotionKey(object, frame))) {
+    return Status::Error(
+        Str("object ", object, ": no motion in the window at frame ", frame));
+  }
+  return Covariance(MotionKey(object, frame));
+}
+
+std::vector<int64_t> Estimator::Frames() const { return frames_; }
+
+std::vector<int64_t> Estimator::WindowFrames() const {
+  return std::vector<int64_t>(window_frames_.begin(), window_frames_.end());
+}
+
+std::vector<int64_t> Estimator::Objects() const {
+  std::vector<int64_t> ids;
+  for (const auto& kv : objects_) ids.push_back(kv.first);
+  return ids;
+}
+
+std::vector<int64_t> Estimator::ObjectFrames(int64_t object) const {
+  std::vector<int64_t> out;
+  for (const auto& kv : motions_) {
+    if (kv.first.first == object) out.push_back(kv.first.second);
+  }
+  return out;
+}
+
+std::map<int64_t, SE3d> Estimator::FrameToFrameMotions(int64_t object) const {
+  std::map<int64_t, SE3d> out;
+  for (int64_t f : ObjectFrames(object)) {
+    Result<SE3d> h = FrameToFrameMotion(object, f);
+    if (h.ok()) out[f] = *h;
+  }
+  return out;
+}
+
+std::map<int64_t, SE3d> Estimator::Trajectory() const { return poses_; }
+
+}  // namespace dynojepp

@@ -1,0 +1,214 @@
+// The DynoJEPP estimation module (paper Sec. V-B): fixed-lag Dynamic SLAM in
+// DynoSAM's Hybrid formulation, over a graph/window.h Window that prediction
+// and planning can share.
+//
+// Per frame the caller feeds odometry, 3D point observations (track id,
+// object id or kStaticObject, the point in the camera frame, its covariance)
+// and optionally a global pose. The estimator
+//  * creates the variables: X_k; for a new object (or one that reappears
+//    after a gap) a keyframe e with embedded frame L_e = (I, mean of the first
+//    observed points in the world) and motion H_e = I held by a tight prior;
+//    H_k per observed object and frame; m^W per static track; m^L per dynamic
+//    track and object keyframe;
+//  * initialises them: X_k = X_{k-1} Z; m^W = X_k z; H_k by aligning the
+//    object's known points (Umeyama, >= 3 points) or else by rolling the
+//    previous frame-to-frame motion forward; m^L = L_e^{-1} H_k^{-1} X_k z;
+//  * adds the factors (factors/*: static point and hybrid motion with a
+//    Huber loss, odometry, object smoothing (Eq. 7) over consecutive motions,
+//    global pose, priors), solves, and marginalises the oldest frame when the
+//    window holds more than `window_size` frames. Points and motions that no
+//    remaining frame observes leave with it.
+//
+// Frames: X_k is T_world_body (body x forward, z up). Measurements are in the
+// camera frame and mapped into the body with options.T_body_camera (the
+// default is the RGB-D optical frame, z forward, x right, y down, at the body
+// origin); their covariances are rotated with it. Errors (unknown ids, NaN,
+// frames out of order, ...) are returned as a Status naming the field, and the
+// estimator is left unchanged.
+#ifndef DYNOJEPP_ESTIMATION_ESTIMATOR_H_
+#define DYNOJEPP_ESTIMATION_ESTIMATOR_H_
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "Eigen/Core"
+#include "ceres/solver.h"
+#include "dynojepp/estimation/status.h"
+#include "dynojepp/geometry/se3.h"
+#include "dynojepp/graph/marginalizer.h"
+#include "dynojepp/graph/window.h"
+
+namespace dynojepp {
+
+constexpr int64_t kStaticObject = -1;
+
+struct PointObservation {
+  int64_t track_id = 0;
+  int64_t object_id = kStaticObject;  // >= 0 for a dynamic object
+  Eigen::Vector3d p_camera = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance = 0.01 * Eigen::Matrix3d::Identity();  // camera
+};
+
+struct OdometryMeasurement {
+  SE3d T_prev_curr;  // body motion from the previous frame to this one
+  // Covariance of the right-perturbation tangent [rho; phi] of T_prev_curr.
+  Matrix6d covariance = (Vector6d() << 1e-4, 1e-4, 1e-4, 1e-5, 1e-5, 1e-5)
+                            .finished()
+                            .asDiagonal();
+};
+
+struct GlobalPoseMeasurement {
+  Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d position_covariance = Eigen::Matrix3d::Identity();
+  bool has_yaw = false;
+  double yaw = 0.0;  // heading of the body x axis, rad
+  double yaw_sigma = 0.1;
+};
+
+struct FrameInput {
+  int64_t frame = 0;  // strictly increasing
+  // Required for every frame after the first (ignored on the first).
+  std::optional<OdometryMeasurement> odometry;
+  std::vector<PointObservation> points;
+  std::optional<GlobalPoseMeasurement> global_pose;
+};
+
+// How observations of still-tracked points made in a marginalised frame leave.
+enum class PointMarginalization {
+  // The exact Markov blanket: those points enter the prior (dense in them).
+  kMarkovBlanket,
+  // Drop those observations first, so the prior stays over poses and motions
+  // (the sparsification VINS/basalt-style systems use); loses their
+  // information, keeps the problem sparse.
+  kDropObservations,
+};
+
+// The RGB-D optical frame (z forward, x right, y down) at the origin of a body
+// with x forward, z up.
+SE3d DefaultTBodyCamera();
+
+struct EstimatorOptions {
+  int window_size = 25;  // frames kept (>= 2); DynoSAM uses 25
+  SE3d T_body_camera = DefaultTBodyCamera();
+  // Prior on X_0 (tangent covariance) and where it sits when the first frame
+  // has no global pose.
+  SE3d initial_pose;
+  Matrix6d initial_pose_covariance = 1e-8 * Matrix6d::Identity();
+  // Prior holding the keyframe motion H_e = I.
+  Matrix6d keyframe_motion_covariance = 1e-8 * Matrix6d::Identity();
+  // Object smoothing (Eq. 7): tangent covariance of the change of body-frame
+  // velocity between consecutive frames.
+  Matrix6d smoothing_covariance =
+      (Vector6d() << 0.01, 0.01, 0.01, 0.001, 0.001, 0.001)
+          .finished()
+          .asDiagonal();
+  // Huber threshold on whitened point residuals (ceres::HuberLoss(a)).
+  double huber_threshold = 2.0;
+  // An object needs this many points in a frame to get a motion there (fewer
+  // are ignored for that frame): H_k has 6 degrees of freedom.
+  int min_object_points = 3;
+  PointMarginalization point_marginalization =
+      PointMarginalization::kDropObservations;
+  Marginalizer::Options marginalizer;
+  // Solver settings used at each frame (the defaults are set by the
+  // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
+  ceres::Solver::Options solver;
+
+  EstimatorOptions();
+};
+
+struct FrameSummary {
+  int64_t frame = 0;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double solve_seconds = 0.0;
+  double marginalize_seconds = 0.0;
+  bool marginalized = false;
+  int num_parameter_blocks = 0;
+  int num_residual_blocks = 0;
+  int prior_rank = 0;
+};
+
+class Estimator {
+ public:
+  explicit Estimator(const EstimatorOptions& options = EstimatorOptions());
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  static Status ValidateOptions(const EstimatorOptions& options);
+
+  // Adds a frame, solves and slides the window. On error nothing changes.
+  Status AddFrame(const FrameInput& input, FrameSummary* summary = nullptr);
+
+  // ---- Queries (latest estimates; frames that left the window keep the
+  // estimate they had when they were marginalised) ----------------------------
+  Result<SE3d> Pose(int64_t frame) const;  // X_k = T_world_body
+  // H_k = ^W_e H_k, relative to the object's keyframe at that frame.
+  Result<SE3d> Motion(int64_t object, int64_t frame) const;
+  // L_k = H_k L_e.
+  Result<SE3d> ObjectPose(int64_t object, int64_t frame) const;
+  // ^W_{k-1}H_k = L_k L_{k-1}^{-1} (= H_k H_{k-1}^{-1} within a keyframe),
+  // k-1 the previous frame fed; the object must be seen in both.
+  Result<SE3d> FrameToFrameMotion(int64_t object, int64_t frame) const;
+  Result<Eigen::Vector3d> StaticPoint(int64_t track) const;  // in the window
+  // Marginal covariances (right-perturbation tangent), frames in the window.
+  Result<Matrix6d> PoseCovariance(int64_t frame) const;
+  Result<Matrix6d> MotionCovariance(int64_t object, int64_t frame) const;
+
+  std::vector<int64_t> Frames() const;        // every frame fed
+  std::vector<int64_t> WindowFrames() const;  // frames in the window
+  std::vector<int64_t> Objects() const;       // every object id seen
+  std::vector<int64_t> ObjectFrames(int64_t object) const;
+  // Frame -> ^W_{k-1}H_k of one object (frames with a previous-frame motion).
+  std::map<int64_t, SE3d> FrameToFrameMotions(int64_t object) const;
+  std::map<int64_t, SE3d> Trajectory() const;
+
+  const EstimatorOptions& options() const { return options_; }
+  // The shared window: prediction and planning add their blocks here.
+  Window& window() { return window_; }
+  const Window& window() const { return window_; }
+
+ private:
+  struct ObjectState {
+    int64_t keyframe = -1;    // frame e of the current keyframe
+    SE3d L_e;                 // embedded frame of the current keyframe
+    int64_t last_frame = -1;  // last frame with a motion
+  };
+  struct MotionRecord {
+    SE3d H;
+    SE3d L_e;
+    int64_t keyframe = -1;
+  };
+
+  Status Validate(const FrameInput& input) const;
+  void Solve(FrameSummary* summary);
+  void StoreEstimates();
+  Status MarginalizeOldest(FrameSummary* summary);
+  Result<Matrix6d> Covariance(const Key& key) const;
+
+  EstimatorOptions options_;
+  Status options_status_;
+  Window window_;
+  Marginalizer marginalizer_;
+  std::deque<int64_t> window_frames_;
+  std::vector<int64_t> frames_;
+  std::map<int64_t, int64_t> track_object_;  // track -> object (or static)
+  std::map<int64_t, ObjectState> objects_;
+  // Last frame observing each point variable still in the window.
+  std::map<Key, int64_t> point_last_frame_;
+  // Observation factors of each frame (for kDropObservations).
+  std::map<int64_t, std::vector<std::pair<Key, ceres::ResidualBlockId>>>
+      observations_;
+  std::map<int64_t, SE3d> poses_;
+  std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
+};
+
+}  // namespace dynojepp
+
+#endif  // DYNOJEPP_ESTIMATION_ESTIMATOR_H_
