@@ -1,0 +1,226 @@
+#include "dynojepp/sim/scenario.h"
+
+#include <dirent.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "dynojepp/sim/collision.h"
+#include "dynojepp/sim/internal/map_server_reader.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "test/sim/test_grids.h"
+
+namespace dynojepp {
+namespace sim {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<std::string> ScenarioFiles() {
+  std::vector<std::string> files;
+  const std::string dir = testing::ScenarioDir();
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return files;
+  while (dirent* e = readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.size() > 5 && name.substr(name.size() - 5) == ".yaml") {
+      files.push_back(dir + "/" + name);
+    }
+  }
+  closedir(d);
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+TEST(ScenarioTest, EveryScenarioFileParsesAndIsFree) {
+  const std::vector<std::string> files = ScenarioFiles();
+  // Table II's ten experiments plus experiment 3 with a reactive object.
+  ASSERT_EQ(files.size(), 11u);
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    OccupancyGrid map;
+    Scenario s;
+    ASSERT_NO_THROW(s = LoadScenario(path, &map));
+    EXPECT_FALSE(s.name.empty());
+    EXPECT_NE(path.find(s.name + ".yaml"), std::string::npos);
+    const SimulatorConfig& c = s.config;
+    EXPECT_FALSE(
+        DiscHitsOccupied(map, c.ego_start.x, c.ego_start.y, c.ego.radius));
+    EXPECT_FALSE(
+        DiscHitsOccupied(map, c.ego_goal.x, c.ego_goal.y, c.ego.radius));
+    EXPECT_GT(
+        std::hypot(c.ego_goal.x - c.ego_start.x, c.ego_goal.y - c.ego_start.y),
+        5.0);
+    const bool is_static = path.find("exp01") != std::string::npos ||
+                           path.find("exp02") != std::string::npos;
+    EXPECT_EQ(c.objects.empty(), is_static);
+  }
+}
+
+TEST(ScenarioTest, ReactiveVariantDiffersOnlyInBehaviour) {
+  OccupancyGrid map;
+  const Scenario a =
+      LoadScenario(testing::ScenarioDir() + "/exp03_head_on.yaml", &map);
+  const Scenario b =
+      LoadScenario(testing::ScenarioDir() + "/exp03_reactive.yaml", &map);
+  ASSERT_EQ(a.config.objects.size(), 1u);
+  ASSERT_EQ(b.config.objects.size(), 1u);
+  EXPECT_EQ(a.config.objects[0].behaviour, ObjectBehaviour::kPath);
+  EXPECT_EQ(b.config.objects[0].behaviour, ObjectBehaviour::kReactive);
+  EXPECT_EQ(a.config.seed, b.config.seed);
+  EXPECT_EQ(a.config.objects[0].waypoints.size(),
+            b.config.objects[0].waypoints.size());
+}
+
+const char* kValid = R"(name: t
+map: ../maps/warehouse.yaml
+seed: 4
+max_steps: 100
+ego_start: 2.8 7.1 0.0
+ego_goal: 21.0 7.1 0.0
+gps_rate: 2
+object:
+  id: 1
+  behaviour: path
+  radius: 0.3
+  speed: 0.5
+  waypoints: 20.0 7.3, 12.0 7.3 2.5, 4.0 7.3
+)";
+
+std::string Replace(std::string text,
+                    const std::string& from,
+                    const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
+}
+
+const std::string kPath = testing::ScenarioDir() + "/test_input.yaml";
+
+TEST(ScenarioTest, ParsesAllFields) {
+  const Scenario s = ParseScenario(kValid, kPath);
+  EXPECT_EQ(s.config.seed, 4u);
+  EXPECT_EQ(s.config.max_steps, 100);
+  EXPECT_DOUBLE_EQ(s.config.pose_sensors.gps_rate, 2.0);
+  ASSERT_EQ(s.config.objects.size(), 1u);
+  const ObjectSpec& o = s.config.objects[0];
+  ASSERT_EQ(o.waypoints.size(), 3u);
+  EXPECT_DOUBLE_EQ(o.waypoints[1].x, 12.0);
+  EXPECT_DOUBLE_EQ(o.waypoints[1].wait, 2.5);
+  EXPECT_DOUBLE_EQ(o.waypoints[2].wait, 0.0);
+  EXPECT_EQ(s.map_path, testing::ScenarioDir() + "/../maps/warehouse.yaml");
+  EXPECT_NO_THROW(ValidateScenario(s, internal::ReadMapServerMap(s.map_path)));
+}
+
+// The error text of parsing (and validating against the warehouse) `text`.
+std::string ErrorOf(const std::string& text) {
+  try {
+    const Scenario s = ParseScenario(text, kPath);
+    ValidateScenario(s, internal::ReadMapServerMap(s.map_path));
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+struct BadCase {
+  const char* what;
+  std::string text;
+  const char* expected;  // a substring of the error
+};
+
+TEST(ScenarioTest, MalformedInputsGiveClearErrors) {
+  const std::string v = kValid;
+  const std::vector<BadCase> cases = {
+      {"missing field",
+       Replace(v, "ego_goal: 21.0 7.1 0.0\n", ""),
+       "test_input.yaml: missing field 'ego_goal'"},
+      {"bad number",
+       Replace(v, "max_steps: 100", "max_steps: 1o0"),
+       "test_input.yaml:4: max_steps: expected an integer, got '1o0'"},
+      {"bad pose",
+       Replace(v, "ego_start: 2.8 7.1 0.0", "ego_start: 2.8 7.1"),
+       "test_input.yaml:5: ego_start: expected 3 numbers, got 2"},
+      {"unknown behaviour",
+       Replace(v, "behaviour: path", "behaviour: teleport"),
+       "test_input.yaml:10: behaviour: unknown behaviour 'teleport'"},
+      {"unknown key",
+       Replace(v, "gps_rate: 2", "gps_rat: 2"),
+       "test_input.yaml:7: gps_rat: unknown key"},
+      {"unknown object key",
+       Replace(v, "  speed: 0.5", "  sped: 0.5"),
+       "test_input.yaml:12: sped: unknown key in object"},
+      {"duplicated key",
+       Replace(v, "gps_rate: 2", "gps_rate: 2\nseed: 5"),
+       "test_input.yaml:8: seed: duplicated field"},
+      {"negative radius",
+       Replace(v, "radius: 0.3", "radius: -0.3"),
+       "test_input.yaml:11: radius: must be > 0, got -0.3"},
+      {"negative wait",
+       Replace(v, "12.0 7.3 2.5", "12.0 7.3 -1"),
+       "test_input.yaml:13: waypoints: waypoint 1: negative wait"},
+      {"bad waypoint",
+       Replace(v, "12.0 7.3 2.5", "12.0"),
+       "test_input.yaml:13: waypoints: waypoint 1: expected 'x y' or 'x y "
+       "wait'"},
+      {"object missing field",
+       Replace(v, "  speed: 0.5\n", ""),
+       "test_input.yaml:8: object: missing field 'speed'"},
+      {"stray indentation",
+       Replace(v, "gps_rate: 2", "  gps_rate: 2"),
+       "test_input.yaml:7: gps_rate: unexpected indentation"},
+      {"start in an obstacle",
+       Replace(v, "ego_start: 2.8 7.1", "ego_start: 5.0 5.5"),
+       "test_input.yaml:5: ego_start: (5, 5.5) is inside an obstacle"},
+      {"start touching a box",
+       Replace(v, "ego_start: 2.8 7.1", "ego_start: 6.9 6.8"),
+       "test_input.yaml:5: ego_start: (6.9, 6.8) is inside an obstacle"},
+      {"goal outside the map",
+       Replace(v, "ego_goal: 21.0 7.1", "ego_goal: 25.0 7.1"),
+       "test_input.yaml:6: ego_goal: (25, 7.1) is outside the map"},
+      {"waypoint in a wall",
+       Replace(v, "12.0 7.3 2.5", "5.0 8.7 2.5"),
+       "test_input.yaml:13: waypoints: object 1 waypoint 1 (5, 8.7) is inside "
+       "a wall"},
+      {"segment through a shelf",
+       Replace(v, "4.0 7.3\n", "4.0 10.3\n"),
+       "test_input.yaml:13: waypoints: object 1: the segment from waypoint 1 "
+       "to 2 "
+       "passes through an obstacle"},
+      {"duplicated object id",
+       v + "object:\n  id: 1\n  behaviour: path\n  radius: 0.3\n  speed: 0.5\n"
+           "  waypoints: 20 10.3, 3 10.3\n",
+       "test_input.yaml:14: object: duplicated object id 1"},
+      {"bad fov",
+       Replace(v, "gps_rate: 2", "camera_hfov_deg: 190"),
+       "test_input.yaml:7: camera_hfov_deg: must be in (0, 180) degrees"},
+      {"not key value",
+       Replace(v, "gps_rate: 2", "gps_rate 2"),
+       "test_input.yaml:7: expected 'key: value'"},
+  };
+  for (const BadCase& c : cases) {
+    EXPECT_THAT(ErrorOf(c.text), HasSubstr(c.expected)) << c.what;
+  }
+  EXPECT_EQ(ErrorOf(v), "");
+}
+
+TEST(ScenarioTest, MissingFilesAreParseErrors) {
+  OccupancyGrid map;
+  try {
+    LoadScenario(testing::ScenarioDir() + "/no_such_scenario.yaml", &map);
+    FAIL() << "no error";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no_such_scenario.yaml: cannot open file"));
+  }
+  const Scenario s = ParseScenario(
+      Replace(kValid, "map: ../maps/warehouse.yaml", "map: nowhere.yaml"),
+      kPath);
+  EXPECT_THROW(internal::ReadMapServerMap(s.map_path), ParseError);
+}
+
+}  // namespace
+}  // namespace sim
+}  // namespace dynojepp
