@@ -9,9 +9,9 @@ namespace dynojepp {
 namespace sim {
 
 ObjectAgent::ObjectAgent(const ObjectSpec& spec,
-                         const SocialForceParams& social)
+                         const ReactiveAvoidanceParams& avoidance)
     : spec_(spec),
-      social_(social),
+      avoidance_(avoidance),
       follower_(spec),
       state_(InitialObjectState(spec)) {}
 
@@ -33,9 +33,12 @@ Twist2 ObjectAgent::ComputeCommand(double t,
   if (to_carrot.norm() > 1e-9) {
     agent.desired_velocity = guidance.v_ref * to_carrot / to_carrot.norm();
   }
-  sensed_ego_ = SensesEgo(agent, ego, grid);
+  agent.committed_side = committed_side_;
+  const Avoidance avoidance = AvoidingVelocity(agent, ego, grid, avoidance_);
+  sensed_ego_ = avoidance.sensed;
+  committed_side_ = avoidance.sensed ? avoidance.side : 0;
   if (!sensed_ego_) return follower_.Track(state_, guidance, dt);
-  const Eigen::Vector2d u = SocialForceVelocity(agent, ego, grid, social_);
+  const Eigen::Vector2d& u = avoidance.velocity;
   // Track the avoiding velocity with the follower's heading and speed laws:
   // a carrot one lookahead along u at speed |u|.
   PathFollower::Guidance avoid;

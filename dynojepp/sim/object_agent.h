@@ -7,15 +7,16 @@
 #include "dynojepp/map/occupancy_grid.h"
 #include "dynojepp/sim/dynamic_object.h"
 #include "dynojepp/sim/path_follower.h"
-#include "dynojepp/sim/social_force.h"
+#include "dynojepp/sim/reactive_avoidance.h"
 
 namespace dynojepp {
 namespace sim {
 
 class ObjectAgent {
  public:
-  explicit ObjectAgent(const ObjectSpec& spec,
-                       const SocialForceParams& social = SocialForceParams());
+  explicit ObjectAgent(
+      const ObjectSpec& spec,
+      const ReactiveAvoidanceParams& avoidance = ReactiveAvoidanceParams());
 
   // The command for the step starting at time t, given the ego's state.
   Twist2 ComputeCommand(double t,
@@ -33,10 +34,11 @@ class ObjectAgent {
 
  private:
   ObjectSpec spec_;
-  SocialForceParams social_;
+  ReactiveAvoidanceParams avoidance_;
   PathFollower follower_;
   ObjectState state_;
   bool sensed_ego_ = false;
+  int committed_side_ = 0;
 };
 
 }  // namespace sim

@@ -65,7 +65,8 @@ PathFollower::Guidance PathFollower::Update(const ObjectState& state,
         return g;
       }
       if (!waited_) {
-        wait_until_ = t + w[target].wait;
+        // The wait starts once the robot has braked to a standstill.
+        if (std::abs(state.twist.v) < 1e-9) wait_until_ = t + w[target].wait;
         g.standing = true;
         return g;
       }

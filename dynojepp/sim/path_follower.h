@@ -10,8 +10,9 @@
 //             d_stop the path distance to the next stop (a waypoint with a
 //             wait, or the last one); v follows v_ref with |dv| <= max_accel
 //             dt.
-// A stop waypoint is reached within kStopTolerance; the robot then stands
-// for its wait time. Before start_delay it stands at the first waypoint.
+// A stop waypoint is reached within kStopTolerance; the robot brakes to a
+// standstill there and then stands for its wait time. Before start_delay it
+// stands at the first waypoint.
 #ifndef DYNOJEPP_SIM_PATH_FOLLOWER_H_
 #define DYNOJEPP_SIM_PATH_FOLLOWER_H_
 

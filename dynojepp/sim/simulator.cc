@@ -59,7 +59,7 @@ Simulator::Simulator(const SimulatorConfig& config, const OccupancyGrid& map)
   int next_track_id = config.landmarks.first_track_id +
                       static_cast<int>(sensor_.landmarks().size());
   for (const ObjectSpec& spec : config_.objects) {
-    agents_.emplace_back(spec, config_.social);
+    agents_.emplace_back(spec, config_.avoidance);
     object_points_.push_back(ObjectBodyPoints(spec));
     object_first_track_id_.push_back(next_track_id);
     next_track_id += static_cast<int>(object_points_.back().size());

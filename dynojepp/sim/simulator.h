@@ -26,8 +26,8 @@
 #include "dynojepp/sim/measurements.h"
 #include "dynojepp/sim/object_agent.h"
 #include "dynojepp/sim/pose_sensors.h"
+#include "dynojepp/sim/reactive_avoidance.h"
 #include "dynojepp/sim/rgbd_sensor.h"
-#include "dynojepp/sim/social_force.h"
 #include "dynojepp/sim/static_landmarks.h"
 
 namespace dynojepp {
@@ -51,7 +51,7 @@ struct SimulatorConfig {
   CameraModel camera;
   StaticLandmarkOptions landmarks;
   PoseSensorParams pose_sensors;
-  SocialForceParams social;
+  ReactiveAvoidanceParams avoidance;
   std::vector<ObjectSpec> objects;
 };
 
