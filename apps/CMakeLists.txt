@@ -1,2 +1,4 @@
 # Thin command-line tools: flags, wiring and output only; all logic lives in
 # the library. Binaries land in build/bin/.
+dynojepp_add_app(dynojepp_render_sequence dynojepp_render_sequence.cc)
+dynojepp_add_app(dynojepp_track_sequence dynojepp_track_sequence.cc)
