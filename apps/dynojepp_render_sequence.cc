@@ -35,19 +35,26 @@ int main(int argc, char** argv) {
     settings.num_frames = FLAGS_frames;
     settings.supersampling = FLAGS_supersampling;
     const dynojepp::SyntheticRgbdScene scene(settings);
-    const auto start = std::chrono::steady_clock::now();
+    // Render alone first (timed), then render again while writing.
+    auto start = std::chrono::steady_clock::now();
+    for (int k = 0; k < settings.num_frames; ++k) scene.Render(k);
+    const double render_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
+    start = std::chrono::steady_clock::now();
     const int n = dynojepp::WriteSyntheticVdoSequence(
         scene, FLAGS_out, !FLAGS_png_masks, FLAGS_disparity);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
             .count();
     std::printf(
-        "wrote %d frames (%dx%d) to %s: %.1f ms per frame "
-        "(render + write)\n",
+        "wrote %d frames (%dx%d) to %s: %.1f ms per frame to render, "
+        "%.1f ms per frame to render and write\n",
         n,
         settings.width,
         settings.height,
         FLAGS_out.c_str(),
+        1e3 * render_s / n,
         1e3 * seconds / n);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
