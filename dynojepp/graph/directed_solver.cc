@@ -1,8 +1,13 @@
 #include "dynojepp/graph/directed_solver.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <memory>
 #include <utility>
+
+#include "ceres/iteration_callback.h"
 
 namespace dynojepp {
 namespace {
@@ -12,6 +17,49 @@ bool TrueCost(ceres::Problem* problem, double* cost) {
   ceres::Problem::EvaluateOptions options;
   return problem->Evaluate(options, cost, nullptr, nullptr, nullptr);
 }
+
+// Ends a frozen-per-solve round early once the sources have settled away
+// from their frozen values: planning further against stale sources is wasted
+// work. "Settled": the last accepted step moved them by less than
+// kSettledFraction of their displacement from the frozen copy. Needs
+// update_state_every_iteration so that the user's blocks hold the iterate.
+class SourcesSettledCallback final : public ceres::IterationCallback {
+ public:
+  static constexpr double kSettledFraction = 1e-3;
+
+  SourcesSettledCallback(const SourceSnapshot* snapshot, double tolerance)
+      : snapshot_(snapshot), tolerance_(tolerance) {
+    snapshot_->CopyLive(&previous_);
+  }
+
+  ceres::CallbackReturnType operator()(
+      const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0 || !summary.step_is_successful) {
+      return ceres::SOLVER_CONTINUE;
+    }
+    snapshot_->CopyLive(&current_);
+    double step = 0.0;
+    for (size_t i = 0; i < current_.size(); ++i) {
+      step = std::max(step, std::abs(current_[i] - previous_[i]));
+    }
+    previous_.swap(current_);
+    const double displacement = snapshot_->MaxDisplacement();
+    if (displacement > tolerance_ && step <= kSettledFraction * displacement) {
+      terminated_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+  bool terminated() const { return terminated_; }
+
+ private:
+  const SourceSnapshot* snapshot_;
+  double tolerance_;
+  bool terminated_ = false;
+  std::vector<double> previous_;
+  std::vector<double> current_;
+};
 
 }  // namespace
 
@@ -117,30 +165,46 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   if (UsesSnapshot() && !snapshot_.Engage(*problem, &report.message)) {
     return report;
   }
-  const int rounds =
-      policy_ == DirectedPolicy::kFrozenPerSolve ? max_rounds_ : 1;
+  const bool per_solve = policy_ == DirectedPolicy::kFrozenPerSolve;
+  const int rounds = per_solve ? max_rounds_ : 1;
+  const double tolerance_scale = solver_options.parameter_tolerance;
+  double radius = solver_options.initial_trust_region_radius;
   for (int round = 0; round < rounds; ++round) {
+    const double tolerance =
+        tolerance_scale * (snapshot_.MaxAbsSource() + tolerance_scale);
+    ceres::Solver::Options round_options = solver_options;
+    // A later round continues where the previous one left the trust region
+    // instead of re-learning it from the initial radius.
+    round_options.initial_trust_region_radius = radius;
+    std::unique_ptr<SourcesSettledCallback> settled;
+    // Every round but the last ends early once the sources settle.
+    if (per_solve && round + 1 < rounds) {
+      settled = std::make_unique<SourcesSettledCallback>(&snapshot_, tolerance);
+      round_options.update_state_every_iteration = true;
+      round_options.callbacks.push_back(settled.get());
+    }
     ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, problem, &summary);
+    ceres::Solve(round_options, problem, &summary);
     ++report.rounds;
     report.successful_steps += summary.num_successful_steps;
     report.unsuccessful_steps += summary.num_unsuccessful_steps;
     report.termination = summary.termination_type;
     report.message = summary.message;
+    if (!summary.iterations.empty()) {
+      radius = std::clamp(summary.iterations.back().trust_region_radius,
+                          solver_options.min_trust_region_radius * 1e3,
+                          solver_options.initial_trust_region_radius);
+    }
     if (summary.termination_type == ceres::FAILURE ||
-        summary.termination_type == ceres::USER_FAILURE ||
-        policy_ != DirectedPolicy::kFrozenPerSolve) {
+        (summary.termination_type == ceres::USER_FAILURE) || !per_solve) {
       break;
     }
     // Re-solve with the sources frozen at their new values until they stop
     // moving (Ceres' own step-size criterion, on the sources). In a directed
     // graph the upstream blocks do not depend on the downstream ones, so the
-    // second round normally only moves the downstream blocks.
+    // last round normally only moves the downstream blocks.
     const double change = snapshot_.Refreeze();
-    const double tolerance =
-        solver_options.parameter_tolerance *
-        (snapshot_.MaxAbsSource() + solver_options.parameter_tolerance);
-    if (change <= tolerance) break;
+    if (change <= tolerance && !(settled && settled->terminated())) break;
   }
   if (UsesSnapshot()) snapshot_.Disengage();
 

@@ -14,9 +14,13 @@
 //                           linearisation point (SourceSnapshot as the
 //                           Problem's EvaluationCallback).
 //   kFrozenPerSolve         merit with the sources frozen for a whole
-//                           ceres::Solve; re-frozen and re-solved until they
-//                           stop moving (Ceres' parameter_tolerance test on
-//                           the sources, at most max_rounds solves).
+//                           ceres::Solve ("round"); re-frozen and re-solved
+//                           until they stop moving (Ceres' parameter_tolerance
+//                           test on the sources, at most max_rounds rounds).
+//                           A round but the last ends early (IterationCallback)
+//                           once the sources have settled away from their
+//                           frozen values, and the next round starts from the
+//                           previous trust-region radius.
 //
 // Measured with tight tolerances, Ceres 2.1 (rounds, iterations/rejected,
 // est = max |estimate - estimation-only optimum|, plan = max |downstream -
@@ -27,12 +31,14 @@
 //     plain LM                 1   24/6    est 2.3e-9  plan 1.7e-5  grad 5.4e-3
 //     nonmonotonic             1    6/0    est 2.3e-9  plan 1.7e-5  grad 5.6e-3
 //     frozen at linearisation  1   13/11   est 2.6e-5  plan 6.5e-2  grad 3.2e+1
-//     frozen per solve         3    8/0    est 2e-14   plan 2.5e-9  grad 1.8e-7
+//     frozen per solve         3    7/0    est 2e-14   plan 2.7e-9  grad 2.8e-7
 //   SE(3) chain + planar plan (initial grad 2.5e2)
 //     plain LM                 1   56/4    est 2.8e-10 plan 4.5e-9  grad 1.5e-7
 //     nonmonotonic             1   51/0    est 2.8e-10 plan 8.0e-9  grad 1.3e-7
 //     frozen at linearisation  1   54/4    est 2.8e-10 plan 3.4e-8  grad 2.8e-7
-//     frozen per solve         2  111/17   est 2.8e-10 plan 1.1e-8  grad 1.2e-7
+//     frozen per solve         5   93/17   est 2.8e-10 plan 1.5e-8  grad 2.1e-7
+//   (the sequential solve itself: 10/3 estimation + 47/0 planning iterations;
+//   iteration counts are Ceres', which counts iteration 0 once per solve)
 //
 // Why plain LM (and non-monotonic steps) stall on the 1D toy: once the
 // estimate is within ~1e-9 of its optimum, each step still moves the source
@@ -51,11 +57,11 @@
 // rejected because of directedness, and its fixed point is exactly the
 // acceptance criterion (estimate = estimation-only optimum, downstream
 // first-order optimal given it). It is the only policy that reached the fixed
-// point on the 1D toy. Its price is the extra round: from a cold start the
-// first round plans against the initial sources (SE(3) chain: 111 iterations
+// point on the 1D toy. Its price is the extra rounds: from a cold start the
+// first round plans against the initial sources (SE(3) chain: 93 iterations
 // against plain LM's 56). In a receding-horizon loop the sources start at the
-// previous window's estimate, so the extra round is short; max_rounds = 1
-// gives the plan for the previous estimate with no extra solve.
+// previous window's estimate, so later rounds are short; max_rounds = 1
+// gives the plan for the frozen (previous) estimate with no extra solve.
 //
 // Use:
 //   DirectedSolver solver;                       // must outlive `problem`
@@ -110,7 +116,8 @@ struct SolveReport {
   // the solver's last accepted iterate.
   bool usable() const {
     return termination == ceres::CONVERGENCE ||
-           termination == ceres::NO_CONVERGENCE;
+           termination == ceres::NO_CONVERGENCE ||
+           termination == ceres::USER_SUCCESS;
   }
   std::string BriefReport() const;
 };

@@ -65,14 +65,26 @@ void SourceSnapshot::PrepareForEvaluation(bool evaluate_jacobians,
 
 double SourceSnapshot::Refreeze() {
   if (!engaged_) return 0.0;
+  const double change = MaxDisplacement();
+  TakeSnapshot();
+  return change;
+}
+
+double SourceSnapshot::MaxDisplacement() const {
   double change = 0.0;
   for (const auto& [live, values] : frozen_) {
     for (size_t i = 0; i < values.size(); ++i) {
       change = std::max(change, std::abs(live[i] - values[i]));
     }
   }
-  TakeSnapshot();
   return change;
+}
+
+void SourceSnapshot::CopyLive(std::vector<double>* out) const {
+  out->clear();
+  for (const auto& [live, values] : frozen_) {
+    out->insert(out->end(), live, live + values.size());
+  }
 }
 
 double SourceSnapshot::MaxAbsSource() const {

@@ -77,6 +77,11 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   double Refreeze();
   // The largest absolute value of any source coordinate (for tolerances).
   double MaxAbsSource() const;
+  // The largest |live - frozen| over the source coordinates.
+  double MaxDisplacement() const;
+  // The live source values, concatenated in a fixed order (stable between
+  // Engage() calls).
+  void CopyLive(std::vector<double>* out) const;
 
   void PrepareForEvaluation(bool evaluate_jacobians,
                             bool new_evaluation_point) override;
