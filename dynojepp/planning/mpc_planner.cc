@@ -104,6 +104,13 @@ MpcFactors AddMpcHorizon(const MpcConfig& config,
     push(VelocityPriorFactor::Create(Eigen::Vector2d::Zero(),
                                      config.terminal_velocity_sqrt_info),
          {horizon->velocities[n - 1].data()});
+    if (config.final_approach_sqrt_info.squaredNorm() > 0.0) {
+      for (int i = 0; i + 1 < n; ++i) {
+        push(GoalFactor::Create(task.local_goal,
+                                config.final_approach_sqrt_info),
+             {horizon->poses[i].data()});
+      }
+    }
   }
   for (const PredictedObstacleBlocks& obstacle : task.obstacles) {
     const int m = std::min<int>(n, obstacle.motions.size());
@@ -164,7 +171,11 @@ double MinClearanceAlong(const Esdf& esdf,
   for (const Eigen::Vector3d& pose : poses) {
     const Eigen::Vector2d p = pose.head<2>();
     const double len = (p - prev).norm();
-    const int samples = std::max(1, static_cast<int>(std::ceil(len / step)));
+    if (!std::isfinite(len)) return -std::numeric_limits<double>::infinity();
+    // Capped so that a wild plan cannot stall the check; such a plan leaves
+    // the map and reads negative anyway.
+    const int samples =
+        static_cast<int>(std::clamp(std::ceil(len / step), 1.0, 10000.0));
     for (int s = 1; s <= samples; ++s) {
       const Eigen::Vector2d q = prev + (p - prev) * (double(s) / samples);
       best = std::min(best, esdf.Sample(q.x(), q.y()));

@@ -14,7 +14,8 @@
 //   acceleration    r = a_i, every a
 //   constant accel. r = a_i - a_{i-1}, i = k..k+N-1 (the first touches a_{k-1})
 //   goal            on x_{k+N}, toward the local goal (carrot)
-//   terminal stop   optional prior v_{k+N} = 0 when the carrot is the goal
+//   terminal stop   when the carrot is the final goal: prior v_{k+N} = 0 and
+//                   a (weaker) goal factor on every planned pose
 //   static obstacle on every x_{k+1..k+N} (Eq. 10)
 //   dynamic obstacle between x_{k+i} and each predicted H_{k+i} (Eq. 11)
 // Every factor is owned by Module::kPlanning and enters the problem through
@@ -62,8 +63,13 @@ struct MpcConfig {
   // Goal on x_{k+N}: position in the goal frame, then heading (small: the
   // carrot's heading is only the path direction).
   Eigen::Vector3d goal_sqrt_info{2.0, 2.0, 0.2};
-  // Prior v_{k+N} = 0 when the carrot is the final goal.
+  // When the carrot is the final goal: a prior v_{k+N} = 0, and a goal
+  // factor with these weights on every planned pose. With the goal on
+  // x_{k+N} alone, the receding horizon keeps the arrival N steps ahead and
+  // the robot creeps toward the goal (measured: N = 60 took 687 steps, N = 10
+  // did not arrive within 0.1 m in 1500 steps on the warehouse benchmark).
   Eigen::Vector2d terminal_velocity_sqrt_info{2.0, 2.0};
+  Eigen::Vector3d final_approach_sqrt_info{0.5, 0.5, 0.0};
   // Priors that fix the known v_k and a_{k-1} (paper Sec. V-D).
   Eigen::Vector2d velocity_prior_sqrt_info{1000.0, 1000.0};
   Eigen::Vector2d acceleration_prior_sqrt_info{1000.0, 1000.0};

@@ -9,6 +9,7 @@
 
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/map/map_io.h"
+#include "dynojepp/map/synthetic_maps.h"
 #include "dynojepp/planning/global_planner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -23,25 +24,12 @@ using ::testing::HasSubstr;
 constexpr double kLimitTolerance = 0.02;      // in the limits' units
 constexpr double kClearanceTolerance = 0.03;  // m, below d_os
 
-OccupancyGrid EmptyGrid(double width_m, double height_m, double res = 0.05) {
-  OccupancyGrid g;
-  g.resolution = res;
-  g.width = static_cast<int>(std::lround(width_m / res));
-  g.height = static_cast<int>(std::lround(height_m / res));
-  g.cells.assign(g.width * g.height, CellState::kFree);
-  return g;
+OccupancyGrid EmptyGrid(double width_m, double height_m) {
+  return MakeEmptyGrid(width_m, height_m);
 }
 
 void FillBox(OccupancyGrid* g, double x0, double y0, double x1, double y1) {
-  for (int r = 0; r < g->height; ++r) {
-    for (int c = 0; c < g->width; ++c) {
-      const double x = g->CellCenterX(c);
-      const double y = g->CellCenterY(r);
-      if (x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-        g->At(r, c) = CellState::kOccupied;
-      }
-    }
-  }
+  FillRectangle(g, x0, y0, x1, y1);
 }
 
 // The exact unicycle: constant (v, w) over dt, integrated along the arc.
@@ -242,21 +230,7 @@ TEST(MpcPlannerTest, CorridorWithABoxKeepsClearance) {
 
 // A warehouse-like map: outer walls, three rows of shelves with aisles, two
 // boxes placed in the aisles next to the shortest path.
-OccupancyGrid SyntheticWarehouse() {
-  OccupancyGrid g = EmptyGrid(20.0, 14.0);
-  FillBox(&g, 0.0, 0.0, 20.0, 0.3);
-  FillBox(&g, 0.0, 13.7, 20.0, 14.0);
-  FillBox(&g, 0.0, 0.0, 0.3, 14.0);
-  FillBox(&g, 19.7, 0.0, 20.0, 14.0);
-  for (int row = 0; row < 3; ++row) {
-    const double y0 = 3.0 + row * 3.5;
-    FillBox(&g, 3.0, y0, 8.5, y0 + 1.0);
-    FillBox(&g, 10.5, y0, 17.0, y0 + 1.0);
-  }
-  FillBox(&g, 12.0, 4.4, 12.5, 4.9);  // boxes in the aisles
-  FillBox(&g, 6.0, 7.9, 6.4, 8.3);
-  return g;
-}
+OccupancyGrid SyntheticWarehouse() { return MakeSyntheticWarehouse(); }
 
 TEST(MpcPlannerTest, ClosedLoopThroughASyntheticWarehouse) {
   const OccupancyGrid grid = SyntheticWarehouse();
