@@ -7,7 +7,9 @@
 #include <memory>
 #include <random>
 
+#include "ceres/autodiff_cost_function.h"
 #include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/graph/directed_cost_function.h"
 #include "dynojepp/map/map_io.h"
 #include "dynojepp/map/synthetic_maps.h"
 #include "dynojepp/planning/global_planner.h"
@@ -463,6 +465,91 @@ TEST(MpcHorizonTest, SE3CurrentPoseAndAddFactorFn) {
           horizon.accelerations[i][j], reference.accelerations[i][j], 1e-6);
     }
   }
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// A stand-in for estimation: a prior on the SE(3) pose block (translation and
+// quaternion vector part), owned by estimation.
+struct PosePriorForTest {
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    for (int i = 0; i < 6; ++i) r[i] = pose[i] - T(prior[i]);
+    return true;
+  }
+  double prior[7];
+};
+
+// The horizon through a flow-policy-like AddFactorFn that makes every
+// planning factor directed with respect to the estimated pose: the pose stays
+// at its estimation optimum, while an undirected build lets the plan drag it.
+TEST(MpcHorizonTest, DirectedFactorsKeepTheEstimatedPose) {
+  const OccupancyGrid grid = EmptyGrid(10.0, 10.0);
+  const Esdf esdf(grid);
+  MpcConfig config;
+  config.horizon = 15;
+  // The robot stands still facing +x; the goal is behind it (a pull on the
+  // current pose's heading through the first motion model).
+  const Eigen::Vector3d x0(3.0, 3.0, 0.0);
+  double shift[2];
+  for (int directed = 0; directed < 2; ++directed) {
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    double pose[7];
+    FromPlanar(x0[0], x0[1], x0[2]).ToArray(pose);
+    auto* prior = new PosePriorForTest;
+    std::copy(pose, pose + 7, prior->prior);
+    problem.AddParameterBlock(pose, 7, SharedSE3Manifold());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PosePriorForTest, 6, 7>(prior),
+        nullptr,
+        pose);
+    double v[2] = {0.0, 0.0};
+    double a[2] = {0.0, 0.0};
+    problem.AddParameterBlock(v, 2);
+    problem.AddParameterBlock(a, 2);
+    problem.SetParameterBlockConstant(v);
+    problem.SetParameterBlockConstant(a);
+    MpcHorizon horizon(config.horizon);
+    RollOutConstantVelocity(x0, Eigen::Vector2d::Zero(), config.dt, &horizon);
+    MpcTask task;
+    task.esdf = &esdf;
+    task.local_goal = Eigen::Vector3d(1.0, 3.5, M_PI);
+    const AddFactorFn add = [&](Module owner,
+                                ceres::CostFunction* cost,
+                                ceres::LossFunction* loss,
+                                const std::vector<double*>& blocks) {
+      EXPECT_EQ(owner, Module::kPlanning);
+      std::vector<int> sources;
+      for (size_t i = 0; i < blocks.size(); ++i) {
+        if (blocks[i] == pose) sources.push_back(static_cast<int>(i));
+      }
+      if (directed && !sources.empty()) cost = MakeDirected(cost, sources);
+      return problem.AddResidualBlock(cost, loss, blocks);
+    };
+    AddMpcHorizon(config, task, {pose, true, v, a}, &horizon, &problem, add);
+    ceres::Solver::Options options;
+    options.max_num_iterations = 200;
+    options.use_nonmonotonic_steps = true;  // DESIGN §2: directed merit
+    options.function_tolerance = 1e-12;
+    options.gradient_tolerance = 1e-12;
+    options.parameter_tolerance = 1e-12;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable());
+    shift[directed] = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      shift[directed] =
+          std::max(shift[directed], std::abs(pose[i] - prior->prior[i]));
+    }
+  }
+  EXPECT_GT(shift[0], 1e-3);  // undirected: the plan moved the estimate
+  EXPECT_LT(shift[1], 1e-9);  // directed: it did not
 }
 
 }  // namespace
