@@ -3,3 +3,4 @@
 dynojepp_add_app(dynojepp_toy dynojepp_toy.cc)
 dynojepp_add_app(dynojepp_render_sequence dynojepp_render_sequence.cc)
 dynojepp_add_app(dynojepp_track_sequence dynojepp_track_sequence.cc)
+dynojepp_add_app(dynojepp_bench_planning dynojepp_bench_planning.cc)
