@@ -6,6 +6,7 @@ name: exp01_static_boxes
 description: static, global path close to boxes B1, B2, B6
 ego_start: 1.5 2.6 0.0
 ego_goal: 12.0 13.6 1.5708
+ego_route: 4.0 3.6, 7.0 3.2, 10.0 3.2, 12.0 4.6   # reference line around B1, B2
 map: ../maps/warehouse.yaml
 seed: 1
 dt: 0.1

@@ -1,11 +1,13 @@
 # Experiment 4 (dynamic): perpendicular crossing. The ego drives east along
 # aisle A2 (y = 10.3; box B6 at the junction narrows it), an object drives
-# north up the cross aisle (x = 12.3) and crosses A2 about when the ego gets
-# there.
+# north up the cross aisle (x = 12.3) and crosses A2 just ahead of the ego:
+# it comes out from behind shelf R2 about 3.5 s before a robot driving the
+# reference line at 0.7 m/s would hit it.
 name: exp04_crossing
 description: dynamic, perpendicular crossing at the A2 / cross-aisle junction
 ego_start: 2.8 10.3 0.0
 ego_goal: 21.0 10.3 0.0
+ego_route: 4.0 10.45, 20.0 10.45   # reference line clear of B6 and B5
 map: ../maps/warehouse.yaml
 seed: 4
 dt: 0.1
@@ -35,5 +37,5 @@ object:
   radius: 0.3
   height: 0.6
   speed: 0.7
-  start_delay: 2.0
+  start_delay: 1.0
   waypoints: 12.3 2.0, 12.3 14.0

@@ -4,6 +4,7 @@ name: exp05_overtaking
 description: dynamic, overtaking a slow object in aisle A2
 ego_start: 2.8 10.3 0.0
 ego_goal: 21.0 10.3 0.0
+ego_route: 4.0 10.45, 20.0 10.45   # reference line clear of B6 and B5
 map: ../maps/warehouse.yaml
 seed: 5
 dt: 0.1

@@ -5,6 +5,7 @@ name: exp08_two_objects
 description: dynamic, one oncoming and one crossing object in the open area
 ego_start: 1.5 3.8 0.0
 ego_goal: 21.0 3.8 0.0
+ego_route: 7.6 3.8, 8.1 3.15, 9.3 3.15, 9.8 3.8   # reference line below B2
 map: ../maps/warehouse.yaml
 seed: 8
 dt: 0.1

@@ -33,18 +33,17 @@ object:
   behaviour: path
   radius: 0.3
   speed: 0.7
-  waypoints: 18.0 7.3, 3.0 7.3
+  waypoints: 16.0 7.3, 3.0 7.3
 object:
   id: 2
   behaviour: path
   radius: 0.3
   speed: 0.7
-  start_delay: 2.0
   waypoints: 4.0 10.45, 20.0 10.45
 object:
   id: 3
   behaviour: path
   radius: 0.3
   speed: 0.7
-  start_delay: 4.0
+  start_delay: 1.0
   waypoints: 20.0 14.1, 3.0 14.1

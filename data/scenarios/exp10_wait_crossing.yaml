@@ -36,5 +36,5 @@ object:
   radius: 0.45
   height: 0.8
   speed: 0.5
-  start_delay: 4.0
-  waypoints: 12.0 13.6, 12.0 2.0
+  start_delay: 2.0
+  waypoints: 12.0 12.0, 12.0 2.0

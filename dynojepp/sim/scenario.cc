@@ -1,5 +1,6 @@
 #include "dynojepp/sim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -226,6 +227,25 @@ void CheckPoseFree(const Scenario& s,
   }
 }
 
+// True if a disc of `radius` fits everywhere on the segment a -> b (checked
+// every quarter cell).
+bool SegmentFree(const OccupancyGrid& map,
+                 const Waypoint& a,
+                 const Waypoint& b,
+                 double radius) {
+  const double len = std::hypot(b.x - a.x, b.y - a.y);
+  const int n =
+      std::max(1, static_cast<int>(std::ceil(len / (0.25 * map.resolution))));
+  for (int q = 0; q <= n; ++q) {
+    const double t = static_cast<double>(q) / n;
+    if (DiscHitsOccupied(
+            map, a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), radius)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 Scenario ParseScenario(const std::string& text, const std::string& path) {
@@ -265,6 +285,10 @@ Scenario ParseScenario(const std::string& text, const std::string& path) {
   r.On("ego_goal", [&](const KeyValueEntry& e) {
     c.ego_goal = Pose(f, e);
     s.ego_goal_line = e.line;
+  });
+  r.On("ego_route", [&](const KeyValueEntry& e) {
+    s.ego_route = Waypoints(f, e);
+    s.ego_route_line = e.line;
   });
   r.On("ego_radius",
        [&](const KeyValueEntry& e) { c.ego.radius = Positive(f, e); });
@@ -371,6 +395,25 @@ void ValidateScenario(const Scenario& s, const OccupancyGrid& map) {
   CheckPoseFree(
       s, map, c.ego_start, c.ego.radius, s.ego_start_line, "ego_start");
   CheckPoseFree(s, map, c.ego_goal, c.ego.radius, s.ego_goal_line, "ego_goal");
+  for (size_t i = 0; i < s.ego_route.size(); ++i) {
+    PlanarPose p;
+    p.x = s.ego_route[i].x;
+    p.y = s.ego_route[i].y;
+    CheckPoseFree(s,
+                  map,
+                  p,
+                  c.ego.radius,
+                  s.ego_route_line,
+                  "ego_route point " + std::to_string(i));
+    if (i + 1 < s.ego_route.size() &&
+        !SegmentFree(map, s.ego_route[i], s.ego_route[i + 1], c.ego.radius)) {
+      FailAt(s,
+             s.ego_route_line,
+             "ego_route",
+             "the segment from point " + std::to_string(i) + " to " +
+                 std::to_string(i + 1) + " passes through an obstacle");
+    }
+  }
   for (size_t j = 0; j < c.objects.size(); ++j) {
     const ObjectSpec& o = c.objects[j];
     const int line = s.object_waypoint_lines[j];
@@ -391,28 +434,13 @@ void ValidateScenario(const Scenario& s, const OccupancyGrid& map) {
       }
     }
     for (size_t i = 0; i + 1 < o.waypoints.size(); ++i) {
-      {
-        const Waypoint& w = o.waypoints[i];
-        const Waypoint& b = o.waypoints[i + 1];
-        const double len = std::hypot(b.x - w.x, b.y - w.y);
-        const int n =
-            static_cast<int>(std::ceil(len / (0.25 * map.resolution)));
-        for (int q = 1; q < n; ++q) {
-          const double t = static_cast<double>(q) / n;
-          if (DiscHitsOccupied(map,
-                               w.x + t * (b.x - w.x),
-                               w.y + t * (b.y - w.y),
-                               o.radius)) {
-            FailAt(s,
-                   line,
-                   "waypoints",
-                   "object " + std::to_string(o.id) +
-                       ": the segment from "
-                       "waypoint " +
-                       std::to_string(i) + " to " + std::to_string(i + 1) +
-                       " passes through an obstacle");
-          }
-        }
+      if (!SegmentFree(map, o.waypoints[i], o.waypoints[i + 1], o.radius)) {
+        FailAt(s,
+               line,
+               "waypoints",
+               "object " + std::to_string(o.id) +
+                   ": the segment from waypoint " + std::to_string(i) + " to " +
+                   std::to_string(i + 1) + " passes through an obstacle");
       }
     }
     if (DiscsOverlap(c.ego_start.x,

@@ -42,10 +42,15 @@ struct Scenario {
   std::string description;
   std::string map_path;  // resolved against the scenario's directory
   SimulatorConfig config;
+  // Optional reference route "x y, x y, ..." (ego_route): a hand-drawn
+  // collision-free line from start to goal for scripted runs, tests and
+  // pictures. The planner computes its own global path; waits are ignored.
+  std::vector<Waypoint> ego_route;
   // Source lines, for errors found after parsing.
   int map_line = 0;
   int ego_start_line = 0;
   int ego_goal_line = 0;
+  int ego_route_line = 0;
   std::vector<int> object_lines;           // the "object:" header lines
   std::vector<int> object_waypoint_lines;  // their "waypoints:" lines
 };

@@ -197,6 +197,13 @@ TEST(ScenarioTest, MalformedInputsGiveClearErrors) {
       {"bad fov",
        Replace(v, "gps_rate: 2", "camera_hfov_deg: 190"),
        "test_input.yaml:7: camera_hfov_deg: must be in (0, 180) degrees"},
+      {"route point in a shelf",
+       Replace(v, "gps_rate: 2", "ego_route: 5.0 5.5, 20 7.1"),
+       "test_input.yaml:7: ego_route point 0: (5, 5.5) is inside an obstacle"},
+      {"route through a shelf",
+       Replace(v, "gps_rate: 2", "ego_route: 5.0 7.1, 5.0 10.3"),
+       "test_input.yaml:7: ego_route: the segment from point 0 to 1 passes "
+       "through an obstacle"},
       {"not key value",
        Replace(v, "gps_rate: 2", "gps_rate 2"),
        "test_input.yaml:7: expected 'key: value'"},
