@@ -3,6 +3,7 @@
 #include <set>
 #include <string>
 
+#include "dynojepp/sim/collision.h"
 #include "dynojepp/sim/scenario.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -30,6 +31,16 @@ BlindRun RunBlind(const std::string& name) {
     sim.Step(controller.Compute(sim.frame()));
   }
   run.summary = sim.summary();
+  // The objects themselves never enter a wall or shelf.
+  for (const GroundTruthFrame& gt : sim.ground_truth()) {
+    for (size_t j = 0; j < gt.objects.size(); ++j) {
+      EXPECT_FALSE(DiscHitsOccupied(map, gt.objects[j].pose.x,
+                                    gt.objects[j].pose.y,
+                                    s.config.objects[j].radius))
+          << name << " object " << gt.objects[j].object_id << " at frame "
+          << gt.k;
+    }
+  }
   return run;
 }
 
