@@ -37,7 +37,24 @@ std::vector<std::string> ScenarioFiles() {
 TEST(ScenarioTest, EveryScenarioFileParsesAndIsFree) {
   const std::vector<std::string> files = ScenarioFiles();
   // Table II's ten experiments plus experiment 3 with a reactive object.
-  ASSERT_EQ(files.size(), 11u);
+  ASSERT_GE(files.size(), 11u);
+  for (const char* name : {"exp01_static_boxes",
+                           "exp02_static_aisle",
+                           "exp03_head_on",
+                           "exp03_reactive",
+                           "exp04_crossing",
+                           "exp05_overtaking",
+                           "exp06_stopping",
+                           "exp07_turn_into_aisle",
+                           "exp08_two_objects",
+                           "exp09_three_objects",
+                           "exp10_wait_crossing"}) {
+    EXPECT_NE(std::find(files.begin(),
+                        files.end(),
+                        testing::ScenarioDir() + "/" + name + ".yaml"),
+              files.end())
+        << name;
+  }
   for (const std::string& path : files) {
     SCOPED_TRACE(path);
     OccupancyGrid map;
