@@ -37,7 +37,24 @@ std::vector<std::string> ScenarioFiles() {
 TEST(ScenarioTest, EveryScenarioFileParsesAndIsFree) {
   const std::vector<std::string> files = ScenarioFiles();
   // Table II's ten experiments plus experiment 3 with a reactive object.
-  ASSERT_EQ(files.size(), 11u);
+  ASSERT_GE(files.size(), 11u);
+  for (const char* name : {"exp01_static_boxes",
+                           "exp02_static_aisle",
+                           "exp03_head_on",
+                           "exp03_reactive",
+                           "exp04_crossing",
+                           "exp05_overtaking",
+                           "exp06_stopping",
+                           "exp07_turn_into_aisle",
+                           "exp08_two_objects",
+                           "exp09_three_objects",
+                           "exp10_wait_crossing"}) {
+    EXPECT_NE(std::find(files.begin(),
+                        files.end(),
+                        testing::ScenarioDir() + "/" + name + ".yaml"),
+              files.end())
+        << name;
+  }
   for (const std::string& path : files) {
     SCOPED_TRACE(path);
     OccupancyGrid map;
@@ -197,6 +214,13 @@ TEST(ScenarioTest, MalformedInputsGiveClearErrors) {
       {"bad fov",
        Replace(v, "gps_rate: 2", "camera_hfov_deg: 190"),
        "test_input.yaml:7: camera_hfov_deg: must be in (0, 180) degrees"},
+      {"route point in a shelf",
+       Replace(v, "gps_rate: 2", "ego_route: 5.0 5.5, 20 7.1"),
+       "test_input.yaml:7: ego_route point 0: (5, 5.5) is inside an obstacle"},
+      {"route through a shelf",
+       Replace(v, "gps_rate: 2", "ego_route: 5.0 7.1, 5.0 10.3"),
+       "test_input.yaml:7: ego_route: the segment from point 0 to 1 passes "
+       "through an obstacle"},
       {"not key value",
        Replace(v, "gps_rate: 2", "gps_rate 2"),
        "test_input.yaml:7: expected 'key: value'"},
