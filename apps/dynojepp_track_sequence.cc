@@ -4,6 +4,7 @@
 // (frontend/track_consistency.h).
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <exception>
 #include <map>
 
@@ -58,16 +59,19 @@ int main(int argc, char** argv) {
                       : dataset.size();
     double load_s = 0.0;
     double track_s = 0.0;
+    double track_cpu_s = 0.0;
     long static_total = 0;
     long object_total = 0;
     for (int i = 0; i < n; ++i) {
       auto t0 = std::chrono::steady_clock::now();
       const dynojepp::VdoFrame f = dataset.Load(i);
       auto t1 = std::chrono::steady_clock::now();
+      const std::clock_t c1 = std::clock();
       // Depth is passed in metres (CV_32F), already decoded by the loader.
       const dynojepp::FrontendObservations obs =
           frontend.Process(f.rgb, f.depth_m, f.mask);
       auto t2 = std::chrono::steady_clock::now();
+      track_cpu_s += static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
       load_s += std::chrono::duration<double>(t1 - t0).count();
       track_s += std::chrono::duration<double>(t2 - t1).count();
       const dynojepp::RgbdFrontendStats& s = frontend.last_stats();
@@ -97,12 +101,13 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "%d frames: mean %.1f static + %.1f object tracks per frame; "
-        "%.2f ms load, %.2f ms track per frame\n",
+        "%.2f ms load, %.2f ms track per frame (%.2f ms CPU)\n",
         n,
         static_cast<double>(static_total) / n,
         static_cast<double>(object_total) / n,
         1e3 * load_s / n,
-        1e3 * track_s / n);
+        1e3 * track_s / n,
+        1e3 * track_cpu_s / n);
     if (dataset.has_ground_truth()) {
       for (int k = 0; k < 2; ++k) {
         const dynojepp::ConsistencyStats s =

@@ -131,7 +131,8 @@ RgbdFrontend::RgbdFrontend(const PinholeCamera& camera,
 
 void RgbdFrontend::Reset() {
   tracks_.clear();
-  previous_grey_.release();
+  previous_pyramid_.clear();
+  previous_size_ = cv::Size();
 }
 
 double RgbdFrontend::DepthAt(const cv::Mat& depth_m,
@@ -249,15 +250,23 @@ void RgbdFrontend::Detect(const cv::Mat& grey,
     }
     if (cv::countNonZero(region) == 0) continue;
 
+    // Detect inside the region's bounding box only (objects are small); the
+    // margin keeps the corner response at the region's pixels identical to
+    // that of the full image.
+    const int pad = s.block_size + 2;
+    const cv::Rect roi = (cv::boundingRect(region) +
+                          cv::Size(2 * pad, 2 * pad) - cv::Point(pad, pad)) &
+                         cv::Rect(0, 0, grey.cols, grey.rows);
     std::vector<cv::Point2f> corners;
-    cv::goodFeaturesToTrack(grey,
+    cv::goodFeaturesToTrack(grey(roi),
                             corners,
                             need,
                             s.quality_level,
                             min_distance,
-                            region,
+                            region(roi),
                             s.block_size);
-    for (const cv::Point2f& p : corners) {
+    for (cv::Point2f& p : corners) {
+      p += cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y));
       const double z = DepthAt(depth_m, p);
       if (z <= 0.0 || !DepthInRange(z, label)) continue;
       tracks_.push_back(Track{next_track_id_++, label, -1, p});
@@ -276,20 +285,32 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
   const cv::Mat grey = ToGrey(rgb);
   const cv::Mat depth_m = ToMetres(depth, rgb, camera_.depth_scale);
   const cv::Mat labels = ToLabels(mask, rgb);
-  if (!previous_grey_.empty() && previous_grey_.size() != grey.size()) {
+  if (!previous_pyramid_.empty() && previous_size_ != grey.size()) {
     Fail("frame " + std::to_string(frame_count_) + " is " + SizeText(grey) +
-         " but the previous frame was " + SizeText(previous_grey_) +
+         " but the previous frame was " + std::to_string(previous_size_.width) +
+         "x" + std::to_string(previous_size_.height) +
          " (call Reset() to start a new sequence)");
   }
   const RgbdFrontendSettings& s = settings_;
   stats_ = RgbdFrontendStats();
 
+  const cv::Size window(s.klt_window_px, s.klt_window_px);
+  std::vector<cv::Mat> pyramid;
+  // A copy (tryReuseInputImage = false): the caller's image may change.
+  const int levels = cv::buildOpticalFlowPyramid(grey,
+                                                 pyramid,
+                                                 window,
+                                                 s.klt_pyramid_levels,
+                                                 true,
+                                                 cv::BORDER_REFLECT_101,
+                                                 cv::BORDER_CONSTANT,
+                                                 false);
+
   // 1. Track the live features forward and backward.
-  if (!tracks_.empty() && !previous_grey_.empty()) {
+  if (!tracks_.empty() && !previous_pyramid_.empty()) {
     std::vector<cv::Point2f> previous;
     previous.reserve(tracks_.size());
     for (const Track& t : tracks_) previous.push_back(t.pixel);
-    const cv::Size window(s.klt_window_px, s.klt_window_px);
     const cv::TermCriteria criteria(
         cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
         s.klt_max_iterations,
@@ -300,25 +321,26 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
     std::vector<unsigned char> status_backward;
     std::vector<float> error;
     std::vector<float> error_backward;
-    cv::calcOpticalFlowPyrLK(previous_grey_,
-                             grey,
+    const int max_level = std::min(levels, previous_levels_);
+    cv::calcOpticalFlowPyrLK(previous_pyramid_,
+                             pyramid,
                              previous,
                              forward,
                              status_forward,
                              error,
                              window,
-                             s.klt_pyramid_levels,
+                             max_level,
                              criteria);
     // The backward pass starts from the forward result (no initial guess at
     // the original position, which would bias the check towards passing).
-    cv::calcOpticalFlowPyrLK(grey,
-                             previous_grey_,
+    cv::calcOpticalFlowPyrLK(pyramid,
+                             previous_pyramid_,
                              forward,
                              backward,
                              status_backward,
                              error_backward,
                              window,
-                             s.klt_pyramid_levels,
+                             max_level,
                              criteria);
     std::vector<Track> survivors;
     survivors.reserve(tracks_.size());
@@ -386,7 +408,9 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
       ++stats_.object_tracks;
     }
   }
-  previous_grey_ = grey.clone();
+  previous_pyramid_.swap(pyramid);
+  previous_levels_ = levels;
+  previous_size_ = grey.size();
   ++frame_count_;
   return observations;
 }

@@ -155,7 +155,11 @@ class RgbdFrontend {
 
   PinholeCamera camera_;
   RgbdFrontendSettings settings_;
-  cv::Mat previous_grey_;
+  // Image pyramid (with derivatives) of the previous grey image, kept so
+  // that every image's pyramid is built once.
+  std::vector<cv::Mat> previous_pyramid_;
+  int previous_levels_ = 0;
+  cv::Size previous_size_;
   std::vector<Track> tracks_;
   std::int64_t next_track_id_ = 0;
   int frame_count_ = 0;
