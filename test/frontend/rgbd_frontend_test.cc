@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -19,18 +20,18 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// The reference scene, rendered once per test process.
-const std::vector<SyntheticFrame>& ReferenceFrames() {
-  static const std::vector<SyntheticFrame>* frames = [] {
-    const SyntheticRgbdScene scene(SyntheticRgbdSettings::Default());
-    auto* out = new std::vector<SyntheticFrame>();
-    for (int k = 0; k < scene.settings().num_frames; ++k) {
-      out->push_back(scene.Render(k));
-    }
-    return out;
-  }();
-  return *frames;
+// Frames of the reference scene, rendered on first use (ctest runs every
+// test in its own process).
+const SyntheticFrame& ReferenceFrame(int k) {
+  static const SyntheticRgbdScene scene(SyntheticRgbdSettings::Default());
+  static std::vector<std::unique_ptr<SyntheticFrame>> cache(
+      scene.settings().num_frames);
+  if (!cache.at(k))
+    cache[k] = std::make_unique<SyntheticFrame>(scene.Render(k));
+  return *cache[k];
 }
+
+int NumReferenceFrames() { return SyntheticRgbdSettings::Default().num_frames; }
 
 PinholeCamera ReferenceCamera() {
   return SyntheticRgbdScene(SyntheticRgbdSettings::Default()).camera();
@@ -75,7 +76,8 @@ Errors RunAndMeasure(const RgbdFrontendSettings& settings,
   std::map<std::int64_t, Eigen::Vector3d> first;
   std::map<std::int64_t, Eigen::Vector3d> last;
   Errors errors;
-  for (const SyntheticFrame& f : ReferenceFrames()) {
+  for (int k = 0; k < NumReferenceFrames(); ++k) {
+    const SyntheticFrame& f = ReferenceFrame(k);
     for (const FrontendObservation& o :
          frontend.Process(f.bgr, f.depth_m, f.labels)) {
       const Eigen::Vector3d m = Anchor(o, f, treat_all_static);
@@ -96,8 +98,8 @@ TEST(RgbdFrontendTest, TracksStaticAndObjectPointsOnTheReferenceScene) {
   RgbdFrontend frontend(ReferenceCamera());
   std::map<std::int64_t, int> object_of_track;
   std::int64_t max_id_seen = -1;
-  int frame = 0;
-  for (const SyntheticFrame& f : ReferenceFrames()) {
+  for (int frame = 0; frame < NumReferenceFrames(); ++frame) {
+    const SyntheticFrame& f = ReferenceFrame(frame);
     const FrontendObservations obs =
         frontend.Process(f.bgr, f.depth_m, f.labels);
     std::map<int, int> per_object;
@@ -150,7 +152,6 @@ TEST(RgbdFrontendTest, TracksStaticAndObjectPointsOnTheReferenceScene) {
           0.85 * (obs.size() - stats.detected_static - stats.detected_object));
       EXPECT_GT(stats.tracked, 200) << "frame " << frame;
     }
-    ++frame;
   }
 }
 
@@ -158,7 +159,7 @@ TEST(RgbdFrontendTest, FirstFrameBackProjectionLiesOnTheTrueSurfaces) {
   // Independent of the tracker: frame-0 points, mapped with the true camera
   // pose, must lie on the room's planes or on their box's faces.
   const SyntheticRgbdSettings s = SyntheticRgbdSettings::Default();
-  const SyntheticFrame& f = ReferenceFrames()[0];
+  const SyntheticFrame& f = ReferenceFrame(0);
   RgbdFrontend frontend(ReferenceCamera());
   const FrontendObservations obs = frontend.Process(f.bgr, f.depth_m, f.labels);
   ASSERT_GT(obs.size(), 200u);
@@ -242,7 +243,6 @@ cv::Mat Scramble(const cv::Mat& image, unsigned seed) {
 }
 
 TEST(RgbdFrontendTest, ForwardBackwardCheckRejectsCorruptedFrame) {
-  const std::vector<SyntheticFrame>& frames = ReferenceFrames();
   auto survivors = [&](double fb_threshold) {
     RgbdFrontendSettings settings;
     settings.fb_threshold_px = fb_threshold;
@@ -250,10 +250,11 @@ TEST(RgbdFrontendTest, ForwardBackwardCheckRejectsCorruptedFrame) {
     settings.mask_margin_px = 0;   // labels are those of the clean frame
     RgbdFrontend frontend(ReferenceCamera(), settings);
     for (int k = 0; k < 5; ++k) {
-      frontend.Process(frames[k].bgr, frames[k].depth_m, frames[k].labels);
+      const SyntheticFrame& f = ReferenceFrame(k);
+      frontend.Process(f.bgr, f.depth_m, f.labels);
     }
-    const cv::Mat corrupted = Scramble(frames[5].bgr, 3);
-    frontend.Process(corrupted, frames[5].depth_m, frames[5].labels);
+    const SyntheticFrame& f = ReferenceFrame(5);
+    frontend.Process(Scramble(f.bgr, 3), f.depth_m, f.labels);
     return frontend.last_stats();
   };
   const RgbdFrontendStats checked = survivors(0.5);
@@ -269,7 +270,7 @@ TEST(RgbdFrontendTest, ForwardBackwardCheckRejectsCorruptedFrame) {
 }
 
 TEST(RgbdFrontendTest, LabelChangeTerminatesTracksAndKeepsTheOthers) {
-  const SyntheticFrame& f = ReferenceFrames()[0];
+  const SyntheticFrame& f = ReferenceFrame(0);
   RgbdFrontendSettings settings;
   settings.mask_margin_px = 0;
   RgbdFrontend frontend(ReferenceCamera(), settings);
@@ -313,7 +314,7 @@ TEST(RgbdFrontendTest, LabelChangeTerminatesTracksAndKeepsTheOthers) {
 }
 
 TEST(RgbdFrontendTest, RejectsInvalidAndOutOfRangeDepth) {
-  const SyntheticFrame& f = ReferenceFrames()[0];
+  const SyntheticFrame& f = ReferenceFrame(0);
   cv::Mat depth = f.depth_m.clone();
   depth(cv::Rect(0, 0, 160, 240)).setTo(0.0f);  // invalid
   depth(cv::Rect(160, 0, 80, 240)).setTo(NAN);  // invalid
@@ -355,7 +356,7 @@ std::string ErrorOf(const cv::Mat& rgb,
 }
 
 TEST(RgbdFrontendTest, BadInputGivesClearErrors) {
-  const SyntheticFrame& f = ReferenceFrames()[0];
+  const SyntheticFrame& f = ReferenceFrame(0);
   EXPECT_THAT(ErrorOf(cv::Mat(), f.depth_m, f.labels), HasSubstr("empty rgb"));
   EXPECT_THAT(ErrorOf(f.bgr, cv::Mat(), f.labels), HasSubstr("empty depth"));
   EXPECT_THAT(ErrorOf(f.bgr, f.depth_m(cv::Rect(0, 0, 100, 100)), f.labels),
@@ -402,7 +403,7 @@ TEST(RgbdFrontendTest, BadInputGivesClearErrors) {
 }
 
 TEST(RgbdFrontendTest, EmptyMaskMeansAllStaticAndGreyInputWorks) {
-  const SyntheticFrame& f = ReferenceFrames()[0];
+  const SyntheticFrame& f = ReferenceFrame(0);
   cv::Mat grey;
   cv::cvtColor(f.bgr, grey, cv::COLOR_BGR2GRAY);
   RgbdFrontend frontend(ReferenceCamera());

@@ -23,10 +23,26 @@ using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 
+// Scratch directories under the test temp dir, removed when the test
+// program ends.
+class ScratchCleanup : public ::testing::Environment {
+ public:
+  static std::vector<std::string>& Dirs() {
+    static std::vector<std::string> dirs;
+    return dirs;
+  }
+  void TearDown() override {
+    for (const std::string& dir : Dirs()) fs::remove_all(dir);
+  }
+};
+const auto* const kCleanup =
+    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
+
 std::string ScratchDir(const std::string& name) {
   const std::string dir = ::testing::TempDir() + "/dynojepp_vdo_" + name + "_" +
                           std::to_string(::getpid());
   fs::remove_all(dir);
+  ScratchCleanup::Dirs().push_back(dir);
   return dir;
 }
 
