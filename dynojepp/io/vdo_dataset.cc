@@ -401,10 +401,13 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
     }
     const int frame =
         ParseIntegral(line.tokens[0], pose_path, line.number, 0, "frame id");
-    if (frame != static_cast<int>(d.poses_.size())) {
+    if (d.poses_.empty()) d.first_frame_id_ = frame;
+    const int expected = d.first_frame_id_ + static_cast<int>(d.poses_.size());
+    if (frame != expected) {
       throw ParseError(Where(pose_path, line.number) + "frame id " +
                        std::to_string(frame) + ", expected " +
-                       std::to_string(d.poses_.size()));
+                       std::to_string(expected) +
+                       " (frame ids must be consecutive)");
     }
     Eigen::Matrix4d m;
     for (int k = 0; k < 16; ++k) {
@@ -437,12 +440,15 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
           line.tokens[0], object_path, line.number, 0, "frame id");
       o.object_id = ParseIntegral(
           line.tokens[1], object_path, line.number, 1, "object id");
-      if (o.frame_id < 0 || o.frame_id >= n) {
+      const int index = o.frame_id - d.first_frame_id_;
+      if (index < 0 || index >= n) {
         throw ParseError(Where(object_path, line.number) + "frame id " +
-                         std::to_string(o.frame_id) + " outside [0, " +
-                         std::to_string(n) + ")");
+                         std::to_string(o.frame_id) + " outside [" +
+                         std::to_string(d.first_frame_id_) + ", " +
+                         std::to_string(d.first_frame_id_ + n) +
+                         ") (the frames of pose_gt.txt)");
       }
-      for (const VdoObjectPose& other : d.objects_[o.frame_id]) {
+      for (const VdoObjectPose& other : d.objects_[index]) {
         if (other.object_id == o.object_id) {
           throw ParseError(Where(object_path, line.number) + "object " +
                            std::to_string(o.object_id) +
@@ -454,8 +460,8 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
       o.t_camera = Eigen::Vector3d(v[6], v[7], v[8]);
       o.r1 = v[9];
       o.T_camera_object = KittiObjectPose(o.t_camera, o.r1);
-      o.T_world_object = d.poses_[o.frame_id] * o.T_camera_object;
-      d.objects_[o.frame_id].push_back(o);
+      o.T_world_object = d.poses_[index] * o.T_camera_object;
+      d.objects_[index].push_back(o);
     }
   }
 

@@ -82,7 +82,7 @@ struct VdoCalibration {
 };
 
 struct VdoObjectPose {
-  int frame_id = 0;
+  int frame_id = 0;  // as in the file (see VdoDataset::first_frame_id)
   int object_id = 0;
   double bbox[4] = {0, 0, 0, 0};  // B1..B4: left, top, right, bottom
   Eigen::Vector3d t_camera = Eigen::Vector3d::Zero();  // KITTI location
@@ -139,6 +139,12 @@ class VdoDataset {
   const std::string& root() const { return root_; }
   const VdoCalibration& calibration() const { return calibration_; }
   bool has_ground_truth() const { return !poses_.empty(); }
+  // The frame id on the first line of pose_gt.txt. Frame i of the sequence
+  // (the i-th line of times.txt, image 00000i.png) has id first_frame_id + i
+  // in pose_gt.txt and object_pose.txt; the ids must be consecutive. (Both
+  // reference loaders ignore pose_gt.txt's ids and index object_pose.txt by
+  // id, i.e. they assume first_frame_id = 0.)
+  int first_frame_id() const { return first_frame_id_; }
   double timestamp(int i) const { return timestamps_.at(i); }
   const SE3d& T_world_camera(int i) const { return poses_.at(i); }
   const std::vector<VdoObjectPose>& objects(int i) const {
@@ -157,6 +163,7 @@ class VdoDataset {
   Options options_;
   std::string mask_dir_;
   VdoCalibration calibration_;
+  int first_frame_id_ = 0;
   std::vector<double> timestamps_;
   std::vector<SE3d> poses_;
   std::vector<std::vector<VdoObjectPose>> objects_;

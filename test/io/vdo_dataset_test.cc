@@ -328,13 +328,38 @@ TEST(VdoDatasetTest, TruncatedFilesAreReported) {
     const std::string dir = WriteShort("frame_id");
     ReplaceLine(dir + "/pose_gt.txt", 1, "5 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1");
     EXPECT_THAT(OpenError(dir),
-                HasSubstr("pose_gt.txt:2: frame id 5, expected 1"));
+                HasSubstr("pose_gt.txt:2: frame id 5, expected 1 (frame ids "
+                          "must be consecutive)"));
   }
   {
     const std::string dir = WriteShort("object_frame");
     ReplaceLine(dir + "/object_pose.txt", 1, "9 1 0 0 1 1 0 0 3 0");
     EXPECT_THAT(OpenError(dir),
                 HasSubstr("object_pose.txt:2: frame id 9 outside [0, 4)"));
+  }
+  {
+    // A sub-sequence whose ids start at 100 in both ground-truth files.
+    const std::string dir = WriteShort("offset_ids");
+    for (const std::string file : {"/pose_gt.txt", "/object_pose.txt"}) {
+      std::istringstream in(ReadText(dir + file));
+      std::string text;
+      std::string line;
+      while (std::getline(in, line)) {
+        const size_t space = line.find(' ');
+        text += std::to_string(100 + std::stoi(line.substr(0, space))) +
+                line.substr(space) + "\n";
+      }
+      WriteText(dir + file, text);
+    }
+    const VdoDataset d = VdoDataset::Open(dir);
+    EXPECT_EQ(d.first_frame_id(), 100);
+    ASSERT_EQ(d.objects(2).size(), 2u);
+    EXPECT_EQ(d.objects(2)[0].frame_id, 102);
+    EXPECT_LT(PoseError(d.objects(2)[0].T_world_object,
+                        VdoDataset::Open(WriteShort("offset_ref"))
+                            .objects(2)[0]
+                            .T_world_object),
+              1e-12);
   }
   {
     const std::string dir = WriteShort("rotation");
