@@ -146,7 +146,10 @@ Eigen::MatrixXd EvaluateJacobian(ToyInstance* instance,
   if (row_factor != nullptr) {
     row_factor->clear();
     for (int f : factors) {
-      const int rows = graph.factors()[f].make()->num_residuals();
+      const int rows =
+          instance->problem()
+              .GetCostFunctionForResidualBlock(instance->residual_block(f))
+              ->num_residuals();
       row_factor->insert(row_factor->end(), rows, f);
     }
   }

@@ -75,7 +75,8 @@ class ToyGraph {
   std::vector<ToyFactor> factors_;
 };
 
-// One problem built from a graph under a flow, owning the parameter values
+// One problem built from a graph under a flow (`graph` must outlive it),
+// owning the parameter values
 // (starting from `start`, or the graph's initial values) and, for kDirected,
 // the DirectedSolver that must outlive the problem.
 class ToyInstance {
