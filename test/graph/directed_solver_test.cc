@@ -130,6 +130,54 @@ TEST(DirectedSolverTest, PerLinearisationPolicyNeedsTheCallback) {
   EXPECT_NE(report.message.find("ProblemOptions"), std::string::npos);
 }
 
+// r = (x - target) / 1.
+struct Prior {
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    r[0] = x[0] - T(target);
+    return true;
+  }
+  double target;
+};
+
+// Analytic: estimate x1 (prior 2), plan x2 with a directed step x2 - x1 - 1
+// and a prior x2 -> 0, so x2*(x1) = (x1 + 1) / 2. One round plans for the
+// frozen initial x1 = 0 (x2 = 0.5); rounds to convergence plan for the
+// estimate x1 = 2 (x2 = 1.5).
+TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
+  for (const int max_rounds : {1, 5}) {
+    DirectedSolver solver(DirectedPolicy::kFrozenPerSolve, max_rounds);
+    double x1 = 0.0, x2 = 0.0;
+    ceres::Problem problem(solver.ProblemOptions());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{2.0}),
+        nullptr,
+        &x1);
+    problem.AddResidualBlock(
+        solver.MakeDirected(
+            new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
+        nullptr,
+        &x1,
+        &x2);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
+        nullptr,
+        &x2);
+    const SolveReport report = solver.Solve(TightSolverOptions(), &problem);
+    ASSERT_TRUE(report.usable()) << report.message;
+    EXPECT_NEAR(x1, 2.0, 1e-7);  // LM's function-tolerance limit here
+    if (max_rounds == 1) {
+      EXPECT_EQ(report.rounds, 1);
+      EXPECT_NEAR(x2, 0.5, 1e-7);
+    } else {
+      EXPECT_GE(report.rounds, 2);
+      EXPECT_NEAR(x2, 1.5, 1e-7);
+    }
+    EXPECT_EQ(report.unsuccessful_steps, 0);
+    EXPECT_FALSE(solver.snapshot().engaged());  // live values after Solve
+  }
+}
+
 TEST(DirectedSolverTest, OptionsFollowThePolicy) {
   EXPECT_TRUE(DirectedSolver(DirectedPolicy::kNonmonotonic)
                   .SolverOptions()
