@@ -27,7 +27,7 @@
 // sequential solve|, grad = max |gradient of the downstream cost w.r.t. the
 // downstream blocks with the estimate fixed| at the end):
 //
-//   1D toy (DESIGN.md §2; initial grad 1.1e2)
+//   1D toy shaped like DESIGN.md §2's (own numbers; initial grad 1.1e2)
 //     plain LM                 1   24/6    est 2.3e-9  plan 1.7e-5  grad 5.4e-3
 //     nonmonotonic             1    6/0    est 2.3e-9  plan 1.7e-5  grad 5.6e-3
 //     frozen at linearisation  1   13/11   est 2.6e-5  plan 6.5e-2  grad 3.2e+1
@@ -66,9 +66,9 @@
 // Use:
 //   DirectedSolver solver;                       // must outlive `problem`
 //   ceres::Problem problem(solver.ProblemOptions());
-//   problem.AddResidualBlock(solver.MakeDirected(cost, {0}), nullptr, x_k,
-//   x_kp1); SolveReport report = solver.Solve(solver.SolverOptions(),
-//   &problem);
+//   problem.AddResidualBlock(
+//       solver.MakeDirected(cost, {0}), nullptr, x_k, x_kp1);
+//   SolveReport report = solver.Solve(solver.SolverOptions(), &problem);
 // Factors made with the plain MakeDirected(cost, sources) are directed but not
 // bound to the snapshot: under the frozen policies they read live sources
 // (that is kPlainLM behaviour for those factors).
