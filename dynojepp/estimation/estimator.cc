@@ -284,12 +284,11 @@ Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
       const Eigen::Vector3d m = X_init * z;
       window_.AddBlock(key, Module::kEstimation, k, 3, m.data());
     }
-    const auto id = window_.AddFactor(Module::kEstimation,
-                                      StaticPointFactor::Create(z, S),
-                                      huber(),
-                                      std::vector<Key>{PoseKey(k), key},
-                                      k);
-    observations_[k].push_back({key, id});
+    window_.AddFactor(Module::kEstimation,
+                      StaticPointFactor::Create(z, S),
+                      huber(),
+                      std::vector<Key>{PoseKey(k), key},
+                      k);
     point_last_frame_[key] = k;
   }
 
@@ -373,13 +372,11 @@ Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
             o.L_e.inverse() * (H_init.inverse() * (X_init * z[n]));
         window_.AddBlock(key, Module::kEstimation, k, 3, m.data());
       }
-      const auto id =
-          window_.AddFactor(Module::kEstimation,
-                            HybridMotionFactor::Create(z[n], S[n], o.L_e),
-                            huber(),
-                            std::vector<Key>{PoseKey(k), motion, key},
-                            k);
-      observations_[k].push_back({key, id});
+      window_.AddFactor(Module::kEstimation,
+                        HybridMotionFactor::Create(z[n], S[n], o.L_e),
+                        huber(),
+                        std::vector<Key>{PoseKey(k), motion, key},
+                        k);
       point_last_frame_[key] = k;
     }
     o.last_frame = k;
@@ -439,14 +436,31 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
       ++it;
     }
   }
-  if (options_.point_marginalization ==
-      PointMarginalization::kDropObservations) {
-    for (const auto& [key, id] : observations_[f]) {
-      if (marg_points.count(key) == 0 && window_.Factor(id) != nullptr)
-        window_.RemoveFactor(id);
+  // The point observations made in frame f (factors on X_f and a point).
+  std::vector<std::pair<Key, ceres::ResidualBlockId>> observations;
+  for (ceres::ResidualBlockId id : window_.FactorsOf(PoseKey(f))) {
+    const FactorInfo* info = window_.Factor(id);
+    if (info == nullptr) continue;
+    for (const Key& key : info->keys) {
+      if (key.symbol == 'l' || key.symbol == 'm')
+        observations.push_back({key, id});
     }
   }
-  observations_.erase(f);
+  if (options_.point_marginalization ==
+      PointMarginalization::kMarginalizeTracks) {
+    for (const auto& obs : observations) {
+      if (marg_points.insert(obs.first).second) {
+        marg.push_back(obs.first);
+        point_last_frame_.erase(obs.first);
+      }
+    }
+  }
+  if (options_.point_marginalization ==
+      PointMarginalization::kDropObservations) {
+    for (const auto& obs : observations) {
+      if (marg_points.count(obs.first) == 0) window_.RemoveFactor(obs.second);
+    }
+  }
   Marginalizer::Report report;
   std::string error;
   if (!marginalizer_.Marginalize(marg, &window_, &report, &error)) {

@@ -78,13 +78,19 @@ struct FrameInput {
   std::optional<GlobalPoseMeasurement> global_pose;
 };
 
-// How observations of still-tracked points made in a marginalised frame leave.
+// What happens to a point that the marginalised frame observed and a later
+// frame in the window still observes.
 enum class PointMarginalization {
-  // The exact Markov blanket: those points enter the prior (dense in them).
+  // The exact Markov blanket: such points are kept and enter the prior, which
+  // becomes dense in them (exact, but slow with many tracked points).
   kMarkovBlanket,
-  // Drop those observations first, so the prior stays over poses and motions
-  // (the sparsification VINS/basalt-style systems use); loses their
-  // information, keeps the problem sparse.
+  // Such points are marginalised too, with all their observations in the
+  // window (as VINS-Mono does with the features anchored in the oldest
+  // frame): the prior stays over poses and motions, no information is lost,
+  // but a track seen again later becomes a new, unlinked variable.
+  kMarginalizeTracks,
+  // Their observations in the marginalised frame are dropped first, so they
+  // never enter the prior (discards information).
   kDropObservations,
 };
 
@@ -113,7 +119,7 @@ struct EstimatorOptions {
   // are ignored for that frame): H_k has 6 degrees of freedom.
   int min_object_points = 3;
   PointMarginalization point_marginalization =
-      PointMarginalization::kDropObservations;
+      PointMarginalization::kMarginalizeTracks;
   Marginalizer::Options marginalizer;
   // Solver settings used at each frame (the defaults are set by the
   // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
@@ -202,9 +208,6 @@ class Estimator {
   std::map<int64_t, ObjectState> objects_;
   // Last frame observing each point variable still in the window.
   std::map<Key, int64_t> point_last_frame_;
-  // Observation factors of each frame (for kDropObservations).
-  std::map<int64_t, std::vector<std::pair<Key, ceres::ResidualBlockId>>>
-      observations_;
   std::map<int64_t, SE3d> poses_;
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
 };

@@ -145,11 +145,40 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
     }
   }
 
-  // Variable layout: marginalised (non-constant) blocks first, then kept.
+  // Blocks of M that no blanket factor couples to each other (typically the
+  // points) are eliminated first, one at a time, as in a Schur-complement
+  // solver: H_RR -= H_Re H_ee^+ H_eR. The rest of M (poses, motions) is then
+  // eliminated densely. Both steps together are the Schur complement of M.
   std::vector<Key> order_m, order_k;
-  std::set<Key> kept;
-  for (const Key& key : marg) {
-    if (!window->IsConstant(key)) order_m.push_back(key);
+  std::set<Key> kept, independent;
+  std::map<Key, std::vector<ceres::ResidualBlockId>> factors_of;
+  for (ceres::ResidualBlockId id : blanket) {
+    for (const Key& key : window->Factor(id)->keys)
+      factors_of[key].push_back(id);
+  }
+  {
+    // Greedy independent set, smallest blocks first.
+    std::vector<Key> candidates;
+    for (const Key& key : marg) {
+      if (!window->IsConstant(key)) candidates.push_back(key);
+    }
+    std::stable_sort(
+        candidates.begin(), candidates.end(), [&](const Key& x, const Key& y) {
+          return window->Find(x)->tangent_size < window->Find(y)->tangent_size;
+        });
+    std::set<Key> blocked;
+    for (const Key& key : candidates) {
+      if (blocked.count(key)) {
+        order_m.push_back(key);
+        continue;
+      }
+      independent.insert(key);
+      for (ceres::ResidualBlockId id : factors_of[key]) {
+        for (const Key& other : window->Factor(id)->keys) {
+          if (other != key && marg.count(other)) blocked.insert(other);
+        }
+      }
+    }
   }
   for (ceres::ResidualBlockId id : blanket) {
     for (const Key& key : window->Factor(id)->keys) {
@@ -159,8 +188,9 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
       }
     }
   }
+  std::sort(order_m.begin(), order_m.end());
   std::sort(order_k.begin(), order_k.end());
-  std::map<Key, int> offset;
+  std::map<Key, int> offset;  // into the reduced system [M \ E, K]
   int dim = 0;
   for (const Key& key : order_m) {
     offset[key] = dim;
@@ -172,57 +202,118 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
     dim += window->Find(key)->tangent_size;
   }
   const int dim_k = dim - dim_m;
+  int dim_e = 0;
+  for (const Key& key : independent) dim_e += window->Find(key)->tangent_size;
 
-  // Linearise the blanket.
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  // Linearise one factor: residual and tangent Jacobians (nullptr for
+  // constant blocks).
   const ceres::Problem& problem = window->problem();
-  for (ceres::ResidualBlockId id : blanket) {
+  struct Linearized {
+    Eigen::VectorXd r;
+    std::vector<MatrixRM> J;  // empty matrix for a constant block
+  };
+  auto linearize = [&](ceres::ResidualBlockId id, Linearized* lin) {
     const FactorInfo& f = *window->Factor(id);
     const int rows =
         problem.GetCostFunctionForResidualBlock(id)->num_residuals();
-    std::vector<MatrixRM> jac(f.keys.size());
-    std::vector<double*> jac_ptrs(f.keys.size(), nullptr);
+    lin->J.assign(f.keys.size(), MatrixRM());
+    std::vector<double*> ptrs(f.keys.size(), nullptr);
     for (size_t b = 0; b < f.keys.size(); ++b) {
       if (window->IsConstant(f.keys[b])) continue;
-      jac[b].resize(rows, window->Find(f.keys[b])->tangent_size);
-      jac_ptrs[b] = jac[b].data();
+      lin->J[b].resize(rows, window->Find(f.keys[b])->tangent_size);
+      ptrs[b] = lin->J[b].data();
     }
-    Eigen::VectorXd r(rows);
+    lin->r.resize(rows);
     double cost = 0.0;
-    if (!problem.EvaluateResidualBlock(id,
-                                       /*apply_loss_function=*/true,
-                                       &cost,
-                                       r.data(),
-                                       jac_ptrs.data())) {
+    return problem.EvaluateResidualBlock(
+        id, /*apply_loss_function=*/true, &cost, lin->r.data(), ptrs.data());
+  };
+
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  const double eps = options_.relative_eigenvalue_threshold;
+  // Factors touching an independent block are handled with that block.
+  std::set<ceres::ResidualBlockId> with_independent;
+  for (const Key& e : independent) {
+    for (ceres::ResidualBlockId id : factors_of[e]) with_independent.insert(id);
+  }
+  Linearized lin;
+  for (ceres::ResidualBlockId id : blanket) {
+    if (with_independent.count(id)) continue;
+    if (!linearize(id, &lin)) {
       if (error) *error = "marginalize: a blanket factor failed to evaluate";
       return false;
     }
+    const FactorInfo& f = *window->Factor(id);
     for (size_t a = 0; a < f.keys.size(); ++a) {
-      if (jac_ptrs[a] == nullptr) continue;
+      if (lin.J[a].size() == 0) continue;
       const int oa = offset.at(f.keys[a]);
-      g.segment(oa, jac[a].cols()) += jac[a].transpose() * r;
+      g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
       for (size_t b = 0; b < f.keys.size(); ++b) {
-        if (jac_ptrs[b] == nullptr) continue;
-        const int ob = offset.at(f.keys[b]);
-        H.block(oa, ob, jac[a].cols(), jac[b].cols()) +=
-            jac[a].transpose() * jac[b];
+        if (lin.J[b].size() == 0) continue;
+        H.block(oa, offset.at(f.keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
+            lin.J[a].transpose() * lin.J[b];
+      }
+    }
+  }
+  for (const Key& e : independent) {
+    const int te = window->Find(e)->tangent_size;
+    Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
+    Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
+    std::map<Key, Eigen::MatrixXd> Hre;  // H_{r e} for each other block r
+    for (ceres::ResidualBlockId id : factors_of[e]) {
+      if (!linearize(id, &lin)) {
+        if (error) *error = "marginalize: a blanket factor failed to evaluate";
+        return false;
+      }
+      const FactorInfo& f = *window->Factor(id);
+      size_t ie = 0;
+      while (f.keys[ie] != e) ++ie;
+      Hee += lin.J[ie].transpose() * lin.J[ie];
+      ge += lin.J[ie].transpose() * lin.r;
+      for (size_t a = 0; a < f.keys.size(); ++a) {
+        if (a == ie || lin.J[a].size() == 0) continue;
+        const int oa = offset.at(f.keys[a]);
+        g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
+        Eigen::MatrixXd& hre = Hre[f.keys[a]];
+        if (hre.size() == 0) hre = Eigen::MatrixXd::Zero(lin.J[a].cols(), te);
+        hre += lin.J[a].transpose() * lin.J[ie];
+        for (size_t b = 0; b < f.keys.size(); ++b) {
+          if (b == ie || lin.J[b].size() == 0) continue;
+          H.block(oa, offset.at(f.keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
+              lin.J[a].transpose() * lin.J[b];
+        }
+      }
+    }
+    const Eigen::MatrixXd Hee_inv = PseudoInverse(Hee, eps);
+    const Eigen::VectorXd Hee_inv_ge = Hee_inv * ge;
+    for (const auto& [ra, hra] : Hre) {
+      const int oa = offset.at(ra);
+      const Eigen::MatrixXd hra_inv = hra * Hee_inv;
+      g.segment(oa, hra.rows()) -= hra * Hee_inv_ge;
+      for (const auto& [rb, hrb] : Hre) {
+        H.block(oa, offset.at(rb), hra.rows(), hrb.rows()) -=
+            hra_inv * hrb.transpose();
       }
     }
   }
 
-  // Schur complement onto K.
-  const double eps = options_.relative_eigenvalue_threshold;
+  // Dense Schur complement of the rest of M onto K.
   Eigen::MatrixXd Hs;
   Eigen::VectorXd gs;
   if (dim_k > 0) {
-    const Eigen::MatrixXd Hmm_inv =
-        PseudoInverse(0.5 * (H.topLeftCorner(dim_m, dim_m) +
-                             H.topLeftCorner(dim_m, dim_m).transpose()),
-                      eps);
-    const Eigen::MatrixXd Hkm = H.bottomLeftCorner(dim_k, dim_m);
-    Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
-    gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+    if (dim_m > 0) {
+      const Eigen::MatrixXd Hmm_inv =
+          PseudoInverse(0.5 * (H.topLeftCorner(dim_m, dim_m) +
+                               H.topLeftCorner(dim_m, dim_m).transpose()),
+                        eps);
+      const Eigen::MatrixXd Hkm = H.bottomLeftCorner(dim_k, dim_m);
+      Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
+      gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+    } else {
+      Hs = H.bottomRightCorner(dim_k, dim_k);
+      gs = g.tail(dim_k);
+    }
     Hs = (0.5 * (Hs + Hs.transpose())).eval();
   }
 
@@ -264,7 +355,7 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   rep.num_marginalized_blocks = static_cast<int>(marg.size());
   rep.num_kept_blocks = static_cast<int>(order_k.size());
   rep.num_blanket_factors = static_cast<int>(blanket.size());
-  rep.marginalized_dim = dim_m;
+  rep.marginalized_dim = dim_m + dim_e;
   rep.kept_dim = dim_k;
   rep.prior_rank = static_cast<int>(r0.size());
 

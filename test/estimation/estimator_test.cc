@@ -1,0 +1,258 @@
+#include "dynojepp/estimation/estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <map>
+
+#include "Eigen/Eigenvalues"
+#include "dynojepp/estimation/keys.h"
+#include "dynojepp/eval/metrics.h"
+#include "dynojepp/eval/synthetic_scene.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct RunResult {
+  double ate = 0.0;
+  MotionErrorSummary me;
+  RelativePoseError rpe;
+};
+
+RunResult RunScene(const SyntheticScene& scene,
+                   const EstimatorOptions& options,
+                   Estimator* est) {
+  for (const FrameInput& in : scene.frames) {
+    const Status s = est->AddFrame(in);
+    EXPECT_TRUE(s.ok()) << s.message();
+  }
+  RunResult r;
+  r.ate = AbsoluteTrajectoryError(est->Trajectory(), scene.gt_poses);
+  r.rpe = OneFrameRelativePoseError(est->Trajectory(), scene.gt_poses);
+  std::map<int64_t, std::map<int64_t, SE3d>> motions;
+  for (int64_t object : est->Objects())
+    motions[object] = est->FrameToFrameMotions(object);
+  r.me = MeanMotionError(motions, scene.gt_object_poses);
+  return r;
+}
+
+TEST(Estimator, DefaultCameraIsTheOpticalFrameOnAnXForwardZUpBody) {
+  const SE3d T = DefaultTBodyCamera();
+  EXPECT_LT((T * Eigen::Vector3d(0, 0, 2) - Eigen::Vector3d(2, 0, 0)).norm(),
+            1e-12);  // forward
+  EXPECT_LT((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(0, -1, 0)).norm(),
+            1e-12);  // right
+  EXPECT_LT((T * Eigen::Vector3d(0, 1, 0) - Eigen::Vector3d(0, 0, -1)).norm(),
+            1e-12);  // down
+}
+
+// A robot facing +y (yaw 90 deg) at (1, 2, 0.5) sees a point 3 m straight
+// ahead of its camera, 0.2 m to the right and 0.1 m below the optical axis:
+// the point is at world (1 + 0.2, 2 + 3, 0.5 - 0.1).
+TEST(Estimator, CameraMeasurementsLandWhereTheRobotLooks) {
+  EstimatorOptions options;
+  options.initial_pose = SE3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d(1, 2, 0.5));
+  Estimator est(options);
+  FrameInput in;
+  in.frame = 0;
+  PointObservation p;
+  p.track_id = 7;
+  p.p_camera = Eigen::Vector3d(0.2, 0.1, 3.0);
+  in.points.push_back(p);
+  ASSERT_TRUE(est.AddFrame(in).ok());
+  const Result<Eigen::Vector3d> m = est.StaticPoint(7);
+  ASSERT_TRUE(m.ok()) << m.message();
+  EXPECT_LT((*m - Eigen::Vector3d(1.2, 5.0, 0.4)).norm(), 1e-6)
+      << m->transpose();
+
+  // With a camera mounted 0.3 m ahead and 0.5 m above the body origin.
+  EstimatorOptions mounted = options;
+  mounted.T_body_camera.translation() = Eigen::Vector3d(0.3, 0.0, 0.5);
+  Estimator est2(mounted);
+  ASSERT_TRUE(est2.AddFrame(in).ok());
+  EXPECT_LT((*est2.StaticPoint(7) - Eigen::Vector3d(1.2, 5.3, 0.9)).norm(),
+            1e-6);
+}
+
+// Noise-free measurements: the estimate is the truth (poses, frame-to-frame
+// motions, including the keyframes started when object 1 re-enters the view).
+TEST(Estimator, RecoversTheTruthWithoutNoise) {
+  SyntheticSceneOptions so;
+  so.frames = 60;
+  so.add_noise = false;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  EstimatorOptions options;
+  options.window_size = 10;
+  Estimator est(options);
+  const RunResult r = RunScene(scene, options, &est);
+  EXPECT_LT(r.ate, 1e-6);
+  ASSERT_EQ(r.me.per_object.size(), 2u);
+  EXPECT_GT(r.me.per_object.at(0).frames, 40);
+  EXPECT_GT(r.me.per_object.at(1).frames, 10);
+  EXPECT_LT(r.me.me_t, 1e-6);
+  EXPECT_LT(r.me.me_r_deg, 1e-4);
+  EXPECT_EQ(est.WindowFrames().size(), 10u);
+}
+
+TEST(Estimator, ObjectReappearingAfterAGapStartsANewKeyframe) {
+  SyntheticSceneOptions so;
+  so.frames = 30;
+  so.add_noise = false;
+  SyntheticScene scene = MakeSyntheticScene(so);
+  for (int k = 12; k < 15; ++k) {  // object 0 unseen at frames 12..14
+    auto& pts = scene.frames[k].points;
+    pts.erase(std::remove_if(
+                  pts.begin(),
+                  pts.end(),
+                  [](const PointObservation& p) { return p.object_id == 0; }),
+              pts.end());
+  }
+  Estimator est;
+  RunScene(scene, EstimatorOptions(), &est);
+  ASSERT_TRUE(est.Motion(0, 11).ok());
+  EXPECT_FALSE(est.Motion(0, 13).ok());
+  EXPECT_THAT(est.Motion(0, 13).message(),
+              HasSubstr("object 0: no motion at frame 13"));
+  // Frame 15 is a new keyframe: H = I there.
+  const SE3d H15 = *est.Motion(0, 15);
+  EXPECT_LT(H15.Log().norm(), 1e-6);
+  // The motion continues correctly after the keyframe.
+  const SE3d truth =
+      scene.gt_object_poses[0][16] * scene.gt_object_poses[0][15].inverse();
+  const SE3d E = truth.inverse() * *est.FrameToFrameMotion(0, 16);
+  EXPECT_LT(E.Log().norm(), 1e-6);
+  EXPECT_FALSE(est.FrameToFrameMotion(0, 15).ok());  // not seen at 14
+}
+
+// Bad input: a clear error naming the field, and the state unchanged.
+TEST(Estimator, BadInputIsRejectedAndLeavesTheStateUnchanged) {
+  Estimator est;
+  FrameInput f0;
+  f0.frame = 0;
+  PointObservation p;
+  p.track_id = 1;
+  p.p_camera = Eigen::Vector3d(0, 0, 2);
+  f0.points = {p};
+  ASSERT_TRUE(est.AddFrame(f0).ok());
+  const int blocks = est.window().NumBlocks();
+  const int factors = est.window().NumFactors();
+
+  FrameInput f1;
+  f1.frame = 1;
+  f1.odometry = OdometryMeasurement();
+  f1.points = {p};
+  auto expect_error = [&](const FrameInput& in, const std::string& what) {
+    const Status s = est.AddFrame(in);
+    EXPECT_FALSE(s.ok());
+    EXPECT_THAT(s.message(), HasSubstr(what));
+    EXPECT_EQ(est.Frames().size(), 1u);
+    EXPECT_EQ(est.window().NumBlocks(), blocks);
+    EXPECT_EQ(est.window().NumFactors(), factors);
+  };
+  FrameInput bad = f1;
+  bad.points.push_back(p);
+  bad.points[1].track_id = 2;
+  bad.points[1].p_camera.y() = std::numeric_limits<double>::quiet_NaN();
+  expect_error(bad, "points[1].p_camera: not finite");
+  bad = f1;
+  bad.points[0].covariance(0, 0) = -1.0;
+  expect_error(bad, "points[0].covariance");
+  bad = f1;
+  bad.points[0].object_id = 3;
+  expect_error(bad,
+               "points[0].object_id: track 1 belonged to the static scene");
+  bad = f1;
+  bad.points[0].object_id = -4;
+  bad.points[0].track_id = 99;
+  expect_error(bad, "points[0].object_id: -4");
+  bad = f1;
+  bad.points.push_back(p);
+  expect_error(bad, "points[1].track_id: 1 appears twice");
+  bad = f1;
+  bad.frame = 0;
+  expect_error(bad, "frame: 0 is not after the last frame 0");
+  bad = f1;
+  bad.odometry.reset();
+  expect_error(bad, "odometry: required");
+  bad = f1;
+  bad.odometry->T_prev_curr.translation().x() =
+      std::numeric_limits<double>::infinity();
+  expect_error(bad, "odometry.T_prev_curr");
+  bad = f1;
+  bad.global_pose = GlobalPoseMeasurement();
+  bad.global_pose->p_world.z() = std::numeric_limits<double>::quiet_NaN();
+  expect_error(bad, "global_pose.p_world");
+
+  // The good frame still goes in afterwards.
+  EXPECT_TRUE(est.AddFrame(f1).ok());
+
+  // Queries on unknown ids.
+  EXPECT_THAT(est.Pose(5).message(), HasSubstr("frame 5: unknown"));
+  EXPECT_THAT(est.Motion(7, 0).message(), HasSubstr("object 7: unknown"));
+  EXPECT_THAT(est.ObjectPose(7, 0).message(), HasSubstr("object 7: unknown"));
+  EXPECT_THAT(est.PoseCovariance(9).message(),
+              HasSubstr("frame 9: not in the window"));
+  EXPECT_FALSE(est.StaticPoint(42).ok());
+
+  EstimatorOptions bad_options;
+  bad_options.window_size = 1;
+  Estimator invalid(bad_options);
+  EXPECT_THAT(invalid.AddFrame(f0).message(), HasSubstr("options.window_size"));
+}
+
+// Fixed-lag with marginalisation against the full batch on a noisy scene.
+class FixedLagVsBatchTest
+    : public ::testing::TestWithParam<PointMarginalization> {};
+
+TEST_P(FixedLagVsBatchTest, AccuracyWithinAFactorOfBatch) {
+  SyntheticSceneOptions so;
+  so.frames = 60;
+  so.static_points = 150;
+  so.seed = 3;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+
+  EstimatorOptions batch_options;
+  batch_options.window_size = so.frames + 1;  // never marginalises
+  Estimator batch(batch_options);
+  const RunResult b = RunScene(scene, batch_options, &batch);
+
+  EstimatorOptions lag_options;
+  lag_options.window_size = 10;
+  lag_options.point_marginalization = GetParam();
+  Estimator lag(lag_options);
+  const RunResult f = RunScene(scene, lag_options, &lag);
+
+  std::cout << "batch ATE " << b.ate << " ME_t " << b.me.me_t << " ME_r "
+            << b.me.me_r_deg << " | lag ATE " << f.ate << " ME_t " << f.me.me_t
+            << " ME_r " << f.me.me_r_deg << "\n";
+  EXPECT_LT(f.ate, 2.0 * b.ate + 0.01);
+  EXPECT_LT(f.me.me_t, 1.5 * b.me.me_t);
+  EXPECT_LT(f.me.me_r_deg, 1.5 * b.me.me_r_deg);
+  // Both well below the noise-only dead-reckoning level.
+  EXPECT_LT(b.ate, 0.2);
+
+  // Marginal covariances are available and positive definite in the window.
+  const Result<Matrix6d> c = lag.PoseCovariance(lag.WindowFrames().back());
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_GT(
+      Eigen::SelfAdjointEigenSolver<Matrix6d>(*c).eigenvalues().minCoeff(),
+      0.0);
+}
+
+// kDropObservations is not held to this bound: it discards information by
+// design (README, "Window and marginalisation", has its numbers).
+INSTANTIATE_TEST_SUITE_P(
+    Policies,
+    FixedLagVsBatchTest,
+    ::testing::Values(PointMarginalization::kMarkovBlanket,
+                      PointMarginalization::kMarginalizeTracks));
+
+}  // namespace
+}  // namespace dynojepp
