@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
       if (FLAGS_verbose) {
         std::printf(
             "frame %4d: static %4d object %4d | tracked %4d new %4d/%4d"
-            " lost klt %d fb %d border %d label %d depth %d\n",
+            " lost klt %d residual %d fb %d border %d label %d depth %d\n",
             i,
             s.static_tracks,
             s.object_tracks,
@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
             s.detected_static,
             s.detected_object,
             s.lost_klt,
+            s.lost_klt_error,
             s.lost_forward_backward,
             s.lost_border,
             s.lost_label_change,

@@ -3,12 +3,14 @@
 //
 //  1. KLT (pyramidal Lucas-Kanade, cv::calcOpticalFlowPyrLK) tracks every
 //     live feature from the previous grey image into the current one, then
-//     back again; a track survives only if both directions converge and the
-//     round trip lands within fb_threshold_px of where it started.
-//  2. A surviving track must land inside the image border, on a pixel whose
-//     instance label equals the label it was born with (a track that moves
-//     from the background onto an object, or between objects, is terminated:
-//     it has become a different physical point) and with a valid depth.
+//     back again; a track survives only if both directions converge, the
+//     forward window residual is at most klt_max_error and the round trip
+//     lands within fb_threshold_px of where it started.
+//  2. A surviving track must land inside the image border, in a
+//     neighbourhood (mask_margin_px) whose instance labels all equal the
+//     label it was born with (a track that moves from the background onto an
+//     object, or between objects, is terminated: it has become a different
+//     physical point), and on a valid depth.
 //  3. New features (cv::goodFeaturesToTrack) are detected where there are no
 //     tracks, separately on the background (label 0) and on every object
 //     label, so that a small object is not starved by the background; each
@@ -19,7 +21,8 @@
 // Defaults follow DynoSAM (params/FrontendParams.yaml, KltFeatureTracker):
 // 800 static / 300 per-object features, 15 px between static features, a
 // 21x21 KLT window on 3 pyramid levels, 30 iterations / 0.03 px, a 0.5 px
-// forward-backward threshold, 200 m (static) / 30 m (object) depth limits.
+// forward-backward threshold, KLT residual <= 20, 200 m (static) / 30 m
+// (object) depth limits.
 //
 // Bad input (empty image, sizes that differ between rgb, depth and mask or
 // from the previous frame, unsupported pixel types, invalid intrinsics)
