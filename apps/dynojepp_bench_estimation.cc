@@ -4,6 +4,7 @@
 // Not a test: run it on a quiet machine and read the numbers.
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <sstream>
 #include <string>
@@ -12,6 +13,7 @@
 #include "dynojepp/estimation/estimator.h"
 #include "dynojepp/eval/metrics.h"
 #include "dynojepp/eval/synthetic_scene.h"
+#include "ceres/types.h"
 #include "gflags/gflags.h"
 
 DEFINE_string(windows,
@@ -25,6 +27,7 @@ DEFINE_string(policy,
               "point marginalisation: blanket, tracks or drop");
 DEFINE_int32(iterations, 10, "max LM iterations per frame");
 DEFINE_int32(seed, 1, "scene seed");
+DEFINE_string(linear_solver, "SPARSE_SCHUR", "Ceres linear solver type");
 DEFINE_bool(batch,
             true,
             "also run the full batch (no marginalisation) for reference");
@@ -51,17 +54,19 @@ void RunOne(const dynojepp::SyntheticScene& scene,
   dynojepp::EstimatorOptions options;
   options.window_size = window;
   options.solver.max_num_iterations = FLAGS_iterations;
+  ceres::StringToLinearSolverType(FLAGS_linear_solver, &options.solver.linear_solver_type);
   options.point_marginalization =
       FLAGS_policy == "drop" ? dynojepp::PointMarginalization::kDropObservations
       : FLAGS_policy == "tracks"
           ? dynojepp::PointMarginalization::kMarginalizeTracks
           : dynojepp::PointMarginalization::kMarkovBlanket;
   dynojepp::Estimator est(options);
-  std::vector<double> total_ms, solve_ms, marg_ms;
+  std::vector<double> total_ms, solve_ms, marg_ms, cpu_ms;
   int iterations = 0, residuals = 0;
   double prior_rank = 0;
   for (const dynojepp::FrameInput& in : scene.frames) {
     dynojepp::FrameSummary s;
+    const std::clock_t cpu_start = std::clock();
     const dynojepp::Status status = est.AddFrame(in, &s);
     if (!status.ok()) {
       std::fprintf(stderr,
@@ -71,6 +76,7 @@ void RunOne(const dynojepp::SyntheticScene& scene,
       return;
     }
     if (in.frame >= window) {  // steady state: the window is full
+      cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
       solve_ms.push_back(1e3 * s.solve_seconds);
       marg_ms.push_back(1e3 * s.marginalize_seconds);
       total_ms.push_back(1e3 * (s.solve_seconds + s.marginalize_seconds));
@@ -88,12 +94,13 @@ void RunOne(const dynojepp::SyntheticScene& scene,
       dynojepp::OneFrameRelativePoseError(est.Trajectory(), scene.gt_poses);
   const double n = std::max<size_t>(1, total_ms.size());
   std::printf(
-      "%7s %6d %7d | %8.2f %8.2f %8.2f | %8.2f %8.2f | %5.1f %7d %6.0f | %7.4f "
+      "%7s %6d %7d | %8.2f %8.2f %8.2f %8.2f | %8.2f %8.2f | %5.1f %7d %6.0f | %7.4f "
       "%7.4f %6.3f | %7.4f %6.3f\n",
       window > FLAGS_frames ? "batch" : std::to_string(window).c_str(),
       static_points,
       FLAGS_object_points,
       Percentile(total_ms, 0.5),
+      Percentile(cpu_ms, 0.5),
       Percentile(total_ms, 0.95),
       total_ms.empty() ? 0.0
                        : *std::max_element(total_ms.begin(), total_ms.end()),
@@ -114,17 +121,19 @@ void RunOne(const dynojepp::SyntheticScene& scene,
 
 int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
-  std::printf("policy %s, %d frames, %d LM iterations max, one thread\n",
+  std::printf("policy %s, %s, %d frames, %d LM iterations max, one thread\n",
               FLAGS_policy.c_str(),
+              FLAGS_linear_solver.c_str(),
               FLAGS_frames,
               FLAGS_iterations);
   std::printf(
-      "%7s %6s %7s | %8s %8s %8s | %8s %8s | %5s %7s %6s | %7s %7s %6s | %7s "
+      "%7s %6s %7s | %8s %8s %8s %8s | %8s %8s | %5s %7s %6s | %7s %7s %6s | %7s "
       "%6s\n",
       "window",
       "static",
       "obj_pts",
       "med_ms",
+      "cpu_med",
       "p95_ms",
       "max_ms",
       "solve",

@@ -99,7 +99,10 @@ enum class PointMarginalization {
 SE3d DefaultTBodyCamera();
 
 struct EstimatorOptions {
-  int window_size = 25;  // frames kept (>= 2); DynoSAM uses 25
+  // Frames kept (>= 2). DynoSAM uses 25; 10 is the default because, on the
+  // benchmark scene, 25 gained ~5% ME_r and no ATE for ~10x the time
+  // (README, "Estimation").
+  int window_size = 10;
   SE3d T_body_camera = DefaultTBodyCamera();
   // Prior on X_0 (tangent covariance) and where it sits when the first frame
   // has no global pose.

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <set>
 
 #include "Eigen/Eigenvalues"
 #include "dynojepp/estimation/keys.h"
@@ -253,6 +254,55 @@ INSTANTIATE_TEST_SUITE_P(
     FixedLagVsBatchTest,
     ::testing::Values(PointMarginalization::kMarkovBlanket,
                       PointMarginalization::kMarginalizeTracks));
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// After sliding, every variable left in the window is still observed or
+// constrained by a frame in the window: no point or motion is stranded, and
+// nothing outside the window frames remains.
+class WindowConsistencyTest : public ::testing::TestWithParam<PointMarginalization> {};
+
+TEST_P(WindowConsistencyTest, NothingIsStranded) {
+  SyntheticSceneOptions so;
+  so.frames = 40;
+  so.static_points = 100;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  EstimatorOptions options;
+  options.window_size = 6;
+  options.point_marginalization = GetParam();
+  Estimator est(options);
+  for (const FrameInput& in : scene.frames) {
+    ASSERT_TRUE(est.AddFrame(in).ok());
+    const std::vector<int64_t> frames = est.WindowFrames();
+    ASSERT_LE(frames.size(), 6u);
+    const std::set<int64_t> in_window(frames.begin(), frames.end());
+    for (const Key& key : est.window().Keys()) {
+      if (key.symbol == 'x') {
+        EXPECT_TRUE(in_window.count(key.i)) << KeyToString(key);
+      } else if (key.symbol == 'h') {
+        EXPECT_TRUE(in_window.count(key.j)) << KeyToString(key);
+      } else {
+        // A point: at least one observation from a frame in the window.
+        bool observed = false;
+        for (ceres::ResidualBlockId id : est.window().FactorsOf(key)) {
+          const FactorInfo* f = est.window().Factor(id);
+          observed = observed || (f->keys.front().symbol == 'x' && in_window.count(f->keys.front().i));
+        }
+        EXPECT_TRUE(observed) << KeyToString(key) << " at frame " << in.frame;
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Policies,
+                         WindowConsistencyTest,
+                         ::testing::Values(PointMarginalization::kMarkovBlanket,
+                                           PointMarginalization::kMarginalizeTracks,
+                                           PointMarginalization::kDropObservations));
 
 }  // namespace
 }  // namespace dynojepp
