@@ -174,6 +174,44 @@ TEST_F(MapIoTest, ColourAndAlphaPixelsAverageLikeMapServer) {
   EXPECT_EQ(map.occupancy[1], 100);
 }
 
+TEST_F(MapIoTest, SixteenBitAndAlphaImagesThroughTheLoader) {
+  // 16-bit grey: shade = value / 65535.
+  cv::Mat grey16(1, 3, CV_16U);
+  grey16.at<std::uint16_t>(0, 0) = 65535;  // free
+  grey16.at<std::uint16_t>(0, 1) = 0;      // occupied
+  grey16.at<std::uint16_t>(0, 2) = 40000;  // occ 0.39: unknown
+  ASSERT_TRUE(cv::imwrite(Path("g16.png"), grey16));
+  WriteText("g16.yaml",
+            "image: g16.png\nresolution: 0.05\norigin: [0,0,0]\n"
+            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  MapServerMap map = LoadMapServerMap(Path("g16.yaml"));
+  EXPECT_EQ(map.occupancy, (std::vector<std::int8_t>{0, 100, -1}));
+
+  // BGRA: trinary averages alpha with the colour channels, scale marks
+  // non-opaque pixels unknown.
+  cv::Mat bgra(1, 2, CV_8UC4);
+  bgra.at<cv::Vec4b>(0, 0) = cv::Vec4b(255, 255, 255, 0);    // white, clear
+  bgra.at<cv::Vec4b>(0, 1) = cv::Vec4b(255, 255, 255, 255);  // white, opaque
+  ASSERT_TRUE(cv::imwrite(Path("a.png"), bgra));
+  WriteText("a.yaml",
+            "image: a.png\nresolution: 0.05\norigin: [0,0,0]\n"
+            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  map = LoadMapServerMap(Path("a.yaml"));
+  // (3 * 255 + 0) / 4 / 255 = 0.75: occ 0.25, between the thresholds.
+  EXPECT_EQ(map.occupancy, (std::vector<std::int8_t>{-1, 0}));
+  WriteText("a_scale.yaml",
+            "image: a.png\nmode: scale\nresolution: 0.05\norigin: [0,0,0]\n"
+            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  map = LoadMapServerMap(Path("a_scale.yaml"));
+  EXPECT_EQ(map.occupancy, (std::vector<std::int8_t>{-1, 0}));
+  // negate: true (YAML bool) is accepted as map_server does.
+  WriteText("neg.yaml",
+            "image: g16.png\nresolution: 0.05\norigin: [0,0,0]\n"
+            "negate: true\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  map = LoadMapServerMap(Path("neg.yaml"));
+  EXPECT_EQ(map.occupancy, (std::vector<std::int8_t>{100, 0, -1}));
+}
+
 TEST_F(MapIoTest, WriterRoundTrips) {
   std::mt19937 rng(7);
   OccupancyGrid grid;
