@@ -85,7 +85,8 @@ int main(int argc, char** argv) {
       if (FLAGS_verbose) {
         std::printf(
             "frame %4d: static %4d object %4d | tracked %4d new %4d/%4d"
-            " lost klt %d residual %d fb %d border %d label %d depth %d\n",
+            " lost klt %d residual %d fb %d border %d label %d depth %d motion "
+            "%d\n",
             i,
             s.static_tracks,
             s.object_tracks,
@@ -97,7 +98,8 @@ int main(int argc, char** argv) {
             s.lost_forward_backward,
             s.lost_border,
             s.lost_label_change,
-            s.lost_depth);
+            s.lost_depth,
+            s.lost_motion);
       }
     }
     std::printf(

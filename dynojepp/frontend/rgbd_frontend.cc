@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "Eigen/Geometry"
 #include "opencv2/imgproc.hpp"
 #include "opencv2/video/tracking.hpp"
 
@@ -44,6 +45,10 @@ void CheckSettings(const RgbdFrontendSettings& s) {
   if (!(s.min_depth_m >= 0.0) || !(s.max_static_depth_m > s.min_depth_m) ||
       !(s.max_object_depth_m > s.min_depth_m)) {
     Fail("depth limits must satisfy 0 <= min_depth_m < max_*_depth_m");
+  }
+  if (!(s.motion_threshold_px >= 0.0) || s.motion_ransac_iterations < 1 ||
+      s.motion_min_tracks < 3) {
+    Fail("motion check needs threshold >= 0, >= 1 iteration, >= 3 tracks");
   }
   if (!(s.depth_interpolation_max_spread >= 0.0)) {
     Fail("depth_interpolation_max_spread must be >= 0");
@@ -190,6 +195,84 @@ bool RgbdFrontend::DepthInRange(double z, int object_id) const {
   return z >= settings_.min_depth_m && z <= max_depth;
 }
 
+void RgbdFrontend::RejectMotionOutliers(
+    const std::vector<Eigen::Vector3d>& previous) {
+  const RgbdFrontendSettings& s = settings_;
+  const double threshold_sq = s.motion_threshold_px * s.motion_threshold_px;
+  std::map<int, std::vector<int>> groups;
+  for (int i = 0; i < static_cast<int>(tracks_.size()); ++i) {
+    groups[tracks_[i].object_id].push_back(i);
+  }
+  std::vector<bool> keep(tracks_.size(), true);
+  for (const auto& [label, members] : groups) {
+    const int n = static_cast<int>(members.size());
+    if (n < s.motion_min_tracks) continue;
+    // The tracks of this label consistent with p_k = T p_{k-1}.
+    auto inliers_of = [&](const Eigen::Matrix4d& T, std::vector<int>* out) {
+      out->clear();
+      const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+      const Eigen::Vector3d t = T.topRightCorner<3, 1>();
+      for (int m = 0; m < n; ++m) {
+        const int i = members[m];
+        const Eigen::Vector3d q = R * previous[i] + t;
+        if (!(q.z() > 0.0)) continue;
+        const Eigen::Vector2d u = camera_.Project(q);
+        const double dx = u.x() - tracks_[i].pixel.x;
+        const double dy = u.y() - tracks_[i].pixel.y;
+        if (dx * dx + dy * dy <= threshold_sq) out->push_back(m);
+      }
+    };
+    auto fit = [&](const std::vector<int>& subset) {
+      Eigen::Matrix3Xd from(3, subset.size());
+      Eigen::Matrix3Xd to(3, subset.size());
+      for (size_t k = 0; k < subset.size(); ++k) {
+        from.col(k) = previous[members[subset[k]]];
+        to.col(k) = tracks_[members[subset[k]]].p_camera;
+      }
+      return Eigen::Matrix4d(Eigen::umeyama(from, to, false));
+    };
+    std::uniform_int_distribution<int> pick(0, n - 1);
+    std::vector<int> best;
+    std::vector<int> candidate;
+    for (int it = 0; it < s.motion_ransac_iterations; ++it) {
+      const int a = pick(rng_);
+      const int b = pick(rng_);
+      const int c = pick(rng_);
+      if (a == b || b == c || a == c) continue;
+      const Eigen::Vector3d& pa = previous[members[a]];
+      const Eigen::Vector3d& pb = previous[members[b]];
+      const Eigen::Vector3d& pc = previous[members[c]];
+      if ((pb - pa).cross(pc - pa).norm() < 1e-6) continue;  // collinear
+      inliers_of(fit({a, b, c}), &candidate);
+      if (candidate.size() > best.size()) best.swap(candidate);
+      if (static_cast<int>(best.size()) == n) break;
+    }
+    if (best.size() < 3) continue;
+    // Refit on the inliers, then take the inliers of the refined motion.
+    const Eigen::Matrix4d T = fit(best);
+    inliers_of(T, &candidate);
+    if (2 * candidate.size() < static_cast<size_t>(n)) continue;
+    std::vector<bool> inlier(n, false);
+    for (const int m : candidate) inlier[m] = true;
+    for (int m = 0; m < n; ++m) {
+      if (!inlier[m]) keep[members[m]] = false;
+    }
+    Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
+    q.normalize();
+    motions_[label] = SE3d(q, T.topRightCorner<3, 1>());
+  }
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (keep[i]) {
+      kept.push_back(tracks_[i]);
+    } else {
+      ++stats_.lost_motion;
+    }
+  }
+  tracks_.swap(kept);
+}
+
 void RgbdFrontend::Detect(const cv::Mat& grey,
                           const cv::Mat& depth_m,
                           const cv::Mat& labels) {
@@ -269,7 +352,8 @@ void RgbdFrontend::Detect(const cv::Mat& grey,
       p += cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y));
       const double z = DepthAt(depth_m, p);
       if (z <= 0.0 || !DepthInRange(z, label)) continue;
-      tracks_.push_back(Track{next_track_id_++, label, -1, p});
+      tracks_.push_back(Track{
+          next_track_id_++, label, -1, p, camera_.BackProject(p.x, p.y, z)});
       if (is_static) {
         ++stats_.detected_static;
       } else {
@@ -293,6 +377,7 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
   }
   const RgbdFrontendSettings& s = settings_;
   stats_ = RgbdFrontendStats();
+  motions_.clear();
 
   const cv::Size window(s.klt_window_px, s.klt_window_px);
   std::vector<cv::Mat> pyramid;
@@ -343,6 +428,7 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
                              max_level,
                              criteria);
     std::vector<Track> survivors;
+    std::vector<Eigen::Vector3d> previous_points;
     survivors.reserve(tracks_.size());
     for (size_t i = 0; i < tracks_.size(); ++i) {
       Track t = tracks_[i];
@@ -381,8 +467,11 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
       }
       t.pixel = p;
       survivors.push_back(t);
+      previous_points.push_back(t.p_camera);
+      survivors.back().p_camera = camera_.BackProject(p.x, p.y, z);
     }
     tracks_.swap(survivors);
+    if (s.motion_threshold_px > 0.0) RejectMotionOutliers(previous_points);
     stats_.tracked = static_cast<int>(tracks_.size());
   }
 
@@ -400,6 +489,7 @@ FrontendObservations RgbdFrontend::Process(const cv::Mat& rgb,
     o.object_id = t.object_id;
     o.pixel = Eigen::Vector2d(t.pixel.x, t.pixel.y);
     o.p_camera = camera_.BackProject(t.pixel.x, t.pixel.y, z);
+    t.p_camera = o.p_camera;
     o.age = t.age;
     observations.push_back(o);
     if (t.object_id == kStaticObjectId) {

@@ -11,11 +11,13 @@
 //     label it was born with (a track that moves from the background onto an
 //     object, or between objects, is terminated: it has become a different
 //     physical point), and on a valid depth.
-//  3. New features (cv::goodFeaturesToTrack) are detected where there are no
+//  3. Per label, the tracks must agree with one rigid motion of their 3D
+//     points (RANSAC, motion_threshold_px).
+//  4. New features (cv::goodFeaturesToTrack) are detected where there are no
 //     tracks, separately on the background (label 0) and on every object
 //     label, so that a small object is not starved by the background; each
 //     region is topped up to its own target count.
-//  4. Every live feature is back-projected with its depth into the camera
+//  5. Every live feature is back-projected with its depth into the camera
 //     optical frame (z forward, x right, y down).
 //
 // Defaults follow DynoSAM (params/FrontendParams.yaml, KltFeatureTracker):
@@ -31,10 +33,13 @@
 #define DYNOJEPP_FRONTEND_RGBD_FRONTEND_H_
 
 #include <cstdint>
+#include <map>
+#include <random>
 #include <vector>
 
 #include "dynojepp/frontend/observation.h"
 #include "dynojepp/frontend/pinhole_camera.h"
+#include "dynojepp/geometry/se3.h"
 #include "opencv2/core.hpp"
 
 namespace dynojepp {
@@ -92,6 +97,18 @@ struct RgbdFrontendSettings {
   // (otherwise the nearest pixel is used). 0 disables interpolation.
   double depth_interpolation_max_spread = 0.05;
 
+  // Rigid-motion check (a stand-in for DynoSAM's PnP-RANSAC camera and
+  // object motion solvers): per label, RANSAC over the tracks carried into
+  // the frame finds the rigid motion p_k = T p_{k-1} of their 3D points
+  // (3-point Umeyama hypotheses, refitted on the inliers) and terminates the
+  // tracks whose previous point, moved by T, reprojects farther than this
+  // from the tracked pixel. Scoring in the image keeps far points with noisy
+  // stereo depth. Labels with fewer than motion_min_tracks tracks, or whose
+  // best motion explains less than half of them, are not checked. 0 disables.
+  double motion_threshold_px = 2.0;
+  int motion_ransac_iterations = 100;
+  int motion_min_tracks = 8;
+
   // Tracks older than this are terminated (and replaced by new detections);
   // 0 = no limit. DynoSAM uses 20 (max_feature_track_age).
   int max_track_age = 0;
@@ -107,6 +124,7 @@ struct RgbdFrontendStats {
   int lost_label_change = 0;      // a different label within mask_margin_px
   int lost_depth = 0;             // invalid / out-of-range depth
   int lost_age = 0;               // reached max_track_age
+  int lost_motion = 0;            // inconsistent with its label's rigid motion
   int detected_static = 0;        // new background features
   int detected_object = 0;        // new object features (all objects)
   int static_tracks = 0;          // observations output with object_id 0
@@ -133,6 +151,12 @@ class RgbdFrontend {
   void Reset();
 
   const RgbdFrontendStats& last_stats() const { return stats_; }
+  // The rigid motion of every checked label in the last frame, in the
+  // camera frame: p_k = T * p_{k-1} for the label's points. For the
+  // background T = T_camera_k_camera_{k-1} (the inverse camera motion); for
+  // an object, X_k^{-1} H X_{k-1} with H its world-frame motion. Useful to
+  // initialise an estimator.
+  const std::map<int, SE3d>& last_motions() const { return motions_; }
   const RgbdFrontendSettings& settings() const { return settings_; }
   const PinholeCamera& camera() const { return camera_; }
   int frame_count() const { return frame_count_; }
@@ -143,6 +167,7 @@ class RgbdFrontend {
     int object_id;
     int age;
     cv::Point2f pixel;
+    Eigen::Vector3d p_camera;  // at the last frame it was seen in
   };
 
   // Depth in metres at a sub-pixel position, or a value <= 0 if invalid.
@@ -152,6 +177,9 @@ class RgbdFrontend {
   bool InsideLabel(const cv::Mat& labels,
                    const cv::Point2f& p,
                    int label) const;
+  // Terminates the tracks that break their label's rigid motion; previous
+  // holds each track's point in the previous frame, tracks the current.
+  void RejectMotionOutliers(const std::vector<Eigen::Vector3d>& previous);
   void Detect(const cv::Mat& grey,
               const cv::Mat& depth_m,
               const cv::Mat& labels);
@@ -167,6 +195,8 @@ class RgbdFrontend {
   std::int64_t next_track_id_ = 0;
   int frame_count_ = 0;
   RgbdFrontendStats stats_;
+  std::map<int, SE3d> motions_;
+  std::mt19937 rng_{20260101u};
 };
 
 }  // namespace dynojepp

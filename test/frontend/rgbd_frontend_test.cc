@@ -284,8 +284,9 @@ TEST(RgbdFrontendTest, ForwardBackwardCheckRejectsCorruptedFrame) {
   auto survivors = [&](double fb_threshold) {
     RgbdFrontendSettings settings;
     settings.fb_threshold_px = fb_threshold;
-    settings.klt_max_error = 0.0;  // only the round trip decides
-    settings.mask_margin_px = 0;   // labels are those of the clean frame
+    settings.klt_max_error = 0.0;        // only the round trip decides
+    settings.motion_threshold_px = 0.0;  // (no rigid-motion check either)
+    settings.mask_margin_px = 0;         // labels are those of the clean frame
     RgbdFrontend frontend(ReferenceCamera(), settings);
     for (int k = 0; k < 5; ++k) {
       const SyntheticFrame& f = ReferenceFrame(k);
@@ -305,6 +306,95 @@ TEST(RgbdFrontendTest, ForwardBackwardCheckRejectsCorruptedFrame) {
   EXPECT_LT(checked.tracked, 0.2 * before);
   EXPECT_EQ(unchecked.lost_forward_backward, 0);
   EXPECT_GT(unchecked.tracked, 2 * checked.tracked);
+}
+
+TEST(RgbdFrontendTest, RigidMotionCheckRejectsTracksThatMoveOnTheirOwn) {
+  // Frame 1 with a block of the image replaced by the same content shifted 6
+  // px: the tracks inside follow it consistently forward and backward, but
+  // not with the rigid motion of the background.
+  const SyntheticFrame& f0 = ReferenceFrame(0);
+  const SyntheticFrame& f1 = ReferenceFrame(1);
+  const cv::Rect block(180, 20, 60, 60);  // far wall and ceiling, static
+  ASSERT_EQ(cv::countNonZero(f1.labels(block)), 0);
+  cv::Mat moved = f1.bgr.clone();
+  f1.bgr(block - cv::Point(6, 0)).copyTo(moved(block));
+  auto run = [&](double threshold, int* inside) {
+    RgbdFrontendSettings settings;
+    settings.motion_threshold_px = threshold;
+    RgbdFrontend frontend(ReferenceCamera(), settings);
+    frontend.Process(f0.bgr, f0.depth_m, f0.labels);
+    const FrontendObservations obs =
+        frontend.Process(moved, f1.depth_m, f1.labels);
+    *inside = 0;
+    for (const FrontendObservation& o : obs) {
+      const cv::Point p(cvRound(o.pixel.x()), cvRound(o.pixel.y()));
+      if (o.age == 1 &&
+          (block - cv::Point(-8, -8) + cv::Size(-16, -16)).contains(p)) {
+        ++*inside;
+      }
+    }
+    return frontend.last_stats();
+  };
+  int inside_checked = 0;
+  int inside_unchecked = 0;
+  const RgbdFrontendStats checked = run(2.0, &inside_checked);
+  const RgbdFrontendStats unchecked = run(0.0, &inside_unchecked);
+  EXPECT_EQ(unchecked.lost_motion, 0);
+  EXPECT_GE(inside_unchecked, 4) << "the shifted tracks should pass KLT";
+  EXPECT_GE(checked.lost_motion, inside_unchecked);
+  EXPECT_EQ(inside_checked, 0);
+  // The rest of the background is untouched.
+  EXPECT_GT(checked.tracked, 0.9 * unchecked.tracked - inside_unchecked);
+}
+
+TEST(RgbdFrontendTest, ReportsTheRigidMotionOfEveryLabel) {
+  RgbdFrontend frontend(ReferenceCamera());
+  for (int k = 0; k < 6; ++k) {
+    const SyntheticFrame& f = ReferenceFrame(k);
+    frontend.Process(f.bgr, f.depth_m, f.labels);
+    if (k == 0) {
+      EXPECT_TRUE(frontend.last_motions().empty());
+      continue;
+    }
+    const SyntheticFrame& p = ReferenceFrame(k - 1);
+    // p_k = X_k^{-1} L_k L_{k-1}^{-1} X_{k-1} p_{k-1}; the background has
+    // L = I.
+    for (const int label : {0, 1, 2}) {
+      SCOPED_TRACE("frame " + std::to_string(k) + " label " +
+                   std::to_string(label));
+      SE3d H;
+      if (label > 0) {
+        H = FindObject(f, label)->T_world_object *
+            FindObject(p, label)->T_world_object.inverse();
+      }
+      const SE3d truth = f.T_world_camera.inverse() * H * p.T_world_camera;
+      const auto it = frontend.last_motions().find(label);
+      ASSERT_NE(it, frontend.last_motions().end());
+      // Compared where it acts: on the label's points. (Its translation at
+      // the camera centre is ill-conditioned for a small distant object: a
+      // 5 mrad rotation error about the box moves it by 2 cm there.) Probe
+      // points: the box's corners, or for the background a 4 m grid ahead.
+      std::vector<Eigen::Vector3d> probes;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner(
+            (c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+        if (label == 0) {
+          probes.push_back(Eigen::Vector3d(0, 0, 4) + 1.5 * corner);
+        } else {
+          const SyntheticBox box =
+              SyntheticRgbdSettings::Default().boxes[label - 1];
+          probes.push_back(
+              p.T_world_camera.inverse() *
+              (FindObject(p, label)->T_world_box *
+               Eigen::Vector3d(corner.cwiseProduct(box.half_extents))));
+        }
+      }
+      for (const Eigen::Vector3d& x : probes) {
+        EXPECT_LT((it->second * x - truth * x).norm(), 0.01);
+      }
+      EXPECT_LT(it->second.rotation().angularDistance(truth.rotation()), 0.01);
+    }
+  }
 }
 
 TEST(RgbdFrontendTest, LabelChangeTerminatesTracksAndKeepsTheOthers) {
