@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "dynojepp/sim/collision.h"
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 
 namespace dynojepp {
 namespace sim {
@@ -461,7 +461,7 @@ void ValidateScenario(const Scenario& s, const OccupancyGrid& map) {
 Scenario LoadScenario(const std::string& path, OccupancyGrid* map) {
   Scenario s = ReadScenario(path);
   try {
-    *map = internal::ReadMapServerMap(s.map_path);
+    *map = LoadOccupancyGrid(s.map_path);
   } catch (const ParseError& error) {
     FailAt(s, s.map_line, "map", std::string("cannot load: ") + error.what());
   }

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "dynojepp/sim/collision.h"
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 #include "dynojepp/sim/object_agent.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -43,7 +43,7 @@ double MinDistance(const Trace& run, double x, double y) {
 
 TEST(PathFollowerTest, ReachesWaypointsWaitsAndStops) {
   const OccupancyGrid grid =
-      internal::ReadMapServerMap(testing::WarehouseYaml());
+      LoadOccupancyGrid(testing::WarehouseYaml());
   ObjectSpec spec;
   spec.speed = 0.8;
   spec.max_accel = 1.0;

@@ -5,7 +5,7 @@
 #include <random>
 
 #include "dynojepp/sim/collision.h"
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 #include "dynojepp/sim/object_agent.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -54,7 +54,7 @@ Encounter RunEncounter(ObjectBehaviour behaviour,
 
 TEST(ReactiveAvoidanceTest, ReactiveObjectDeviatesWhenTheEgoComesHeadOn) {
   const OccupancyGrid grid =
-      internal::ReadMapServerMap(testing::WarehouseYaml());
+      LoadOccupancyGrid(testing::WarehouseYaml());
   const Encounter path = RunEncounter(ObjectBehaviour::kPath, 13.6, grid);
   const Encounter reactive =
       RunEncounter(ObjectBehaviour::kReactive, 13.6, grid);
@@ -91,7 +91,7 @@ TEST(ReactiveAvoidanceTest, KeepsRightInASymmetricEncounter) {
 
 TEST(ReactiveAvoidanceTest, NoReactionWithoutLineOfSightOrOutOfRange) {
   const OccupancyGrid grid =
-      internal::ReadMapServerMap(testing::WarehouseYaml());
+      LoadOccupancyGrid(testing::WarehouseYaml());
   AgentView agent;
   agent.position = Eigen::Vector2d(6, 13.6);  // aisle A3
   agent.desired_velocity = Eigen::Vector2d(-0.8, 0);

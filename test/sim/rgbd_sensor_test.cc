@@ -7,7 +7,7 @@
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/sim/collision.h"
 #include "dynojepp/sim/dynamic_object.h"
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
 
@@ -65,7 +65,7 @@ bool MarchBlocked(const OccupancyGrid& g,
 class RgbdSensorTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    grid_ = internal::ReadMapServerMap(testing::WarehouseYaml());
+    grid_ = LoadOccupancyGrid(testing::WarehouseYaml());
     landmarks_ = GenerateStaticLandmarks(grid_, StaticLandmarkOptions());
     for (int j = 0; j < 2; ++j) {
       ObjectSpec spec;

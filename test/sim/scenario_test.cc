@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "dynojepp/sim/collision.h"
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -129,14 +129,14 @@ TEST(ScenarioTest, ParsesAllFields) {
   EXPECT_DOUBLE_EQ(o.waypoints[1].wait, 2.5);
   EXPECT_DOUBLE_EQ(o.waypoints[2].wait, 0.0);
   EXPECT_EQ(s.map_path, testing::ScenarioDir() + "/../maps/warehouse.yaml");
-  EXPECT_NO_THROW(ValidateScenario(s, internal::ReadMapServerMap(s.map_path)));
+  EXPECT_NO_THROW(ValidateScenario(s, LoadOccupancyGrid(s.map_path)));
 }
 
 // The error text of parsing (and validating against the warehouse) `text`.
 std::string ErrorOf(const std::string& text) {
   try {
     const Scenario s = ParseScenario(text, kPath);
-    ValidateScenario(s, internal::ReadMapServerMap(s.map_path));
+    ValidateScenario(s, LoadOccupancyGrid(s.map_path));
   } catch (const ParseError& e) {
     return e.what();
   }
@@ -242,7 +242,7 @@ TEST(ScenarioTest, MissingFilesAreParseErrors) {
   const Scenario s = ParseScenario(
       Replace(kValid, "map: ../maps/warehouse.yaml", "map: nowhere.yaml"),
       kPath);
-  EXPECT_THROW(internal::ReadMapServerMap(s.map_path), ParseError);
+  EXPECT_THROW(LoadOccupancyGrid(s.map_path), ParseError);
 }
 
 }  // namespace

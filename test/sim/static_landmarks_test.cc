@@ -3,7 +3,7 @@
 #include <cmath>
 #include <set>
 
-#include "dynojepp/sim/internal/map_server_reader.h"
+#include "dynojepp/map/map_io.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
 
@@ -12,7 +12,7 @@ namespace sim {
 namespace {
 
 TEST(StaticLandmarksTest, OnFacesWithOutwardNormalsAndUniqueIds) {
-  const OccupancyGrid g = internal::ReadMapServerMap(testing::WarehouseYaml());
+  const OccupancyGrid g = LoadOccupancyGrid(testing::WarehouseYaml());
   StaticLandmarkOptions options;
   options.first_track_id = 7;
   const std::vector<StaticLandmark> lms = GenerateStaticLandmarks(g, options);
