@@ -23,7 +23,7 @@ DEFINE_string(static_points, "150,300,600", "static points in the scene");
 DEFINE_int32(object_points, 30, "points per object");
 DEFINE_int32(frames, 100, "frames per run");
 DEFINE_string(policy,
-              "blanket",
+              "tracks",
               "point marginalisation: blanket, tracks or drop");
 DEFINE_int32(iterations, 10, "max LM iterations per frame");
 DEFINE_int32(seed, 1, "scene seed");

@@ -209,12 +209,32 @@ Status Estimator::Validate(const FrameInput& in) const {
 }
 
 Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
-  Status status = Validate(in);
-  if (!status.ok()) return status;
   FrameSummary local;
   FrameSummary& sum = summary ? *summary : local;
   sum = FrameSummary();
   sum.frame = in.frame;
+  Status status = AddMeasurements(in);
+  if (!status.ok()) return status;
+  Solve(&sum);
+  UpdateFromWindow();
+  status = SlideWindow(&sum);
+  if (!status.ok()) return status;
+  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
+  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
+  return Status::Ok();
+}
+
+Status Estimator::SlideWindow(FrameSummary* sum) {
+  FrameSummary local;
+  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
+    return MarginalizeOldest(sum ? sum : &local);
+  }
+  return Status::Ok();
+}
+
+Status Estimator::AddMeasurements(const FrameInput& in) {
+  Status status = Validate(in);
+  if (!status.ok()) return status;
 
   const int64_t k = in.frame;
   const bool first = frames_.empty();
@@ -386,15 +406,6 @@ Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
   frames_.push_back(k);
   window_frames_.push_back(k);
   poses_[k] = X_init;
-
-  Solve(&sum);
-  StoreEstimates();
-  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
-    Status m = MarginalizeOldest(&sum);
-    if (!m.ok()) return m;
-  }
-  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
-  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
   return Status::Ok();
 }
 
@@ -407,7 +418,7 @@ void Estimator::Solve(FrameSummary* sum) {
   sum->solve_seconds = summary.total_time_in_seconds;
 }
 
-void Estimator::StoreEstimates() {
+void Estimator::UpdateFromWindow() {
   for (int64_t f : window_frames_) {
     if (const double* d = window_.Data(PoseKey(f)))
       poses_[f] = SE3d::FromArray(d);

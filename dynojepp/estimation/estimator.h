@@ -153,7 +153,18 @@ class Estimator {
   static Status ValidateOptions(const EstimatorOptions& options);
 
   // Adds a frame, solves and slides the window. On error nothing changes.
+  // Equivalent to AddMeasurements, a solve of window().problem(),
+  // UpdateFromWindow and SlideWindow.
   Status AddFrame(const FrameInput& input, FrameSummary* summary = nullptr);
+
+  // The same in steps, for a joint solve with prediction and planning blocks
+  // in the window: add the frame's variables and factors (nothing is solved;
+  // on error nothing changes), solve window().problem() yourself, copy the
+  // solution into the query state, then marginalise the oldest frame if the
+  // window holds more than window_size frames.
+  Status AddMeasurements(const FrameInput& input);
+  void UpdateFromWindow();
+  Status SlideWindow(FrameSummary* summary = nullptr);
 
   // ---- Queries (latest estimates; frames that left the window keep the
   // estimate they had when they were marginalised) ----------------------------
@@ -197,7 +208,6 @@ class Estimator {
 
   Status Validate(const FrameInput& input) const;
   void Solve(FrameSummary* summary);
-  void StoreEstimates();
   Status MarginalizeOldest(FrameSummary* summary);
   Result<Matrix6d> Covariance(const Key& key) const;
 
