@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "ceres/types.h"
 #include "dynojepp/estimation/estimator.h"
 #include "dynojepp/eval/metrics.h"
 #include "dynojepp/eval/synthetic_scene.h"
-#include "ceres/types.h"
 #include "gflags/gflags.h"
 
 DEFINE_string(windows,
@@ -54,7 +54,8 @@ void RunOne(const dynojepp::SyntheticScene& scene,
   dynojepp::EstimatorOptions options;
   options.window_size = window;
   options.solver.max_num_iterations = FLAGS_iterations;
-  ceres::StringToLinearSolverType(FLAGS_linear_solver, &options.solver.linear_solver_type);
+  ceres::StringToLinearSolverType(FLAGS_linear_solver,
+                                  &options.solver.linear_solver_type);
   options.point_marginalization =
       FLAGS_policy == "drop" ? dynojepp::PointMarginalization::kDropObservations
       : FLAGS_policy == "tracks"
@@ -76,7 +77,8 @@ void RunOne(const dynojepp::SyntheticScene& scene,
       return;
     }
     if (in.frame >= window) {  // steady state: the window is full
-      cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+      cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) /
+                       CLOCKS_PER_SEC);
       solve_ms.push_back(1e3 * s.solve_seconds);
       marg_ms.push_back(1e3 * s.marginalize_seconds);
       total_ms.push_back(1e3 * (s.solve_seconds + s.marginalize_seconds));
@@ -94,7 +96,8 @@ void RunOne(const dynojepp::SyntheticScene& scene,
       dynojepp::OneFrameRelativePoseError(est.Trajectory(), scene.gt_poses);
   const double n = std::max<size_t>(1, total_ms.size());
   std::printf(
-      "%7s %6d %7d | %8.2f %8.2f %8.2f %8.2f | %8.2f %8.2f | %5.1f %7d %6.0f | %7.4f "
+      "%7s %6d %7d | %8.2f %8.2f %8.2f %8.2f | %8.2f %8.2f | %5.1f %7d %6.0f | "
+      "%7.4f "
       "%7.4f %6.3f | %7.4f %6.3f\n",
       window > FLAGS_frames ? "batch" : std::to_string(window).c_str(),
       static_points,
@@ -127,7 +130,8 @@ int main(int argc, char** argv) {
               FLAGS_frames,
               FLAGS_iterations);
   std::printf(
-      "%7s %6s %7s | %8s %8s %8s %8s | %8s %8s | %5s %7s %6s | %7s %7s %6s | %7s "
+      "%7s %6s %7s | %8s %8s %8s %8s | %8s %8s | %5s %7s %6s | %7s %7s %6s | "
+      "%7s "
       "%6s\n",
       "window",
       "static",

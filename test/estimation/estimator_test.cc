@@ -25,6 +25,19 @@ struct RunResult {
   RelativePoseError rpe;
 };
 
+std::string PolicyName(
+    const ::testing::TestParamInfo<PointMarginalization>& info) {
+  switch (info.param) {
+    case PointMarginalization::kMarkovBlanket:
+      return "MarkovBlanket";
+    case PointMarginalization::kMarginalizeTracks:
+      return "MarginalizeTracks";
+    case PointMarginalization::kDropObservations:
+      return "DropObservations";
+  }
+  return "Unknown";
+}
+
 RunResult RunScene(const SyntheticScene& scene,
                    const EstimatorOptions& options,
                    Estimator* est) {
@@ -253,7 +266,8 @@ INSTANTIATE_TEST_SUITE_P(
     Policies,
     FixedLagVsBatchTest,
     ::testing::Values(PointMarginalization::kMarkovBlanket,
-                      PointMarginalization::kMarginalizeTracks));
+                      PointMarginalization::kMarginalizeTracks),
+    PolicyName);
 
 }  // namespace
 }  // namespace dynojepp
@@ -264,7 +278,8 @@ namespace {
 // After sliding, every variable left in the window is still observed or
 // constrained by a frame in the window: no point or motion is stranded, and
 // nothing outside the window frames remains.
-class WindowConsistencyTest : public ::testing::TestWithParam<PointMarginalization> {};
+class WindowConsistencyTest
+    : public ::testing::TestWithParam<PointMarginalization> {};
 
 TEST_P(WindowConsistencyTest, NothingIsStranded) {
   SyntheticSceneOptions so;
@@ -290,7 +305,8 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
         bool observed = false;
         for (ceres::ResidualBlockId id : est.window().FactorsOf(key)) {
           const FactorInfo* f = est.window().Factor(id);
-          observed = observed || (f->keys.front().symbol == 'x' && in_window.count(f->keys.front().i));
+          observed = observed || (f->keys.front().symbol == 'x' &&
+                                  in_window.count(f->keys.front().i));
         }
         EXPECT_TRUE(observed) << KeyToString(key) << " at frame " << in.frame;
       }
@@ -298,11 +314,13 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Policies,
-                         WindowConsistencyTest,
-                         ::testing::Values(PointMarginalization::kMarkovBlanket,
-                                           PointMarginalization::kMarginalizeTracks,
-                                           PointMarginalization::kDropObservations));
+INSTANTIATE_TEST_SUITE_P(
+    Policies,
+    WindowConsistencyTest,
+    ::testing::Values(PointMarginalization::kMarkovBlanket,
+                      PointMarginalization::kMarginalizeTracks,
+                      PointMarginalization::kDropObservations),
+    PolicyName);
 
 }  // namespace
 }  // namespace dynojepp
