@@ -76,7 +76,8 @@ void RunOne(const dynojepp::SyntheticScene& scene,
                    status.message().c_str());
       return;
     }
-    if (in.frame >= window) {  // steady state: the window is full
+    // Steady state: the window is full (batch: its last 10 frames).
+    if (in.frame >= std::min(window, FLAGS_frames - 10)) {
       cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - cpu_start) /
                        CLOCKS_PER_SEC);
       solve_ms.push_back(1e3 * s.solve_seconds);
