@@ -324,3 +324,108 @@ INSTANTIATE_TEST_SUITE_P(
 
 }  // namespace
 }  // namespace dynojepp
+
+#include "ceres/autodiff_cost_function.h"
+#include "dynojepp/geometry/se3_manifold.h"
+
+namespace dynojepp {
+namespace {
+
+// A prediction-like factor that cannot be satisfied by p alone: a predicted
+// position p pulled towards the translation of an estimated motion block plus
+// an offset and towards the origin, r = [p - t(H) - 1; p]. Undirected, it
+// would drag H (and through it the poses) towards the origin.
+struct PullToMotion {
+  template <typename T>
+  bool operator()(const T* motion, const T* p, T* r) const {
+    for (int i = 0; i < 3; ++i) {
+      r[i] = T(10.0) * (p[i] - motion[i] - T(1.0));
+      r[3 + i] = T(10.0) * p[i];
+    }
+    return true;
+  }
+};
+
+// Issue 5's use of the window: prediction blocks and directed factors added
+// through MakeAddFactorFn are tagged, go away with their source when it is
+// marginalised, never enter the prior, and leave the estimate (nearly)
+// untouched. "Nearly": plain Levenberg-Marquardt on a problem with directed
+// factors stops short of the estimation optimum (DESIGN.md Sec. 2, the
+// merit-function pitfall; measured here up to ~4e-2 m on motions even with
+// non-monotonic steps) - that is the directed solver's job
+// (graph/directed_solver.h). Undirected, the same factor moves the motions by
+// 0.4-0.7 m, so the 0.1 m bound still fails without directedness.
+TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
+  SyntheticSceneOptions so;
+  so.frames = 25;
+  so.static_points = 100;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  EstimatorOptions options;
+  options.window_size = 5;
+  options.solver.function_tolerance = 1e-12;
+  options.solver.gradient_tolerance = 1e-12;
+  options.solver.parameter_tolerance = 1e-12;
+  options.solver.max_num_iterations = 50;
+  options.solver.use_nonmonotonic_steps = true;
+  Estimator plain(options), shared(options);
+  const SourcePolicy directed = [](Module owner,
+                                   const std::vector<Module>& modules) {
+    std::vector<int> sources;
+    for (size_t i = 0; i < modules.size(); ++i) {
+      if (modules[i] != owner) sources.push_back(static_cast<int>(i));
+    }
+    return sources;
+  };
+  AddFactorFn add = shared.window().MakeAddFactorFn(directed);
+  int added = 0;
+  for (const FrameInput& in : scene.frames) {
+    ASSERT_TRUE(plain.AddFrame(in).ok());
+    ASSERT_TRUE(shared.AddMeasurements(in).ok());
+    const Key motion = MotionKey(0, in.frame);
+    if (shared.window().Has(motion)) {
+      const double zero[3] = {0, 0, 0};
+      double* p = shared.window().AddBlock(
+          Key{'p', 0, in.frame}, Module::kPrediction, in.frame, 3, zero);
+      ASSERT_NE(p, nullptr);
+      const auto id =
+          add(Module::kPrediction,
+              new ceres::AutoDiffCostFunction<PullToMotion, 6, 7, 3>(
+                  new PullToMotion),
+              nullptr,
+              {shared.window().Data(motion), p});
+      ASSERT_NE(id, nullptr);
+      EXPECT_TRUE(shared.window().Factor(id)->directed);
+      ++added;
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(options.solver, &shared.window().problem(), &summary);
+    shared.UpdateFromWindow();
+    ASSERT_TRUE(shared.SlideWindow().ok());
+    EXPECT_LT((plain.Pose(in.frame)->translation() -
+               shared.Pose(in.frame)->translation())
+                  .norm(),
+              2e-2)
+        << "frame " << in.frame;
+    // The prediction block is (near) optimal given its source:
+    // p = (t(H) + 1) / 2, and the source stays near the estimation-only one.
+    const double* p = shared.window().Data(Key{'p', 0, in.frame});
+    if (p != nullptr) {
+      const Eigen::Vector3d t = shared.Motion(0, in.frame)->translation();
+      EXPECT_LT((Eigen::Vector3d(p[0], p[1], p[2]) -
+                 0.5 * (t + Eigen::Vector3d::Ones()))
+                    .norm(),
+                0.1);
+      EXPECT_LT((plain.Motion(0, in.frame)->translation() - t).norm(), 0.1);
+    }
+    // Every prediction factor left touches a motion still in the window.
+    for (ceres::ResidualBlockId id :
+         shared.window().FactorsOfModule(Module::kPrediction)) {
+      EXPECT_TRUE(shared.window().Has(shared.window().Factor(id)->keys[0]));
+    }
+  }
+  EXPECT_GT(added, 10);
+  EXPECT_LE(shared.window().FactorsOfModule(Module::kPrediction).size(), 6u);
+}
+
+}  // namespace
+}  // namespace dynojepp
