@@ -209,12 +209,19 @@ Status Estimator::Validate(const FrameInput& in) const {
 }
 
 Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
-  Status status = Validate(in);
+  Status status = AddMeasurements(in);
   if (!status.ok()) return status;
   FrameSummary local;
   FrameSummary& sum = summary ? *summary : local;
   sum = FrameSummary();
   sum.frame = in.frame;
+  Solve(&sum);
+  return FinishFrame(&sum);
+}
+
+Status Estimator::AddMeasurements(const FrameInput& in) {
+  Status status = Validate(in);
+  if (!status.ok()) return status;
 
   const int64_t k = in.frame;
   const bool first = frames_.empty();
@@ -389,8 +396,13 @@ Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
   frames_.push_back(k);
   window_frames_.push_back(k);
   poses_[k] = X_init;
+  return Status::Ok();
+}
 
-  Solve(&sum);
+Status Estimator::FinishFrame(FrameSummary* summary) {
+  FrameSummary local;
+  FrameSummary& sum = summary ? *summary : local;
+  if (!frames_.empty()) sum.frame = frames_.back();
   StoreEstimates();
   if (static_cast<int>(window_frames_.size()) > options_.window_size) {
     Status m = MarginalizeOldest(&sum);

@@ -144,7 +144,20 @@ class Estimator {
   static Status ValidateOptions(const EstimatorOptions& options);
 
   // Adds a frame, solves and slides the window. On error nothing changes.
+  // Equivalent to AddMeasurements, a solve of the window with
+  // options().solver, then FinishFrame.
   Status AddFrame(const FrameInput& input, FrameSummary* summary = nullptr);
+
+  // The two halves of AddFrame for a caller that solves the shared window
+  // itself (the joint DynoJEPP step, pipeline/dynojepp_system.h):
+  // AddMeasurements creates and initialises the frame's variables and
+  // factors (on error nothing changes); FinishFrame reads the solved
+  // estimates back and marginalises the oldest frame if the window is full.
+  // Remove the other modules' factors before FinishFrame: only estimation
+  // factors may enter the prior (the marginaliser drops any other factor
+  // touching a marginalised block).
+  Status AddMeasurements(const FrameInput& input);
+  Status FinishFrame(FrameSummary* summary = nullptr);
 
   // ---- Queries (latest estimates; frames that left the window keep the
   // estimate they had when they were marginalised) ----------------------------

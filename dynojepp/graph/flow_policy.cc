@@ -2,7 +2,6 @@
 
 #include <utility>
 
-#include "dynojepp/graph/directed_cost_function.h"
 
 namespace dynojepp {
 
@@ -45,20 +44,24 @@ std::vector<int> SourceBlocks(FlowConfig config,
   return sources;
 }
 
-AddFactorFn MakePolicyAdder(ceres::Problem* problem,
-                            FlowConfig config,
-                            std::function<Module(const double*)> module_of) {
-  return [problem, config, module_of = std::move(module_of)](
-             Module owner,
-             ceres::CostFunction* cost,
-             ceres::LossFunction* loss,
-             const std::vector<double*>& blocks) {
+AddFactorFn MakeFlowAddFactorFn(FlowConfig config,
+                                const DirectedSolver* solver,
+                                Window* window,
+                                int64_t frame) {
+  return [config, solver, window, frame](Module owner,
+                                         ceres::CostFunction* cost,
+                                         ceres::LossFunction* loss,
+                                         const std::vector<double*>& blocks) {
     std::vector<Module> modules;
     modules.reserve(blocks.size());
-    for (const double* b : blocks) modules.push_back(module_of(b));
+    for (const double* b : blocks) {
+      const BlockInfo* info = window->FindByData(b);
+      // An unknown block makes Window::AddFactor reject the factor.
+      modules.push_back(info ? info->module : owner);
+    }
     std::vector<int> sources = SourceBlocks(config, owner, modules);
-    if (!sources.empty()) cost = MakeDirected(cost, std::move(sources));
-    return problem->AddResidualBlock(cost, loss, blocks);
+    if (!sources.empty()) cost = solver->MakeDirected(cost, std::move(sources));
+    return window->AddFactor(owner, cost, loss, blocks, frame);
   };
 }
 

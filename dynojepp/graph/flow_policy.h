@@ -19,13 +19,15 @@
 #ifndef DYNOJEPP_GRAPH_FLOW_POLICY_H_
 #define DYNOJEPP_GRAPH_FLOW_POLICY_H_
 
-#include <functional>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "ceres/problem.h"
+#include "dynojepp/graph/directed_solver.h"
 #include "dynojepp/graph/module.h"
+#include "dynojepp/graph/window.h"
 
 namespace dynojepp {
 
@@ -43,12 +45,17 @@ std::vector<int> SourceBlocks(FlowConfig config,
                               Module owner,
                               const std::vector<Module>& block_modules);
 
-// Returns an AddFactorFn that adds factors to `problem`, wrapping each one in a
-// DirectedCostFunction when SourceBlocks() is not empty. `module_of` tells
-// the module of a parameter block already in the problem.
-AddFactorFn MakePolicyAdder(ceres::Problem* problem,
-                            FlowConfig config,
-                            std::function<Module(const double*)> module_of);
+// The one way factors enter the joint problem: an AddFactorFn that adds each
+// factor to `window` (which must already hold its blocks; their modules are
+// read from the window's tags), made directed through solver.MakeDirected()
+// over SourceBlocks() when that list is not empty, so that directed factors
+// bind to the solver's source snapshot (the default kFrozenPerSolve policy
+// needs it). `frame` is stored as the factors' tag. Window and solver must
+// outlive the function.
+AddFactorFn MakeFlowAddFactorFn(FlowConfig config,
+                                const DirectedSolver* solver,
+                                Window* window,
+                                int64_t frame = -1);
 
 }  // namespace dynojepp
 

@@ -51,6 +51,32 @@ double* Window::AddBlock(const Key& key,
   return data;
 }
 
+double* Window::AddExternalBlock(const Key& key,
+                                 Module module,
+                                 int64_t frame,
+                                 int size,
+                                 double* data,
+                                 const ceres::Manifold* manifold) {
+  if (size <= 0 || data == nullptr || blocks_.count(key) > 0 ||
+      key_of_data_.count(data) > 0) {
+    return nullptr;
+  }
+  if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
+  Block block;
+  block.info.key = key;
+  block.info.module = module;
+  block.info.frame = frame;
+  block.info.size = size;
+  block.info.tangent_size = manifold ? manifold->TangentSize() : size;
+  block.info.manifold = manifold;
+  block.info.data = data;
+  problem_->AddParameterBlock(
+      data, size, const_cast<ceres::Manifold*>(manifold));
+  key_of_data_[data] = key;
+  blocks_.emplace(key, std::move(block));
+  return data;
+}
+
 bool Window::RemoveBlock(const Key& key) {
   auto it = blocks_.find(key);
   if (it == blocks_.end()) return false;
@@ -196,24 +222,6 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
 void Window::RemoveModule(Module module) {
   for (ceres::ResidualBlockId id : FactorsOfModule(module)) RemoveFactor(id);
   for (const Key& key : KeysOfModule(module)) RemoveBlock(key);
-}
-
-AddFactorFn Window::MakeAddFactorFn(SourcePolicy policy) {
-  return [this, policy](Module owner,
-                        ceres::CostFunction* cost,
-                        ceres::LossFunction* loss,
-                        const std::vector<double*>& blocks) {
-    if (policy) {
-      std::vector<Module> modules;
-      for (double* b : blocks) {
-        const BlockInfo* info = FindByData(b);
-        modules.push_back(info ? info->module : owner);
-      }
-      std::vector<int> sources = policy(owner, modules);
-      if (!sources.empty()) cost = MakeDirected(cost, std::move(sources));
-    }
-    return AddFactor(owner, cost, loss, blocks);
-  };
 }
 
 }  // namespace dynojepp

@@ -10,10 +10,10 @@
 // manifolds: they are set with DO_NOT_TAKE_OWNERSHIP and must outlive the
 // window (use the shared instances, e.g. SharedSE3Manifold()).
 //
-// Other modules add their blocks and factors here too. The usual way is an
-// AddFactorFn (graph/module.h) made by MakeAddFactorFn(policy): the policy
-// picks the source blocks of each factor from its owner and its blocks'
-// modules, and the window wraps the cost with MakeDirected when there are any.
+// Other modules add their blocks and factors here too. The usual way is the
+// AddFactorFn made by MakeFlowAddFactorFn (graph/flow_policy.h): the flow
+// config picks the source blocks of each factor from its owner and its
+// blocks' modules, and the DirectedSolver wraps the cost when there are any.
 // The Marginalizer reads the tags: only undirected estimation factors enter a
 // marginalisation prior; any other factor touching a marginalised block is
 // dropped with it.
@@ -78,11 +78,6 @@ struct FactorInfo {
   int64_t frame = -1;
 };
 
-// Picks the indices of a factor's source blocks from its owner and the modules
-// of its blocks (in order). Returning an empty list adds the factor undirected.
-using SourcePolicy = std::function<std::vector<int>(
-    Module owner, const std::vector<Module>& block_modules)>;
-
 class Window {
  public:
   Window();
@@ -100,6 +95,15 @@ class Window {
                    int size,
                    const double* init,
                    const ceres::Manifold* manifold = nullptr);
+  // The same for a block whose storage (`size` doubles at `data`, holding the
+  // initial value) stays owned by the caller and must outlive its use here,
+  // e.g. the arrays of an MpcHorizon. nullptr if the key or data is known.
+  double* AddExternalBlock(const Key& key,
+                           Module module,
+                           int64_t frame,
+                           int size,
+                           double* data,
+                           const ceres::Manifold* manifold = nullptr);
   // Removes the block and every factor that touches it. False if unknown.
   bool RemoveBlock(const Key& key);
 
@@ -145,18 +149,13 @@ class Window {
   // (e.g. to rebuild the prediction and planning graphs at each step).
   void RemoveModule(Module module);
 
-  // An AddFactorFn bound to this window: the policy chooses the sources of
-  // each factor (none if `policy` is empty) and the cost is wrapped with
-  // MakeDirected if there are any. Blocks must have been added beforehand.
-  AddFactorFn MakeAddFactorFn(SourcePolicy policy = nullptr);
-
   ceres::Problem& problem() { return *problem_; }
   const ceres::Problem& problem() const { return *problem_; }
 
  private:
   struct Block {
     BlockInfo info;
-    std::unique_ptr<double[]> storage;
+    std::unique_ptr<double[]> storage;  // null for an external block
   };
 
   std::unique_ptr<ceres::Problem> problem_;

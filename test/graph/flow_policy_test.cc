@@ -1,7 +1,5 @@
 #include "dynojepp/graph/flow_policy.h"
 
-#include <map>
-
 #include "ceres/ceres.h"
 #include "dynojepp/graph/directed_cost_function.h"
 #include "gtest/gtest.h"
@@ -53,27 +51,46 @@ struct Diff {
 };
 
 TEST(FlowPolicyTest, AdderWrapsOnlyCrossModuleFactors) {
-  double x = 1.0, y = 2.0, z = 4.0;
-  std::map<const double*, Module> modules = {
-      {&x, M::kEstimation}, {&y, M::kEstimation}, {&z, M::kPlanning}};
   for (FlowConfig config : AllFlowConfigs()) {
-    ceres::Problem problem;
-    AddFactorFn add = MakePolicyAdder(
-        &problem, config, [&](const double* b) { return modules.at(b); });
+    DirectedSolver solver;
+    Window window;
+    const double one = 1.0, two = 2.0, four = 4.0;
+    double* x = window.AddBlock({'x', 0}, M::kEstimation, 0, 1, &one);
+    double* y = window.AddBlock({'x', 1}, M::kEstimation, 1, 1, &two);
+    double* z = window.AddBlock({'u', 1}, M::kPlanning, 1, 1, &four);
+    AddFactorFn add = MakeFlowAddFactorFn(config, &solver, &window, 7);
     auto* cost = new ceres::AutoDiffCostFunction<Diff, 1, 1, 1>(new Diff);
-    const auto inner_id = add(M::kEstimation, cost, nullptr, {&x, &y});
-    EXPECT_EQ(problem.GetCostFunctionForResidualBlock(inner_id), cost);
+    const auto inner_id = add(M::kEstimation, cost, nullptr, {x, y});
+    EXPECT_EQ(window.problem().GetCostFunctionForResidualBlock(inner_id), cost);
+    EXPECT_FALSE(window.Factor(inner_id)->directed);
+    EXPECT_EQ(window.Factor(inner_id)->frame, 7);
     const auto cross_id = add(
         M::kPlanning, new ceres::AutoDiffCostFunction<Diff, 1, 1, 1>(new Diff),
-        nullptr, {&y, &z});
+        nullptr, {y, z});
     const auto* wrapped = dynamic_cast<const DirectedCostFunction*>(
-        problem.GetCostFunctionForResidualBlock(cross_id));
+        window.problem().GetCostFunctionForResidualBlock(cross_id));
     if (config == FlowConfig::kUndirected) {
       EXPECT_EQ(wrapped, nullptr);
+      EXPECT_FALSE(window.Factor(cross_id)->directed);
     } else {
       ASSERT_NE(wrapped, nullptr) << FlowConfigName(config);
       EXPECT_EQ(wrapped->source_blocks(), (std::vector<int>{0}));
+      EXPECT_TRUE(window.Factor(cross_id)->directed);
+      // Made through the solver: with the default policy the planning block
+      // converges for the frozen source and the source does not move.
+      ceres::Solver::Options options = solver.SolverOptions();
+      options.logging_type = ceres::SILENT;
+      const SolveReport report = solver.Solve(options, &window.problem());
+      ASSERT_TRUE(report.usable()) << report.message;
+      EXPECT_NEAR(*z, *y, 1e-6);
+      EXPECT_NEAR(*y - *x, 0.0, 1e-6);
     }
+    // A block the window does not know: rejected, not added.
+    double stranger = 0.0;
+    EXPECT_EQ(add(M::kPlanning,
+                  new ceres::AutoDiffCostFunction<Diff, 1, 1, 1>(new Diff),
+                  nullptr, {z, &stranger}),
+              nullptr);
   }
 }
 

@@ -85,33 +85,19 @@ TEST(Window, FactorsAreTaggedAndRemovedWithTheirBlocks) {
   EXPECT_EQ(w.Factor(f0), nullptr);
 }
 
-TEST(Window, AddFactorFnAppliesThePolicy) {
+TEST(Window, ExternalBlocksStayOwnedByTheCaller) {
   Window w;
-  const double zero = 0.0;
-  double* x = w.AddBlock({'x', 0}, Module::kEstimation, 0, 1, &zero);
-  double* u = w.AddBlock({'u', 1}, Module::kPlanning, 1, 1, &zero);
-  // Directed: blocks of another module than the owner are sources.
-  AddFactorFn add =
-      w.MakeAddFactorFn([](Module owner, const std::vector<Module>& modules) {
-        std::vector<int> sources;
-        for (size_t i = 0; i < modules.size(); ++i) {
-          if (modules[i] != owner) sources.push_back(static_cast<int>(i));
-        }
-        return sources;
-      });
-  const auto id = add(Module::kPlanning, MakeDifference(3.0), nullptr, {x, u});
-  ASSERT_NE(id, nullptr);
-  EXPECT_TRUE(w.Factor(id)->directed);
-  w.SetConstant({'x', 0});
-  ceres::Solver::Options options;
-  options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &w.problem(), &summary);
-  EXPECT_NEAR(*u, 3.0, 1e-6);
-  EXPECT_EQ(*x, 0.0);
+  double storage[2] = {1.0, 2.0};
+  double* x = w.AddExternalBlock({'p', 1}, Module::kPlanning, 1, 2, storage);
+  ASSERT_EQ(x, storage);
+  EXPECT_EQ(w.AddExternalBlock({'p', 2}, Module::kPlanning, 1, 2, storage),
+            nullptr);  // the same storage twice
+  EXPECT_EQ(w.FindByData(storage)->key, (Key{'p', 1}));
+  EXPECT_EQ(w.Find({'p', 1})->module, Module::kPlanning);
   w.RemoveModule(Module::kPlanning);
-  EXPECT_FALSE(w.Has({'u', 1}));
-  EXPECT_TRUE(w.FactorsOfModule(Module::kPlanning).empty());
+  EXPECT_FALSE(w.Has({'p', 1}));
+  EXPECT_EQ(w.problem().NumParameterBlocks(), 0);
+  EXPECT_EQ(storage[1], 2.0);
 }
 
 }  // namespace

@@ -1,0 +1,537 @@
+#include "dynojepp/pipeline/dynojepp_system.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "dynojepp/estimation/keys.h"
+#include "dynojepp/factors/dynamic_obstacle_factor.h"
+#include "dynojepp/factors/unicycle_motion_factor.h"
+#include "dynojepp/geometry/se2.h"
+#include "dynojepp/geometry/se3_manifold.h"
+
+namespace dynojepp {
+namespace {
+
+// Keys of the planning blocks (module planning; rebuilt every step).
+Key PlannedPoseKey(int i) { return Key{'p', i, 0}; }
+Key PlannedVelocityKey(int i) { return Key{'v', i, 0}; }
+Key PlannedAccelerationKey(int i) { return Key{'a', i, 0}; }
+// The known v_k and a_{k-1}: constant blocks, tagged planning so that they
+// leave with the horizon.
+const Key kCurrentVelocityKey{'V', 0, 0};
+const Key kPreviousAccelerationKey{'A', 0, 0};
+
+bool AllFinite(const double* d, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(d[i])) return false;
+  }
+  return true;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                       since)
+      .count();
+}
+
+}  // namespace
+
+DynoJeppConfig::DynoJeppConfig() {
+  solver.minimizer_type = ceres::TRUST_REGION;
+  solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver.linear_solver_type = ceres::SPARSE_SCHUR;
+  solver.max_num_iterations = 30;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+}
+
+DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
+    : config_(config),
+      esdf_(esdf),
+      solver_(config.policy, config.max_rounds),
+      estimator_(config.estimator),
+      global_planner_(esdf, config.global_planner),
+      horizon_(config.mpc.horizon),
+      previous_plan_(config.mpc.horizon) {
+  if (esdf == nullptr) {
+    throw std::invalid_argument("DynoJeppSystem: the Esdf must not be null");
+  }
+  const Status s = Estimator::ValidateOptions(config.estimator);
+  if (!s.ok()) {
+    throw std::invalid_argument("DynoJeppSystem: estimator options: " +
+                                s.message());
+  }
+  if (config.mpc.horizon < 1 || !(config.mpc.dt > 0.0)) {
+    throw std::invalid_argument("DynoJeppSystem: horizon >= 1 and dt > 0");
+  }
+  if (config_.prediction_uses_estimator_smoothing) {
+    config_.prediction.smoothing_covariance =
+        config.estimator.smoothing_covariance;
+  }
+}
+
+Status DynoJeppSystem::SetGoal(const Eigen::Vector2d& start,
+                               const Eigen::Vector3d& goal) {
+  has_goal_ = false;
+  progress_ = 0.0;
+  goal_ = goal;
+  const GlobalPlanResult plan = global_planner_.Plan(start, goal.head<2>());
+  if (!plan.ok) {
+    goal_error_ = "no global path: " + plan.message;
+    return Status::Error(goal_error_);
+  }
+  path_ = ResamplePath(plan.path, config_.global_path_spacing);
+  has_goal_ = true;
+  return Status::Ok();
+}
+
+StepResult DynoJeppSystem::Brake(StepResult result,
+                                 const Eigen::Vector3d& pose,
+                                 const Eigen::Vector2d& velocity,
+                                 const std::string& reason) {
+  const MpcConfig& mpc = config_.mpc;
+  result.ok = false;
+  result.reason = reason;
+  has_previous_plan_ = false;
+  result.plan_poses.clear();
+  result.plan_velocities.clear();
+  result.plan_accelerations.clear();
+  if (!velocity.allFinite()) {
+    result.acceleration.setZero();
+    result.velocity.setZero();
+    previous_acceleration_.setZero();
+    return result;
+  }
+  Eigen::Vector2d v = velocity;
+  Eigen::Vector3d x = pose;
+  for (int i = 0; i < mpc.horizon; ++i) {
+    const Eigen::Vector2d a = BrakingAcceleration(mpc, v);
+    if (i == 0) result.acceleration = a;
+    v += a * mpc.dt;
+    if (i == 0) result.velocity = v;
+    if (x.allFinite()) x = UnicyclePropagate(x, v, mpc.dt);
+    result.plan_poses.push_back(x);
+    result.plan_velocities.push_back(v);
+    result.plan_accelerations.push_back(a);
+  }
+  if (pose.allFinite()) {
+    result.min_plan_clearance = MinClearanceAlong(
+        *esdf_, pose, result.plan_poses, esdf_->resolution() / 2);
+  }
+  previous_acceleration_ = result.acceleration;
+  return result;
+}
+
+std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
+    int64_t k, const StepInput& input) {
+  std::vector<PredictionAnchor> anchors;
+  Window& window = estimator_.window();
+  const std::vector<int64_t> frames = estimator_.Frames();
+  for (int64_t object : estimator_.Objects()) {
+    const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
+    if (seen.size() < 2) continue;
+    const int64_t f = seen.back();
+    if (static_cast<double>(k - f) * config_.mpc.dt >
+        config_.prediction.max_unseen_seconds + 1e-9) {
+      continue;
+    }
+    // The frame fed just before f must hold the other motion estimate.
+    auto it = std::lower_bound(frames.begin(), frames.end(), f);
+    if (it == frames.begin() || it == frames.end() || *it != f) continue;
+    const int64_t prev = *(it - 1);
+    if (seen[seen.size() - 2] != prev) continue;
+    const Result<SE3d> H_f = estimator_.Motion(object, f);
+    const Result<SE3d> H_p = estimator_.Motion(object, prev);
+    const Result<SE3d> L_f = estimator_.ObjectPose(object, f);
+    const Result<SE3d> L_p = estimator_.ObjectPose(object, prev);
+    if (!H_f.ok() || !H_p.ok() || !L_f.ok() || !L_p.ok()) continue;
+    const SE3d L_e = H_f.value().inverse() * L_f.value();
+    const SE3d L_e_prev = H_p.value().inverse() * L_p.value();
+    // Both in one keyframe (a reappearing object starts a new one).
+    if ((L_e.translation() - L_e_prev.translation()).norm() > 1e-6) continue;
+
+    PredictionAnchor anchor;
+    anchor.object = object;
+    anchor.L_e = SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
+    anchor.last_frame = f;
+    auto radius = input.object_radii.find(object);
+    anchor.radius = radius != input.object_radii.end()
+                        ? radius->second
+                        : config_.default_object_radius;
+    if (window.Has(MotionKey(object, f)) &&
+        window.Has(MotionKey(object, prev))) {
+      anchor.H_prev = window.Data(MotionKey(object, prev));
+      anchor.H_last = window.Data(MotionKey(object, f));
+    } else {
+      // Left the window: constant copies of the stored estimates.
+      double buffer[kPoseSize];
+      H_p.value().ToArray(buffer);
+      anchor.H_prev = window.AddBlock(AnchorMotionKey(object, prev),
+                                      Module::kPrediction,
+                                      prev,
+                                      kPoseSize,
+                                      buffer,
+                                      SharedSE3Manifold());
+      H_f.value().ToArray(buffer);
+      anchor.H_last = window.AddBlock(AnchorMotionKey(object, f),
+                                      Module::kPrediction,
+                                      f,
+                                      kPoseSize,
+                                      buffer,
+                                      SharedSE3Manifold());
+      if (anchor.H_prev == nullptr || anchor.H_last == nullptr) continue;
+      window.SetConstant(AnchorMotionKey(object, prev));
+      window.SetConstant(AnchorMotionKey(object, f));
+    }
+    anchors.push_back(anchor);
+  }
+  return anchors;
+}
+
+void DynoJeppSystem::WarmStartHorizon(const Eigen::Vector3d& pose,
+                                      const Eigen::Vector2d& velocity) {
+  const int n = config_.mpc.horizon;
+  const bool warm =
+      has_previous_plan_ &&
+      (Eigen::Vector2d(previous_plan_.poses[0][0], previous_plan_.poses[0][1]) -
+       pose.head<2>())
+              .norm() <= config_.mpc.warm_start_max_offset;
+  if (!warm) {
+    RollOutConstantVelocity(pose, velocity, config_.mpc.dt, &horizon_);
+    return;
+  }
+  for (int i = 0; i + 1 < n; ++i) {
+    horizon_.poses[i] = previous_plan_.poses[i + 1];
+    horizon_.velocities[i] = previous_plan_.velocities[i + 1];
+    horizon_.accelerations[i] = previous_plan_.accelerations[i + 1];
+  }
+  const auto& last_pose = previous_plan_.poses[n - 1];
+  const auto& last_v = previous_plan_.velocities[n - 1];
+  const Eigen::Vector3d x_last = UnicyclePropagate(
+      Eigen::Vector3d(last_pose[0], last_pose[1], last_pose[2]),
+      Eigen::Vector2d(last_v[0], last_v[1]),
+      config_.mpc.dt);
+  horizon_.poses[n - 1] = {x_last[0], x_last[1], x_last[2]};
+  horizon_.velocities[n - 1] = last_v;
+  horizon_.accelerations[n - 1] = previous_plan_.accelerations[n - 1];
+}
+
+SolveReport DynoJeppSystem::SolveStage(
+    const std::vector<Module>& variable_modules) {
+  Window& window = estimator_.window();
+  std::vector<Key> frozen;
+  for (const Key& key : window.Keys()) {
+    const Module m = window.Find(key)->module;
+    if (std::find(variable_modules.begin(), variable_modules.end(), m) ==
+            variable_modules.end() &&
+        !window.IsConstant(key)) {
+      window.SetConstant(key);
+      frozen.push_back(key);
+    }
+  }
+  SolveReport report = solver_.Solve(config_.solver, &window.problem());
+  for (const Key& key : frozen) window.SetVariable(key);
+  return report;
+}
+
+StepResult DynoJeppSystem::Step(const StepInput& input) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const MpcConfig& mpc = config_.mpc;
+  const int n = mpc.horizon;
+  StepResult result;
+  const int64_t k = input.frame.frame;
+  result.frame = k;
+
+  // The last known pose, for braking before the frame is in.
+  Eigen::Vector3d last_pose = Eigen::Vector3d::Zero();
+  if (!estimator_.Frames().empty()) {
+    const Result<SE3d> X = estimator_.Pose(estimator_.Frames().back());
+    if (X.ok()) {
+      result.ego_pose = X.value();
+      last_pose = ToPlanar(X.value());
+    }
+  }
+  auto fail = [&](const Eigen::Vector3d& pose, const std::string& reason) {
+    result.ego_planar = pose;
+    StepResult r = Brake(result, pose, input.velocity, reason);
+    r.step_seconds = Seconds(t0);
+    return r;
+  };
+  if (!input.velocity.allFinite()) {
+    return fail(last_pose, "non-finite current velocity");
+  }
+
+  // 1. Estimation factors of the frame.
+  Window& window = estimator_.window();
+  const Status added = estimator_.AddMeasurements(input.frame);
+  if (!added.ok()) return fail(last_pose, "estimation: " + added.message());
+  double* X_k = window.Data(PoseKey(k));
+  const Eigen::Vector3d pose_init = ToPlanar(SE3d::FromArray(X_k));
+
+  auto finish_frame = [&]() {
+    window.RemoveModule(Module::kPlanning);
+    window.RemoveModule(Module::kPrediction);
+    const Status s = estimator_.FinishFrame(&result.estimation);
+    const Result<SE3d> X = estimator_.Pose(k);
+    if (X.ok()) {
+      result.ego_pose = X.value();
+      result.ego_planar = ToPlanar(X.value());
+    }
+    return s;
+  };
+  auto fail_after_add = [&](const std::string& reason) {
+    const Status s = finish_frame();
+    return fail(result.ego_planar,
+                s.ok() ? reason : reason + "; estimation: " + s.message());
+  };
+
+  // 2. Local goal.
+  if (!has_goal_) return fail_after_add(goal_error_);
+  const LocalGoal carrot = SelectLocalGoal(
+      path_, pose_init.head<2>(), config_.lookahead, &progress_);
+  result.local_goal = carrot.pose;
+  result.goal_is_final = carrot.is_final;
+  if (carrot.is_final) result.local_goal[2] = goal_[2];
+
+  const AddFactorFn add = MakeFlowAddFactorFn(config_.flow, &solver_, &window, k);
+  const int factors_before = window.NumFactors();
+
+  // 3. Prediction.
+  std::vector<ObjectPredictionBlocks> predicted;
+  std::vector<double> d_ros;
+  for (const PredictionAnchor& anchor : FindAnchors(k, input)) {
+    std::map<int64_t, SE3d> warm;
+    auto it = previous_predictions_.find(anchor.object);
+    if (it != previous_predictions_.end() &&
+        (it->second.L_e.translation() - anchor.L_e.translation()).norm() <
+            1e-9) {
+      warm = it->second.motions;
+    }
+    ObjectPredictionBlocks blocks = AddObjectPrediction(
+        config_.prediction, anchor, k + n, esdf_, warm, &window, add);
+    if (blocks.motions.empty()) continue;
+    predicted.push_back(std::move(blocks));
+    d_ros.push_back(config_.robot_radius + anchor.radius +
+                    config_.dynamic_safety);
+  }
+  const int after_prediction = window.NumFactors();
+
+  // 4. Planning, on the estimated X_k.
+  WarmStartHorizon(pose_init, input.velocity);
+  current_velocity_[0] = input.velocity[0];
+  current_velocity_[1] = input.velocity[1];
+  current_acceleration_[0] = previous_acceleration_[0];
+  current_acceleration_[1] = previous_acceleration_[1];
+  window.AddExternalBlock(
+      kCurrentVelocityKey, Module::kPlanning, k, 2, current_velocity_);
+  window.AddExternalBlock(kPreviousAccelerationKey,
+                          Module::kPlanning,
+                          k,
+                          2,
+                          current_acceleration_);
+  window.SetConstant(kCurrentVelocityKey);
+  window.SetConstant(kPreviousAccelerationKey);
+  for (int i = 0; i < n; ++i) {
+    window.AddExternalBlock(PlannedPoseKey(i + 1),
+                            Module::kPlanning,
+                            k + i + 1,
+                            3,
+                            horizon_.poses[i].data());
+    window.AddExternalBlock(PlannedVelocityKey(i + 1),
+                            Module::kPlanning,
+                            k + i + 1,
+                            2,
+                            horizon_.velocities[i].data());
+    window.AddExternalBlock(PlannedAccelerationKey(i),
+                            Module::kPlanning,
+                            k + i,
+                            2,
+                            horizon_.accelerations[i].data());
+  }
+  MpcTask task;
+  task.esdf = esdf_;
+  task.local_goal = result.local_goal;
+  task.stop_at_goal = carrot.is_final;
+  for (size_t j = 0; j < predicted.size(); ++j) {
+    PredictedObstacleBlocks o;
+    o.L_e = predicted[j].L_e;
+    o.d_ros = d_ros[j];
+    for (int i = 1; i <= n; ++i) o.motions.push_back(predicted[j].Motion(k + i));
+    task.obstacles.push_back(std::move(o));
+  }
+  AddMpcHorizon(mpc,
+                task,
+                {X_k, true, current_velocity_, current_acceleration_},
+                &horizon_,
+                &window.problem(),
+                add);
+  const int after_planning = window.NumFactors();
+  // C-DynoJEPP: the planned poses push the predictions (owned by
+  // prediction, so directed planning -> prediction).
+  if (config_.flow == FlowConfig::kCooperative &&
+      config_.cooperation_weight > 0.0) {
+    for (const PredictedObstacleBlocks& o : task.obstacles) {
+      for (int i = 0; i < n; ++i) {
+        add(Module::kPrediction,
+            DynamicObstacleFactor::Create(
+                o.L_e,
+                o.d_ros,
+                config_.cooperation_weight * mpc.dynamic_obstacle_weight),
+            nullptr,
+            {horizon_.poses[i].data(), o.motions[i]});
+      }
+    }
+  }
+  result.num_prediction_factors = after_prediction - factors_before;
+  result.num_planning_factors = after_planning - after_prediction;
+  result.num_cooperative_factors = window.NumFactors() - after_planning;
+
+  // 5. Solve.
+  const auto t_solve = std::chrono::steady_clock::now();
+  if (config_.flow == FlowConfig::kDecoupled) {
+    result.solve = SolveStage({Module::kEstimation});
+    if (result.solve.usable()) {
+      result.downstream_solve =
+          SolveStage({Module::kPrediction, Module::kPlanning});
+    }
+  } else {
+    result.solve = SolveStage(
+        {Module::kEstimation, Module::kPrediction, Module::kPlanning});
+  }
+  result.solve_seconds = Seconds(t_solve);
+  result.iterations = result.solve.iterations;
+  result.rejected_steps = result.solve.unsuccessful_steps;
+  if (result.downstream_solve) {
+    result.iterations += result.downstream_solve->iterations;
+    result.rejected_steps += result.downstream_solve->unsuccessful_steps;
+  }
+
+  // 6. Check the solve and the plan.
+  std::string failure;
+  for (const SolveReport* r :
+       {&result.solve,
+        result.downstream_solve ? &*result.downstream_solve : nullptr}) {
+    if (r == nullptr) continue;
+    if (!r->usable()) {
+      failure = std::string("solver failed (") +
+                ceres::TerminationTypeToString(r->termination) +
+                "): " + r->message;
+    } else if (r->iterations == 0 && r->termination != ceres::CONVERGENCE) {
+      failure = "solver made no iteration (" + r->message + ")";
+    }
+  }
+  if (failure.empty() && config_.flow == FlowConfig::kDecoupled &&
+      !result.downstream_solve) {
+    failure = "decoupled: the estimation stage failed";
+  }
+  bool finite = AllFinite(X_k, kPoseSize);
+  for (int i = 0; i < n; ++i) {
+    finite = finite && AllFinite(horizon_.poses[i].data(), 3) &&
+             AllFinite(horizon_.velocities[i].data(), 2) &&
+             AllFinite(horizon_.accelerations[i].data(), 2);
+  }
+  for (const ObjectPredictionBlocks& p : predicted) {
+    for (const double* H : p.motions) finite = finite && AllFinite(H, kPoseSize);
+  }
+  if (failure.empty() && !finite) failure = "non-finite solution";
+
+  // Predictions (read before their blocks leave).
+  std::map<int64_t, PredictionState> predictions;
+  if (failure.empty()) {
+    for (size_t j = 0; j < predicted.size(); ++j) {
+      const ObjectPredictionBlocks& p = predicted[j];
+      ObjectPrediction out;
+      out.object = p.object;
+      out.last_estimate_frame = p.first_frame - 1;
+      out.L_e = p.L_e;
+      out.d_ros = d_ros[j];
+      PredictionState& state = predictions[p.object];
+      state.L_e = p.L_e;
+      for (size_t i = 0; i < p.motions.size(); ++i) {
+        const int64_t t = p.first_frame + static_cast<int64_t>(i);
+        const SE3d H = SE3d::FromArray(p.motions[i]);
+        state.motions[t] = H;
+        if (t <= k) continue;
+        out.frames.push_back(t);
+        out.motions.push_back(H);
+        out.poses.push_back(H * p.L_e);
+      }
+      result.predictions.push_back(std::move(out));
+    }
+  }
+
+  const Status finished = finish_frame();
+  if (!finished.ok() && failure.empty()) {
+    failure = "estimation: " + finished.message();
+  }
+  for (int64_t object : estimator_.Objects()) {
+    const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
+    if (seen.empty()) continue;
+    ObjectEstimate e;
+    e.object = object;
+    e.frame = seen.back();
+    e.in_view = e.frame == k;
+    const Result<SE3d> L = estimator_.ObjectPose(object, e.frame);
+    const Result<SE3d> H = estimator_.Motion(object, e.frame);
+    if (!L.ok() || !H.ok()) continue;
+    e.L = L.value();
+    e.H = H.value();
+    const Result<SE3d> W = estimator_.FrameToFrameMotion(object, e.frame);
+    if (W.ok()) e.frame_to_frame = W.value();
+    result.objects.push_back(e);
+  }
+  if (!failure.empty()) {
+    previous_predictions_.clear();
+    return fail(result.ego_planar, failure);
+  }
+
+  result.plan_poses.resize(n);
+  result.plan_velocities.resize(n);
+  result.plan_accelerations.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& p = horizon_.poses[i];
+    result.plan_poses[i] = Eigen::Vector3d(p[0], p[1], p[2]);
+    result.plan_velocities[i] =
+        Eigen::Vector2d(horizon_.velocities[i][0], horizon_.velocities[i][1]);
+    result.plan_accelerations[i] = Eigen::Vector2d(
+        horizon_.accelerations[i][0], horizon_.accelerations[i][1]);
+  }
+  result.min_plan_clearance = MinClearanceAlong(
+      *esdf_, result.ego_planar, result.plan_poses, esdf_->resolution() / 2);
+  if (result.min_plan_clearance < mpc.collision_clearance) {
+    std::ostringstream s;
+    s << "plan collides: clearance " << result.min_plan_clearance << " m < "
+      << mpc.collision_clearance << " m";
+    previous_predictions_.clear();
+    return fail(result.ego_planar, s.str());
+  }
+
+  // The command, clamped to the limits (as MpcPlanner::Plan).
+  for (int i = 0; i < 2; ++i) {
+    const double a = std::clamp(result.plan_accelerations[0][i],
+                                mpc.acceleration_min[i],
+                                mpc.acceleration_max[i]);
+    const double v_next = std::clamp(input.velocity[i] + a * mpc.dt,
+                                     mpc.velocity_min[i],
+                                     mpc.velocity_max[i]);
+    result.acceleration[i] = std::clamp((v_next - input.velocity[i]) / mpc.dt,
+                                        mpc.acceleration_min[i],
+                                        mpc.acceleration_max[i]);
+    result.velocity[i] = input.velocity[i] + result.acceleration[i] * mpc.dt;
+  }
+  result.ok = true;
+  previous_plan_ = horizon_;
+  has_previous_plan_ = true;
+  previous_acceleration_ = result.acceleration;
+  previous_predictions_ = std::move(predictions);
+  result.step_seconds = Seconds(t0);
+  return result;
+}
+
+}  // namespace dynojepp

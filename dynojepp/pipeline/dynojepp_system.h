@@ -1,0 +1,216 @@
+// The joint DynoJEPP step (paper Sec. V, Fig. 5; DESIGN.md §2, §4):
+// estimation, prediction and planning blocks in ONE ceres::Problem per step
+// (the Estimator's Window), the information flow between them set by one
+// switch, FlowConfig (graph/flow_policy.h).
+//
+// Step(input), for frame k:
+//  1. the Estimator adds the frame's variables and factors
+//     (Estimator::AddMeasurements; no solve yet);
+//  2. the carrot on the global path (computed once per goal, SetGoal) from
+//     the odometry-propagated pose is the local goal;
+//  3. prediction: for every object with two consecutive motion estimates
+//     H_{f-1}, H_f (f = k in view, f < k for up to max_unseen_seconds after
+//     it left the view), predicted H_{f+1..k+N} (prediction/object_predictor.h),
+//     warm-started from the previous step's prediction;
+//  4. planning: the MPC horizon (planning/mpc_planner.h) on the estimated
+//     SE(3) pose block X_k, with the known v_k and a_{k-1} as constant
+//     blocks, warm-started from the previous plan shifted one step, and a
+//     dynamic obstacle factor (Eq. 11, owned by planning) between x_{k+i} and
+//     every predicted H_{k+i}; under `cooperative` also the same factor owned
+//     by prediction, weighted by cooperation_weight (settable between steps);
+//  5. every factor enters through MakeFlowAddFactorFn(config.flow, ...):
+//     identical factors and covariances in every config (cooperative adds
+//     its C-factors), directedness chosen when a factor is added;
+//  6. solve with the DirectedSolver (kFrozenPerSolve by default):
+//     undirected / directed / cooperative in one solve; decoupled in two
+//     (estimation alone with prediction + planning blocks constant, then
+//     prediction + planning with the estimation blocks constant);
+//  7. the results are read, the prediction and planning blocks and factors
+//     are removed (they never enter the marginalisation prior), and the
+//     Estimator reads back its estimates and marginalises
+//     (Estimator::FinishFrame).
+// The command is a_k (and v_{k+1} = v_k + a_k dt), clamped to the limits as
+// MpcPlanner does. Any failure (bad input, estimator error, no global path,
+// failed or empty solve, non-finite plan, plan entering an obstacle) returns
+// the braking command a = clamp(-v_k / dt) with ok = false and a reason.
+#ifndef DYNOJEPP_PIPELINE_DYNOJEPP_SYSTEM_H_
+#define DYNOJEPP_PIPELINE_DYNOJEPP_SYSTEM_H_
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "Eigen/Core"
+#include "ceres/solver.h"
+#include "dynojepp/estimation/estimator.h"
+#include "dynojepp/geometry/se3.h"
+#include "dynojepp/graph/directed_solver.h"
+#include "dynojepp/graph/flow_policy.h"
+#include "dynojepp/map/esdf.h"
+#include "dynojepp/planning/global_planner.h"
+#include "dynojepp/planning/mpc_planner.h"
+#include "dynojepp/prediction/object_predictor.h"
+
+namespace dynojepp {
+
+struct DynoJeppConfig {
+  FlowConfig flow = FlowConfig::kDirected;
+  // C-DynoJEPP: the cooperative factors' weight is cooperation_weight *
+  // mpc.dynamic_obstacle_weight (the paper sweeps 1e-4 ... 0.5). May be
+  // changed between steps (set_cooperation_weight); the factors are rebuilt
+  // every step.
+  double cooperation_weight = 0.1;
+
+  EstimatorOptions estimator;
+  MpcConfig mpc;
+  PredictionConfig prediction;  // smoothing_covariance: see estimator below
+  GlobalPlannerOptions global_planner;
+
+  // Carrot distance along the global path (m); default 0.8 v_max N dt as the
+  // planning benchmark.
+  double lookahead = 2.4;
+  double global_path_spacing = 0.1;  // resampling of the global path (m)
+  // d_ros = robot_radius + object radius + dynamic_safety.
+  double robot_radius = 0.3;
+  double dynamic_safety = 0.15;
+  // Object radius when the caller gives none for an object.
+  double default_object_radius = 0.3;
+  // Copy estimator.smoothing_covariance into prediction (the same covariance
+  // in both modules).
+  bool prediction_uses_estimator_smoothing = true;
+
+  // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
+  // 30 iterations, one thread, silent).
+  ceres::Solver::Options solver;
+  DirectedPolicy policy = kDefaultDirectedPolicy;
+  int max_rounds = 5;  // kFrozenPerSolve re-solves
+
+  DynoJeppConfig();
+};
+
+// The input of one step: the frame's measurements and the known ego state.
+struct StepInput {
+  FrameInput frame;
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  // v_k = (v, w) executed
+  // Known object radii (m) by object id; others use default_object_radius.
+  std::map<int64_t, double> object_radii;
+};
+
+struct ObjectEstimate {
+  int64_t object = 0;
+  int64_t frame = 0;  // last frame with a motion estimate
+  bool in_view = false;  // estimated at this step's frame
+  SE3d L;                // object pose L_f = H_f L_e
+  SE3d H;                // H_f (relative to its keyframe)
+  std::optional<SE3d> frame_to_frame;  // ^W_{f-1}H_f when available
+};
+
+struct ObjectPrediction {
+  int64_t object = 0;
+  int64_t last_estimate_frame = 0;  // f
+  SE3d L_e;
+  double d_ros = 0.0;
+  // Frames k+1..k+N: predicted motions and object poses L = H L_e.
+  std::vector<int64_t> frames;
+  std::vector<SE3d> motions;
+  std::vector<SE3d> poses;
+};
+
+struct StepResult {
+  bool ok = false;
+  std::string reason;  // empty when ok
+  int64_t frame = 0;
+
+  // The command for the step k -> k+1 (braking when !ok).
+  Eigen::Vector2d acceleration = Eigen::Vector2d::Zero();
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+
+  SE3d ego_pose;                                     // X_k estimate
+  Eigen::Vector3d ego_planar = Eigen::Vector3d::Zero();  // ToPlanar(X_k)
+  std::vector<ObjectEstimate> objects;
+  std::vector<ObjectPrediction> predictions;
+
+  // The plan x_{k+1..k+N}, v_{k+1..k+N}, a_{k..k+N-1} (braking roll-out on
+  // failure) and its clearance.
+  std::vector<Eigen::Vector3d> plan_poses;
+  std::vector<Eigen::Vector2d> plan_velocities;
+  std::vector<Eigen::Vector2d> plan_accelerations;
+  double min_plan_clearance = 0.0;
+  Eigen::Vector3d local_goal = Eigen::Vector3d::Zero();
+  bool goal_is_final = false;
+
+  // Solver statistics. `solve` is the joint solve (decoupled: the estimation
+  // stage), `downstream_solve` decoupled's prediction + planning stage.
+  SolveReport solve;
+  std::optional<SolveReport> downstream_solve;
+  int iterations = 0;      // over both stages
+  int rejected_steps = 0;  // over both stages
+  double solve_seconds = 0.0;
+  double step_seconds = 0.0;  // the whole Step
+  FrameSummary estimation;    // marginalisation etc.
+  int num_prediction_factors = 0;
+  int num_planning_factors = 0;
+  int num_cooperative_factors = 0;
+};
+
+class DynoJeppSystem {
+ public:
+  // The Esdf (static map for the global planner, planning and prediction)
+  // is not owned and must outlive the system. Throws std::invalid_argument
+  // for invalid estimator options or a null esdf.
+  DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf);
+  DynoJeppSystem(const DynoJeppSystem&) = delete;
+  DynoJeppSystem& operator=(const DynoJeppSystem&) = delete;
+
+  // Computes the global path from `start` to `goal` (x, y) once; the carrot
+  // is taken on it at every step. Error if no path exists (Step then brakes).
+  Status SetGoal(const Eigen::Vector2d& start, const Eigen::Vector3d& goal);
+
+  StepResult Step(const StepInput& input);
+
+  void set_cooperation_weight(double w) { config_.cooperation_weight = w; }
+  const DynoJeppConfig& config() const { return config_; }
+  const Estimator& estimator() const { return estimator_; }
+  const std::vector<Eigen::Vector2d>& global_path() const { return path_; }
+
+ private:
+  struct PredictionState {
+    SE3d L_e;
+    std::map<int64_t, SE3d> motions;  // by frame
+  };
+
+  StepResult Brake(StepResult result,
+                   const Eigen::Vector3d& pose,
+                   const Eigen::Vector2d& velocity,
+                   const std::string& reason);
+  std::vector<PredictionAnchor> FindAnchors(int64_t k,
+                                            const StepInput& input);
+  void WarmStartHorizon(const Eigen::Vector3d& pose,
+                        const Eigen::Vector2d& velocity);
+  SolveReport SolveStage(const std::vector<Module>& variable_modules);
+
+  DynoJeppConfig config_;
+  const Esdf* esdf_;
+  DirectedSolver solver_;
+  Estimator estimator_;
+  GlobalPlanner global_planner_;
+  std::vector<Eigen::Vector2d> path_;
+  bool has_goal_ = false;
+  Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  std::string goal_error_ = "no goal set";
+  double progress_ = 0.0;
+
+  MpcHorizon horizon_;
+  MpcHorizon previous_plan_;
+  bool has_previous_plan_ = false;
+  Eigen::Vector2d previous_acceleration_ = Eigen::Vector2d::Zero();
+  double current_velocity_[2] = {0.0, 0.0};
+  double current_acceleration_[2] = {0.0, 0.0};
+  std::map<int64_t, PredictionState> previous_predictions_;
+};
+
+}  // namespace dynojepp
+
+#endif  // DYNOJEPP_PIPELINE_DYNOJEPP_SYSTEM_H_
