@@ -19,6 +19,9 @@ DEFINE_string(flow, "directed", "undirected, directed, decoupled, cooperative");
 DEFINE_double(cooperation_weight, 0.1, "C-DynoJEPP cooperation weight");
 DEFINE_int32(max_steps, 0, "override the scenario's max_steps (0: keep)");
 DEFINE_bool(verbose, false, "print every step");
+DEFINE_bool(markov_blanket, false, "marginalise with the exact Markov blanket");
+DEFINE_int32(max_rounds, -1, "DirectedSolver rounds (-1: the config default)");
+DEFINE_int32(max_iterations, -1, "LM iterations per round (-1: default)");
 
 int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
@@ -41,6 +44,11 @@ int main(int argc, char** argv) {
   DynoJeppConfig config =
       SimDynoJeppConfig(scenario.config, map.resolution, *flow);
   config.cooperation_weight = FLAGS_cooperation_weight;
+  if (FLAGS_markov_blanket)
+    config.estimator.point_marginalization = PointMarginalization::kMarkovBlanket;
+  if (FLAGS_max_rounds > 0) config.max_rounds = FLAGS_max_rounds;
+  if (FLAGS_max_iterations >= 0)
+    config.solver.max_num_iterations = FLAGS_max_iterations;
   sim::Simulator simulator(scenario.config, map);
   DynoJeppController controller(config, scenario.config, &esdf);
   std::vector<double> solve_ms, step_ms;
@@ -73,6 +81,39 @@ int main(int argc, char** argv) {
                   r.velocity[1], r.acceleration[0], r.acceleration[1],
                   r.iterations, r.rejected_steps, 1e3 * r.solve_seconds,
                   r.predictions.size(), r.reason.c_str());
+      std::printf("    solve: %s\n", r.solve.BriefReport().c_str());
+      if (r.downstream_solve)
+        std::printf("    downstream: %s\n",
+                    r.downstream_solve->BriefReport().c_str());
+      for (const ObjectPrediction& p : r.predictions) {
+        const auto& gto = gt.objects;
+        double true_x = 0, true_y = 0;
+        for (const auto& o : gto)
+          if (o.object_id == p.object) {
+            true_x = o.pose.x;
+            true_y = o.pose.y;
+          }
+        for (const ObjectEstimate& e : r.objects)
+          if (e.object == p.object)
+            std::printf("    estimate L_%lld (%.2f %.2f %.2f)%s\n",
+                        static_cast<long long>(e.frame),
+                        e.L.translation().x(), e.L.translation().y(),
+                        e.L.translation().z(),
+                        e.frame_to_frame ? "" : " (no frame-to-frame)");
+        double min_d = 1e9;
+        for (size_t i = 0; i < p.poses.size() && i < r.plan_poses.size(); ++i)
+          min_d = std::min(min_d, (p.poses[i].translation().head<2>() -
+                                   r.plan_poses[i].head<2>()).norm());
+        std::printf("    object %lld (last est %lld): true (%.2f %.2f) "
+                    "pred+1 (%.2f %.2f) pred+N (%.2f %.2f) min |plan-pred| "
+                    "%.2f (d_ros %.2f)\n",
+                    static_cast<long long>(p.object),
+                    static_cast<long long>(p.last_estimate_frame), true_x,
+                    true_y, p.poses.front().translation().x(),
+                    p.poses.front().translation().y(),
+                    p.poses.back().translation().x(),
+                    p.poses.back().translation().y(), min_d, p.d_ros);
+      }
     }
   }
   auto median = [](std::vector<double> v) {

@@ -42,6 +42,14 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 DynoJeppConfig::DynoJeppConfig() {
+  // Prediction needs object estimates that stay anchored once the object's
+  // keyframe leaves the window. Measured on exp03_head_on: with
+  // kDropObservations the estimate of the head-on object drifts (z from 0.34
+  // to -3.4 m within 20 frames) from about window_size frames after its
+  // first observation, because the dropped observations took the keyframe's
+  // gauge constraint with them; the exact Markov blanket keeps it (at a
+  // higher cost per solve, README "The joint step").
+  estimator.point_marginalization = PointMarginalization::kMarkovBlanket;
   solver.minimizer_type = ceres::TRUST_REGION;
   solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   solver.linear_solver_type = ceres::SPARSE_SCHUR;
