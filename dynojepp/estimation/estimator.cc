@@ -209,27 +209,14 @@ Status Estimator::Validate(const FrameInput& in) const {
 }
 
 Status Estimator::AddFrame(const FrameInput& in, FrameSummary* summary) {
+  Status status = AddMeasurements(in);
+  if (!status.ok()) return status;
   FrameSummary local;
   FrameSummary& sum = summary ? *summary : local;
   sum = FrameSummary();
   sum.frame = in.frame;
-  Status status = AddMeasurements(in);
-  if (!status.ok()) return status;
   Solve(&sum);
-  UpdateFromWindow();
-  status = SlideWindow(&sum);
-  if (!status.ok()) return status;
-  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
-  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
-  return Status::Ok();
-}
-
-Status Estimator::SlideWindow(FrameSummary* sum) {
-  FrameSummary local;
-  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
-    return MarginalizeOldest(sum ? sum : &local);
-  }
-  return Status::Ok();
+  return FinishFrame(&sum);
 }
 
 Status Estimator::AddMeasurements(const FrameInput& in) {
@@ -406,6 +393,20 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
   frames_.push_back(k);
   window_frames_.push_back(k);
   poses_[k] = X_init;
+  return Status::Ok();
+}
+
+Status Estimator::FinishFrame(FrameSummary* summary) {
+  FrameSummary local;
+  FrameSummary& sum = summary ? *summary : local;
+  if (!frames_.empty()) sum.frame = frames_.back();
+  UpdateFromWindow();
+  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
+    Status m = MarginalizeOldest(&sum);
+    if (!m.ok()) return m;
+  }
+  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
+  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
   return Status::Ok();
 }
 

@@ -153,18 +153,20 @@ class Estimator {
   static Status ValidateOptions(const EstimatorOptions& options);
 
   // Adds a frame, solves and slides the window. On error nothing changes.
-  // Equivalent to AddMeasurements, a solve of window().problem(),
-  // UpdateFromWindow and SlideWindow.
+  // Equivalent to AddMeasurements, a solve of the window with
+  // options().solver, then FinishFrame.
   Status AddFrame(const FrameInput& input, FrameSummary* summary = nullptr);
 
-  // The same in steps, for a joint solve with prediction and planning blocks
-  // in the window: add the frame's variables and factors (nothing is solved;
-  // on error nothing changes), solve window().problem() yourself, copy the
-  // solution into the query state, then marginalise the oldest frame if the
-  // window holds more than window_size frames.
+  // The two halves of AddFrame for a caller that solves the shared window
+  // itself (the joint DynoJEPP step, pipeline/dynojepp_system.h):
+  // AddMeasurements creates and initialises the frame's variables and
+  // factors (on error nothing changes); FinishFrame reads the solved
+  // estimates back and marginalises the oldest frame if the window is full.
+  // Remove the other modules' factors before FinishFrame: only estimation
+  // factors may enter the prior (the marginaliser drops any other factor
+  // touching a marginalised block).
   Status AddMeasurements(const FrameInput& input);
-  void UpdateFromWindow();
-  Status SlideWindow(FrameSummary* summary = nullptr);
+  Status FinishFrame(FrameSummary* summary = nullptr);
 
   // ---- Queries (latest estimates; frames that left the window keep the
   // estimate they had when they were marginalised) ----------------------------
@@ -208,6 +210,8 @@ class Estimator {
 
   Status Validate(const FrameInput& input) const;
   void Solve(FrameSummary* summary);
+  // Copies the window's solved pose and motion blocks into the query state.
+  void UpdateFromWindow();
   Status MarginalizeOldest(FrameSummary* summary);
   Result<Matrix6d> Covariance(const Key& key) const;
 

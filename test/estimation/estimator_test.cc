@@ -399,8 +399,7 @@ TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
     }
     ceres::Solver::Summary summary;
     ceres::Solve(options.solver, &shared.window().problem(), &summary);
-    shared.UpdateFromWindow();
-    ASSERT_TRUE(shared.SlideWindow().ok());
+    ASSERT_TRUE(shared.FinishFrame().ok());
     EXPECT_LT((plain.Pose(in.frame)->translation() -
                shared.Pose(in.frame)->translation())
                   .norm(),
