@@ -12,6 +12,8 @@
 #include "dynojepp/eval/metrics.h"
 #include "dynojepp/eval/synthetic_scene.h"
 #include "gmock/gmock.h"
+#include "dynojepp/graph/directed_solver.h"
+#include "dynojepp/graph/flow_policy.h"
 #include "gtest/gtest.h"
 
 namespace dynojepp {
@@ -347,14 +349,12 @@ struct PullToMotion {
 };
 
 // Issue 5's use of the window: prediction blocks and directed factors added
-// through MakeAddFactorFn are tagged, go away with their source when it is
-// marginalised, never enter the prior, and leave the estimate (nearly)
-// untouched. "Nearly": plain Levenberg-Marquardt on a problem with directed
-// factors stops short of the estimation optimum (DESIGN.md Sec. 2, the
-// merit-function pitfall; measured here up to ~4e-2 m on motions even with
-// non-monotonic steps) - that is the directed solver's job
-// (graph/directed_solver.h). Undirected, the same factor moves the motions by
-// 0.4-0.7 m, so the 0.1 m bound still fails without directedness.
+// through the flow policy are tagged, go away with their source when it is
+// marginalised, never enter the prior, and leave the estimate untouched when
+// solved with the library's DirectedSolver. (With plain Levenberg-Marquardt
+// the estimate stopped up to ~4e-2 m short on motions - DESIGN.md Sec. 2,
+// the merit-function pitfall; undirected, the same factor moves the motions
+// by 0.4-0.7 m.)
 TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
   SyntheticSceneOptions so;
   so.frames = 25;
@@ -368,15 +368,11 @@ TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
   options.solver.max_num_iterations = 50;
   options.solver.use_nonmonotonic_steps = true;
   Estimator plain(options), shared(options);
-  const SourcePolicy directed = [](Module owner,
-                                   const std::vector<Module>& modules) {
-    std::vector<int> sources;
-    for (size_t i = 0; i < modules.size(); ++i) {
-      if (modules[i] != owner) sources.push_back(static_cast<int>(i));
-    }
-    return sources;
-  };
-  AddFactorFn add = shared.window().MakeAddFactorFn(directed);
+  // Directed factors bound to the library's directed solver (default policy,
+  // graph/directed_solver.h), added by the flow policy.
+  DirectedSolver solver;
+  AddFactorFn add =
+      MakeFlowAddFactorFn(FlowConfig::kDirected, &solver, &shared.window());
   int added = 0;
   for (const FrameInput& in : scene.frames) {
     ASSERT_TRUE(plain.AddFrame(in).ok());
@@ -397,13 +393,14 @@ TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
       EXPECT_TRUE(shared.window().Factor(id)->directed);
       ++added;
     }
-    ceres::Solver::Summary summary;
-    ceres::Solve(options.solver, &shared.window().problem(), &summary);
+    const SolveReport report =
+        solver.Solve(options.solver, &shared.window().problem());
+    ASSERT_TRUE(report.usable()) << report.message;
     ASSERT_TRUE(shared.FinishFrame().ok());
     EXPECT_LT((plain.Pose(in.frame)->translation() -
                shared.Pose(in.frame)->translation())
                   .norm(),
-              2e-2)
+              1e-6)
         << "frame " << in.frame;
     // The prediction block is (near) optimal given its source:
     // p = (t(H) + 1) / 2, and the source stays near the estimation-only one.
@@ -413,8 +410,8 @@ TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
       EXPECT_LT((Eigen::Vector3d(p[0], p[1], p[2]) -
                  0.5 * (t + Eigen::Vector3d::Ones()))
                     .norm(),
-                0.1);
-      EXPECT_LT((plain.Motion(0, in.frame)->translation() - t).norm(), 0.1);
+                1e-5);  // measured <= 1.2e-6 with these tolerances
+      EXPECT_LT((plain.Motion(0, in.frame)->translation() - t).norm(), 1e-6);
     }
     // Every prediction factor left touches a motion still in the window.
     for (ceres::ResidualBlockId id :
