@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
       SimDynoJeppConfig(scenario.config, map.resolution, *flow);
   config.cooperation_weight = FLAGS_cooperation_weight;
   if (FLAGS_markov_blanket)
-    config.estimator.point_marginalization = PointMarginalization::kMarkovBlanket;
+    config.estimator.point_marginalization =
+        PointMarginalization::kMarkovBlanket;
   if (FLAGS_max_rounds > 0) config.max_rounds = FLAGS_max_rounds;
   if (FLAGS_max_iterations >= 0)
     config.solver.max_num_iterations = FLAGS_max_iterations;
@@ -74,13 +75,23 @@ int main(int argc, char** argv) {
                 .squaredNorm();
     ++n;
     if (FLAGS_verbose) {
-      std::printf("k %3lld ok %d x (%.2f %.2f %.2f) v %.2f %.2f a %.2f %.2f "
-                  "iter %d rej %d solve %.1f ms preds %zu %s\n",
-                  static_cast<long long>(r.frame), r.ok, r.ego_planar[0],
-                  r.ego_planar[1], r.ego_planar[2], r.velocity[0],
-                  r.velocity[1], r.acceleration[0], r.acceleration[1],
-                  r.iterations, r.rejected_steps, 1e3 * r.solve_seconds,
-                  r.predictions.size(), r.reason.c_str());
+      std::printf(
+          "k %3lld ok %d x (%.2f %.2f %.2f) v %.2f %.2f a %.2f %.2f "
+          "iter %d rej %d solve %.1f ms preds %zu %s\n",
+          static_cast<long long>(r.frame),
+          r.ok,
+          r.ego_planar[0],
+          r.ego_planar[1],
+          r.ego_planar[2],
+          r.velocity[0],
+          r.velocity[1],
+          r.acceleration[0],
+          r.acceleration[1],
+          r.iterations,
+          r.rejected_steps,
+          1e3 * r.solve_seconds,
+          r.predictions.size(),
+          r.reason.c_str());
       std::printf("    solve: %s\n", r.solve.BriefReport().c_str());
       if (r.downstream_solve)
         std::printf("    downstream: %s\n",
@@ -97,22 +108,30 @@ int main(int argc, char** argv) {
           if (e.object == p.object)
             std::printf("    estimate L_%lld (%.2f %.2f %.2f)%s\n",
                         static_cast<long long>(e.frame),
-                        e.L.translation().x(), e.L.translation().y(),
+                        e.L.translation().x(),
+                        e.L.translation().y(),
                         e.L.translation().z(),
                         e.frame_to_frame ? "" : " (no frame-to-frame)");
         double min_d = 1e9;
         for (size_t i = 0; i < p.poses.size() && i < r.plan_poses.size(); ++i)
-          min_d = std::min(min_d, (p.poses[i].translation().head<2>() -
-                                   r.plan_poses[i].head<2>()).norm());
-        std::printf("    object %lld (last est %lld): true (%.2f %.2f) "
-                    "pred+1 (%.2f %.2f) pred+N (%.2f %.2f) min |plan-pred| "
-                    "%.2f (d_ros %.2f)\n",
-                    static_cast<long long>(p.object),
-                    static_cast<long long>(p.last_estimate_frame), true_x,
-                    true_y, p.poses.front().translation().x(),
-                    p.poses.front().translation().y(),
-                    p.poses.back().translation().x(),
-                    p.poses.back().translation().y(), min_d, p.d_ros);
+          min_d = std::min(
+              min_d,
+              (p.poses[i].translation().head<2>() - r.plan_poses[i].head<2>())
+                  .norm());
+        std::printf(
+            "    object %lld (last est %lld): true (%.2f %.2f) "
+            "pred+1 (%.2f %.2f) pred+N (%.2f %.2f) min |plan-pred| "
+            "%.2f (d_ros %.2f)\n",
+            static_cast<long long>(p.object),
+            static_cast<long long>(p.last_estimate_frame),
+            true_x,
+            true_y,
+            p.poses.front().translation().x(),
+            p.poses.front().translation().y(),
+            p.poses.back().translation().x(),
+            p.poses.back().translation().y(),
+            min_d,
+            p.d_ros);
       }
     }
   }
@@ -127,19 +146,29 @@ int main(int argc, char** argv) {
   std::printf(
       "%s [%s]: %s after %d steps, path %.2f m, min object clearance %.3f m "
       "(centre distance %.3f m), min static clearance %.3f m\n",
-      scenario.name.c_str(), FLAGS_flow.c_str(), sim::ToString(s.status).c_str(),
-      s.steps, s.path_length, s.min_object_clearance,
+      scenario.name.c_str(),
+      FLAGS_flow.c_str(),
+      sim::ToString(s.status).c_str(),
+      s.steps,
+      s.path_length,
+      s.min_object_clearance,
       s.min_object_clearance + scenario.config.ego.radius +
           (scenario.config.objects.empty() ? 0.0
                                            : scenario.config.objects[0].radius),
       s.min_static_clearance);
   std::printf("  ego ATE %.3f m; %d failed steps%s%s\n",
-              n ? std::sqrt(ate2 / n) : 0.0, failures,
-              first_failure.empty() ? "" : ", first: ", first_failure.c_str());
+              n ? std::sqrt(ate2 / n) : 0.0,
+              failures,
+              first_failure.empty() ? "" : ", first: ",
+              first_failure.c_str());
   std::printf(
       "  solve per step: median %.1f ms, max %.1f ms; whole step: median %.1f "
       "ms, max %.1f ms; %.1f iterations (%.2f rejected) per step\n",
-      median(solve_ms), maximum(solve_ms), median(step_ms), maximum(step_ms),
-      n ? double(iterations) / n : 0.0, n ? double(rejected) / n : 0.0);
+      median(solve_ms),
+      maximum(solve_ms),
+      median(step_ms),
+      maximum(step_ms),
+      n ? double(iterations) / n : 0.0,
+      n ? double(rejected) / n : 0.0);
   return 0;
 }

@@ -2,7 +2,6 @@
 
 #include <utility>
 
-
 namespace dynojepp {
 
 const char* FlowConfigName(FlowConfig config) {

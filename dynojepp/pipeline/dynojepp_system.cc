@@ -34,8 +34,7 @@ bool AllFinite(const double* d, int n) {
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                       since)
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
       .count();
 }
 
@@ -307,7 +306,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   result.goal_is_final = carrot.is_final;
   if (carrot.is_final) result.local_goal[2] = goal_[2];
 
-  const AddFactorFn add = MakeFlowAddFactorFn(config_.flow, &solver_, &window, k);
+  const AddFactorFn add =
+      MakeFlowAddFactorFn(config_.flow, &solver_, &window, k);
   const int factors_before = window.NumFactors();
 
   // 3. Prediction.
@@ -338,11 +338,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   current_acceleration_[1] = previous_acceleration_[1];
   window.AddExternalBlock(
       kCurrentVelocityKey, Module::kPlanning, k, 2, current_velocity_);
-  window.AddExternalBlock(kPreviousAccelerationKey,
-                          Module::kPlanning,
-                          k,
-                          2,
-                          current_acceleration_);
+  window.AddExternalBlock(
+      kPreviousAccelerationKey, Module::kPlanning, k, 2, current_acceleration_);
   window.SetConstant(kCurrentVelocityKey);
   window.SetConstant(kPreviousAccelerationKey);
   for (int i = 0; i < n; ++i) {
@@ -370,7 +367,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     PredictedObstacleBlocks o;
     o.L_e = predicted[j].L_e;
     o.d_ros = d_ros[j];
-    for (int i = 1; i <= n; ++i) o.motions.push_back(predicted[j].Motion(k + i));
+    for (int i = 1; i <= n; ++i)
+      o.motions.push_back(predicted[j].Motion(k + i));
     task.obstacles.push_back(std::move(o));
   }
   AddMpcHorizon(mpc,
@@ -430,7 +428,9 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       failure = std::string("solver failed (") +
                 ceres::TerminationTypeToString(r->termination) +
                 "): " + r->message;
-    } else if (r->iterations == 0 && r->termination != ceres::CONVERGENCE) {
+    } else if (r->iterations <= r->rounds &&
+               r->termination != ceres::CONVERGENCE) {
+      // Ceres counts iteration 0 of every round as a step: none was taken.
       failure = "solver made no iteration (" + r->message + ")";
     }
   }
@@ -445,7 +445,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
              AllFinite(horizon_.accelerations[i].data(), 2);
   }
   for (const ObjectPredictionBlocks& p : predicted) {
-    for (const double* H : p.motions) finite = finite && AllFinite(H, kPoseSize);
+    for (const double* H : p.motions)
+      finite = finite && AllFinite(H, kPoseSize);
   }
   if (failure.empty() && !finite) failure = "non-finite solution";
 

@@ -10,8 +10,9 @@
 //     the odometry-propagated pose is the local goal;
 //  3. prediction: for every object with two consecutive motion estimates
 //     H_{f-1}, H_f (f = k in view, f < k for up to max_unseen_seconds after
-//     it left the view), predicted H_{f+1..k+N} (prediction/object_predictor.h),
-//     warm-started from the previous step's prediction;
+//     it left the view), predicted H_{f+1..k+N}
+//     (prediction/object_predictor.h), warm-started from the previous step's
+//     prediction;
 //  4. planning: the MPC horizon (planning/mpc_planner.h) on the estimated
 //     SE(3) pose block X_k, with the known v_k and a_{k-1} as constant
 //     blocks, warm-started from the previous plan shifted one step, and a
@@ -102,10 +103,10 @@ struct StepInput {
 
 struct ObjectEstimate {
   int64_t object = 0;
-  int64_t frame = 0;  // last frame with a motion estimate
-  bool in_view = false;  // estimated at this step's frame
-  SE3d L;                // object pose L_f = H_f L_e
-  SE3d H;                // H_f (relative to its keyframe)
+  int64_t frame = 0;                   // last frame with a motion estimate
+  bool in_view = false;                // estimated at this step's frame
+  SE3d L;                              // object pose L_f = H_f L_e
+  SE3d H;                              // H_f (relative to its keyframe)
   std::optional<SE3d> frame_to_frame;  // ^W_{f-1}H_f when available
 };
 
@@ -129,7 +130,7 @@ struct StepResult {
   Eigen::Vector2d acceleration = Eigen::Vector2d::Zero();
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
 
-  SE3d ego_pose;                                     // X_k estimate
+  SE3d ego_pose;                                         // X_k estimate
   Eigen::Vector3d ego_planar = Eigen::Vector3d::Zero();  // ToPlanar(X_k)
   std::vector<ObjectEstimate> objects;
   std::vector<ObjectPrediction> predictions;
@@ -187,8 +188,7 @@ class DynoJeppSystem {
                    const Eigen::Vector3d& pose,
                    const Eigen::Vector2d& velocity,
                    const std::string& reason);
-  std::vector<PredictionAnchor> FindAnchors(int64_t k,
-                                            const StepInput& input);
+  std::vector<PredictionAnchor> FindAnchors(int64_t k, const StepInput& input);
   void WarmStartHorizon(const Eigen::Vector3d& pose,
                         const Eigen::Vector2d& velocity);
   SolveReport SolveStage(const std::vector<Module>& variable_modules);

@@ -10,8 +10,8 @@ namespace {
 
 Eigen::Matrix3d PointCovariance(const Eigen::Vector3d& p,
                                 const SimAdapterOptions& o) {
-  Eigen::Matrix3d cov = o.lateral_sigma * o.lateral_sigma *
-                        Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d cov =
+      o.lateral_sigma * o.lateral_sigma * Eigen::Matrix3d::Identity();
   if (std::abs(p.z()) > 1e-6) {
     const Eigen::Vector3d u = p / p.z();
     cov += o.depth_sigma * o.depth_sigma * u * u.transpose();
@@ -25,8 +25,8 @@ StepInput StepInputFromSim(const sim::Frame& frame,
                            const SimAdapterOptions& options) {
   StepInput in;
   in.frame.frame = frame.k;
-  in.velocity = Eigen::Vector2d(frame.executed_velocity.v,
-                                frame.executed_velocity.omega);
+  in.velocity =
+      Eigen::Vector2d(frame.executed_velocity.v, frame.executed_velocity.omega);
   if (frame.odometry) {
     OdometryMeasurement odo;
     odo.T_prev_curr = frame.odometry->T_prev_curr;
@@ -74,8 +74,8 @@ DynoJeppConfig SimDynoJeppConfig(const sim::SimulatorConfig& config,
   DynoJeppConfig c;
   c.flow = flow;
   c.mpc.dt = config.dt;
-  c.mpc.velocity_max = Eigen::Vector2d(config.ego.max_speed,
-                                       config.ego.max_yaw_rate);
+  c.mpc.velocity_max =
+      Eigen::Vector2d(config.ego.max_speed, config.ego.max_yaw_rate);
   c.mpc.velocity_min = Eigen::Vector2d(-0.3, -config.ego.max_yaw_rate);
   c.robot_radius = config.ego.radius;
   c.mpc.d_os = config.ego.radius + 0.05 + 0.5 * map_resolution;
@@ -98,9 +98,11 @@ DynoJeppController::DynoJeppController(const DynoJeppConfig& config,
     object_radii_[o.id] = o.radius;
   const Status s = system_->SetGoal(
       Eigen::Vector2d(sim_config.ego_start.x, sim_config.ego_start.y),
-      Eigen::Vector3d(
-          sim_config.ego_goal.x, sim_config.ego_goal.y, sim_config.ego_goal.theta));
-  if (!s.ok()) throw std::invalid_argument("DynoJeppController: " + s.message());
+      Eigen::Vector3d(sim_config.ego_goal.x,
+                      sim_config.ego_goal.y,
+                      sim_config.ego_goal.theta));
+  if (!s.ok())
+    throw std::invalid_argument("DynoJeppController: " + s.message());
 }
 
 sim::EgoCommand DynoJeppController::Compute(const sim::Frame& frame) {

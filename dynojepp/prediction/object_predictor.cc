@@ -46,9 +46,8 @@ ObjectPredictionBlocks AddObjectPrediction(
   if (!SqrtInformation<6>(config.smoothing_covariance, &sqrt_info)) {
     return out;  // not a covariance: nothing added
   }
-  const double d_os =
-      anchor.radius + config.static_margin +
-      (esdf != nullptr ? 0.5 * esdf->resolution() : 0.0);
+  const double d_os = anchor.radius + config.static_margin +
+                      (esdf != nullptr ? 0.5 * esdf->resolution() : 0.0);
   double buffer[kPoseSize];
   for (int i = 0; i < n; ++i) {
     const int64_t t = out.first_frame + i;
@@ -63,8 +62,8 @@ ObjectPredictionBlocks AddObjectPrediction(
                                            SharedSE3Manifold()));
   }
   for (int i = 0; i < n; ++i) {
-    double* H_2 = i >= 2 ? out.motions[i - 2]
-                         : (i == 1 ? anchor.H_last : anchor.H_prev);
+    double* H_2 =
+        i >= 2 ? out.motions[i - 2] : (i == 1 ? anchor.H_last : anchor.H_prev);
     double* H_1 = i >= 1 ? out.motions[i - 1] : anchor.H_last;
     add(Module::kPrediction,
         ObjectSmoothingFactor::Create(anchor.L_e, sqrt_info),

@@ -67,7 +67,7 @@ struct PredictionConfig {
 struct PredictionAnchor {
   int64_t object = 0;
   SE3d L_e;
-  int64_t last_frame = 0;  // f
+  int64_t last_frame = 0;    // f
   double* H_prev = nullptr;  // H_{f-1} [7]
   double* H_last = nullptr;  // H_f [7]
   double radius = 0.3;       // object radius (m)
@@ -77,7 +77,7 @@ struct PredictionAnchor {
 struct ObjectPredictionBlocks {
   int64_t object = 0;
   SE3d L_e;
-  int64_t first_frame = 0;      // f + 1
+  int64_t first_frame = 0;       // f + 1
   std::vector<double*> motions;  // H_{f+1}, ..., H_{last_frame}
   int num_smoothing = 0;
   int num_static_obstacle = 0;
@@ -86,7 +86,7 @@ struct ObjectPredictionBlocks {
   double* Motion(int64_t t) const {
     const int64_t i = t - first_frame;
     return i >= 0 && i < static_cast<int64_t>(motions.size()) ? motions[i]
-                                                               : nullptr;
+                                                              : nullptr;
   }
 };
 

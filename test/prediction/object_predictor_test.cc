@@ -43,9 +43,12 @@ void AddAnchors(const std::vector<SE3d>& L, int f, PredictionFixture* s) {
   s->anchor.radius = 0.3;
   double buffer[kPoseSize];
   (L[f - 1] * L_e.inverse()).ToArray(buffer);
-  s->anchor.H_prev = s->window.AddBlock(
-      {'h', 4, f - 1}, Module::kEstimation, f - 1, 7, buffer,
-      SharedSE3Manifold());
+  s->anchor.H_prev = s->window.AddBlock({'h', 4, f - 1},
+                                        Module::kEstimation,
+                                        f - 1,
+                                        7,
+                                        buffer,
+                                        SharedSE3Manifold());
   (L[f] * L_e.inverse()).ToArray(buffer);
   s->anchor.H_last = s->window.AddBlock(
       {'h', 4, f}, Module::kEstimation, f, 7, buffer, SharedSE3Manifold());
@@ -75,7 +78,12 @@ TEST(ObjectPredictorTest, ConstantVelocityObjectFollowsItsTrueFuture) {
   warm[7] = SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0)) *
             L[7] * s.anchor.L_e.inverse();
   const ObjectPredictionBlocks p = AddObjectPrediction(
-      PredictionConfig(), s.anchor, 35, nullptr, warm, &s.window,
+      PredictionConfig(),
+      s.anchor,
+      35,
+      nullptr,
+      warm,
+      &s.window,
       MakeFlowAddFactorFn(FlowConfig::kDirected, &s.solver, &s.window));
   ASSERT_EQ(p.motions.size(), 30u);
   EXPECT_EQ(p.num_smoothing, 30);
@@ -86,8 +94,7 @@ TEST(ObjectPredictorTest, ConstantVelocityObjectFollowsItsTrueFuture) {
   for (int t = 6; t <= 35; ++t) {
     const SE3d L_pred = SE3d::FromArray(p.Motion(t)) * s.anchor.L_e;
     worst = std::max(worst, (L_pred.translation() - L[t].translation()).norm());
-    worst = std::max(
-        worst, L_pred.rotation().angularDistance(L[t].rotation()));
+    worst = std::max(worst, L_pred.rotation().angularDistance(L[t].rotation()));
   }
   EXPECT_LT(worst, 1e-6);
 }
@@ -116,12 +123,18 @@ TEST(ObjectPredictorTest, PredictedObjectsSlideAlongWalls) {
   // Heading 45 degrees towards the wall at 1 m/s.
   std::vector<SE3d> L;
   for (int t = 0; t <= 3; ++t)
-    L.push_back(TruePose(Eigen::Vector3d(4.0, 2.0, M_PI / 4), 1.0, 0.0, t * dt));
+    L.push_back(
+        TruePose(Eigen::Vector3d(4.0, 2.0, M_PI / 4), 1.0, 0.0, t * dt));
   PredictionFixture s;
   AddAnchors(L, 2, &s);
   PredictionConfig config;
   const ObjectPredictionBlocks p = AddObjectPrediction(
-      config, s.anchor, 42, &esdf, {}, &s.window,
+      config,
+      s.anchor,
+      42,
+      &esdf,
+      {},
+      &s.window,
       MakeFlowAddFactorFn(FlowConfig::kDirected, &s.solver, &s.window));
   ASSERT_EQ(p.motions.size(), 40u);
   EXPECT_EQ(p.num_static_obstacle, 40);
@@ -159,7 +172,12 @@ TEST(ObjectPredictorTest, OnlyUndirectedPredictionMovesTheEstimate) {
   for (FlowConfig config : {FlowConfig::kDirected, FlowConfig::kUndirected}) {
     PredictionFixture s;
     AddAnchors(L, 2, &s);
-    AddObjectPrediction(PredictionConfig(), s.anchor, 40, &esdf, {}, &s.window,
+    AddObjectPrediction(PredictionConfig(),
+                        s.anchor,
+                        40,
+                        &esdf,
+                        {},
+                        &s.window,
                         MakeFlowAddFactorFn(config, &s.solver, &s.window));
     const SolveReport r = s.solver.Solve(Tight(s.solver), &s.window.problem());
     ASSERT_TRUE(r.usable()) << r.message;
@@ -180,15 +198,15 @@ TEST(ObjectPredictorTest, RefusesEmptyOrDuplicatePredictions) {
   AddAnchors(L, 2, &s);
   const AddFactorFn add =
       MakeFlowAddFactorFn(FlowConfig::kDirected, &s.solver, &s.window);
-  EXPECT_TRUE(AddObjectPrediction(PredictionConfig(), s.anchor, 2, nullptr, {},
-                                  &s.window, add)
+  EXPECT_TRUE(AddObjectPrediction(
+                  PredictionConfig(), s.anchor, 2, nullptr, {}, &s.window, add)
                   .motions.empty());
-  EXPECT_EQ(AddObjectPrediction(PredictionConfig(), s.anchor, 5, nullptr, {},
-                                &s.window, add)
+  EXPECT_EQ(AddObjectPrediction(
+                PredictionConfig(), s.anchor, 5, nullptr, {}, &s.window, add)
                 .motions.size(),
             3u);
-  EXPECT_TRUE(AddObjectPrediction(PredictionConfig(), s.anchor, 5, nullptr, {},
-                                  &s.window, add)
+  EXPECT_TRUE(AddObjectPrediction(
+                  PredictionConfig(), s.anchor, 5, nullptr, {}, &s.window, add)
                   .motions.empty());
 }
 
