@@ -5,3 +5,8 @@ dynojepp_add_app(dynojepp_render_sequence dynojepp_render_sequence.cc)
 dynojepp_add_app(dynojepp_track_sequence dynojepp_track_sequence.cc)
 dynojepp_add_app(dynojepp_bench_planning dynojepp_bench_planning.cc)
 dynojepp_add_app(dynojepp_sim_run sim_run.cc)
+dynojepp_add_app(dynojepp_sim dynojepp_sim.cc)
+dynojepp_add_app(dynojepp_experiments dynojepp_experiments.cc)
+# Scenario names resolve against the source tree's data/ by default.
+target_compile_definitions(dynojepp_sim PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(dynojepp_experiments PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -1,0 +1,154 @@
+#include "dynojepp/eval/run_scenario.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "dynojepp/eval/experiment_runner.h"
+#include "dynojepp/eval/run_outputs.h"
+#include "dynojepp/io/tum_writer.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+using ::testing::HasSubstr;
+
+// exp03 cut to `steps` steps, written to a scratch directory with the map
+// path made absolute.
+std::string ShortScenario(int steps, const std::string& name = "exp03_short") {
+  const std::string source = DYNOJEPP_SOURCE_DIR;
+  std::ifstream in(source + "/data/scenarios/exp03_head_on.yaml");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  text = std::regex_replace(text,
+                            std::regex("max_steps: [0-9]+"),
+                            "max_steps: " + std::to_string(steps));
+  text = std::regex_replace(text,
+                            std::regex("map: \\.\\./maps/warehouse.yaml"),
+                            "map: " + source + "/data/maps/warehouse.yaml");
+  const std::string dir = ::testing::TempDir() + "/run_scenario_test";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/" + name + ".yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(RunScenario, ResolvesNamesAndReportsBadInput) {
+  const std::string dir = std::string(DYNOJEPP_SOURCE_DIR) + "/data/scenarios";
+  EXPECT_EQ(ResolveScenarioPath("exp03_head_on", dir),
+            dir + "/exp03_head_on.yaml");
+  EXPECT_EQ(ResolveScenarioPath("exp03_head_on.yaml", dir),
+            dir + "/exp03_head_on.yaml");
+  EXPECT_EQ(ResolveScenarioPath("no_such_scenario", dir), "");
+  RunSpec spec;
+  spec.scenario = "no_such_scenario";
+  spec.scenario_dir = dir;
+  RunOutput out;
+  std::string error;
+  EXPECT_FALSE(RunScenario(spec, &out, &error));
+  EXPECT_THAT(error, HasSubstr("no_such_scenario"));
+  spec.scenario = ShortScenario(5);
+  spec.config = "no_such_config";
+  EXPECT_FALSE(RunScenario(spec, &out, &error));
+  EXPECT_THAT(error, HasSubstr("unknown controller 'no_such_config'"));
+  spec.config = "route";
+  spec.map_override = "/nonexistent/map.yaml";
+  EXPECT_FALSE(RunScenario(spec, &out, &error));
+  EXPECT_THAT(error, HasSubstr("/nonexistent/map.yaml"));
+}
+
+// The route controller with the estimator alongside, end to end: metrics
+// are finite and the run is deterministic for a (scenario, config, seed);
+// another repetition changes the noise. The object is first measured at
+// about step 42.
+TEST(RunScenario, RouteRunIsDeterministicAndWritesItsFiles) {
+  RunSpec spec;
+  spec.scenario = ShortScenario(55);
+  spec.config = "route";
+  RunOutput a, b, c;
+  std::string error;
+  ASSERT_TRUE(RunScenario(spec, &a, &error)) << error;
+  ASSERT_TRUE(RunScenario(spec, &b, &error)) << error;
+  spec.scenario = ShortScenario(10, "exp03_shorter");
+  spec.repetition = 1;
+  ASSERT_TRUE(RunScenario(spec, &c, &error)) << error;
+  EXPECT_EQ(a.summary.status, "timeout");
+  EXPECT_EQ(a.summary.steps, 55);
+  EXPECT_EQ(a.summary.seed + 1, c.summary.seed);
+  EXPECT_GT(a.summary.me_steps, 0);
+  EXPECT_TRUE(std::isfinite(a.summary.me_t));
+  EXPECT_LT(a.summary.ate, 0.2);
+  // Not bit for bit within one process: Ceres orders parameter blocks by
+  // address in places, so summation orders (and the last bits) depend on the
+  // heap; the difference is at round-off level.
+  EXPECT_NEAR(a.summary.me_t, b.summary.me_t, 1e-9);
+  EXPECT_NEAR(a.summary.ate, b.summary.ate, 1e-9);
+  EXPECT_EQ(a.record.steps.size(), b.record.steps.size());
+  for (size_t k = 0; k < a.record.steps.size(); ++k) {
+    ASSERT_TRUE(a.record.steps[k].T_world_body_est.has_value());
+    EXPECT_LT((a.record.steps[k].T_world_body_est->translation() -
+               b.record.steps[k].T_world_body_est->translation())
+                  .norm(),
+              1e-9);
+  }
+  // Repetition 1 has other noise: its first ten estimates differ.
+  EXPECT_GT((a.record.steps[9].T_world_body_est->translation() -
+             c.record.steps[9].T_world_body_est->translation())
+                .norm(),
+            1e-6);
+
+  const std::string dir = ::testing::TempDir() + "/run_scenario_test/out";
+  RunOutputPaths paths{
+      dir + "/s.json", dir + "/f.png", dir + "/steps.csv", dir + "/tum"};
+  std::vector<std::string> written;
+  ASSERT_TRUE(WriteRunOutputs(
+      a, paths, FigureOptionsFor(a.summary, 800), &written, &error))
+      << error;
+  EXPECT_GE(written.size(), 3u + 4u);  // ego est/gt, object est/gt
+  for (const std::string& p : written)
+    EXPECT_TRUE(std::filesystem::exists(p)) << p;
+  const auto ego = ReadTumFile(dir + "/tum/ego_ground_truth.tum");
+  EXPECT_EQ(ego.size(), a.record.ground_truth.size());
+  EXPECT_NO_THROW(ReadTumFile(dir + "/tum/object_1_estimate.tum"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ExperimentRunner, RowsAndCsvOfTwoJobs) {
+  const std::string scenario = ShortScenario(10);
+  ExperimentRunnerOptions options;
+  options.scenario_dir = "";
+  options.csv_path = ::testing::TempDir() + "/run_scenario_test/rows.csv";
+  int callbacks = 0;
+  options.on_result = [&](int i, int n, const ResultRow&) {
+    EXPECT_EQ(i, callbacks++);
+    EXPECT_EQ(n, 2);
+  };
+  std::vector<ResultRow> rows;
+  std::string error;
+  ASSERT_TRUE(RunExperimentJobs({{"table", scenario, "route", 0.0, 0},
+                                 {"table", scenario, "route", 0.0, 1}},
+                                options,
+                                &rows,
+                                &error))
+      << error;
+  ASSERT_EQ(rows.size(), 2u);
+  const std::vector<ResultRow> back = ReadResultsCsv(options.csv_path);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].job.repetition, 1);
+  EXPECT_EQ(back[0].steps, 10);
+  EXPECT_TRUE(std::isnan(back[0].me_t));  // the object is not seen yet
+  EXPECT_NEAR(back[0].ate, rows[0].ate, 1e-9 * rows[0].ate);  // %.9g
+  std::vector<ResultRow> bad;
+  EXPECT_FALSE(RunExperimentJobs(
+      {{"table", scenario, "nope", 0.0, 0}}, options, &bad, &error));
+  EXPECT_THAT(error, HasSubstr("table/"));
+}
+
+}  // namespace
+}  // namespace dynojepp
