@@ -10,3 +10,4 @@ dynojepp_add_app(dynojepp_experiments dynojepp_experiments.cc)
 # Scenario names resolve against the source tree's data/ by default.
 target_compile_definitions(dynojepp_sim PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_compile_definitions(dynojepp_experiments PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+dynojepp_add_app(dynojepp_joint_run joint_run.cc)

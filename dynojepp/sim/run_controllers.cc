@@ -1,6 +1,7 @@
 #include "dynojepp/sim/run_controllers.h"
 
 #include <chrono>
+#include <stdexcept>
 
 #include "dynojepp/geometry/se2.h"
 
@@ -112,17 +113,75 @@ EgoCommand EstimatingRouteController::Compute(const Frame& frame) {
   return route_.Compute(frame);
 }
 
-std::vector<std::string> ControllerNames() { return {"route"}; }
+DynoJeppRunController::DynoJeppRunController(const Simulator* simulator,
+                                             FlowConfig flow,
+                                             double cooperation_weight)
+    : esdf_(simulator->map()),
+      controller_(
+          [&] {
+            DynoJeppConfig config = SimDynoJeppConfig(
+                simulator->config(), simulator->map().resolution, flow);
+            config.cooperation_weight = cooperation_weight;
+            return config;
+          }(),
+          simulator->config(),
+          &esdf_,
+          [&] {
+            SimAdapterOptions adapter;
+            adapter.depth_sigma = simulator->config().camera.depth_sigma;
+            return adapter;
+          }()) {
+  controller_.set_keep_all_results(false);
+}
 
-std::unique_ptr<ReportingController> MakeController(const std::string& name,
-                                                    const Simulator* simulator,
-                                                    const Scenario& scenario,
-                                                    double cooperation_weight,
-                                                    std::string* error) {
-  (void)cooperation_weight;
+EgoCommand DynoJeppRunController::Compute(const Frame& frame) {
+  const EgoCommand command = controller_.Compute(frame);
+  const StepResult& r = controller_.results().back();
+  FillEstimationTelemetry(controller_.system().estimator(), frame.k, &telemetry_);
+  telemetry_.T_world_body = r.ego_pose;
+  telemetry_.object_poses.clear();
+  for (const ObjectEstimate& o : r.objects) {
+    if (o.in_view) telemetry_.object_poses[o.object] = o.L;
+  }
+  telemetry_.ego_plan = r.plan_poses;
+  telemetry_.global_path = controller_.system().global_path();
+  telemetry_.local_goal = r.local_goal;
+  telemetry_.predictions.clear();
+  for (const ObjectPrediction& p : r.predictions) {
+    std::vector<Eigen::Vector2d>& points = telemetry_.predictions[p.object];
+    for (const SE3d& L : p.poses) points.push_back(L.translation().head<2>());
+  }
+  telemetry_.solve_seconds = r.solve_seconds;
+  telemetry_.iterations = r.iterations;
+  telemetry_.status = r.ok ? "ok" : r.reason;
+  return command;
+}
+
+std::vector<std::string> ControllerNames() {
+  std::vector<std::string> names;
+  for (FlowConfig flow : AllFlowConfigs()) names.push_back(FlowConfigName(flow));
+  names.push_back("route");
+  return names;
+}
+
+std::unique_ptr<ReportingController> MakeController(
+    const std::string& name,
+    const Simulator* simulator,
+    const Scenario& scenario,
+    double cooperation_weight,
+    std::string* error) {
   if (name == "route") {
     return std::make_unique<EstimatingRouteController>(
         simulator, ScenarioRoute(scenario), 0.7);
+  }
+  if (const std::optional<FlowConfig> flow = ParseFlowConfig(name)) {
+    try {
+      return std::make_unique<DynoJeppRunController>(
+          simulator, *flow, cooperation_weight);
+    } catch (const std::invalid_argument& e) {
+      *error = scenario.path + ": " + e.what();
+      return nullptr;
+    }
   }
   *error = "unknown controller '" + name + "' (known:";
   for (const std::string& n : ControllerNames()) *error += " " + n;

@@ -1,11 +1,12 @@
 // Controllers for evaluated runs (eval/run_record.h) and the bridge from the
 // simulator's frames to the estimator's input.
 //
-// "route" is the blind route follower (route_controller.h) with the
-// estimation module running alongside on the same measurements, so that a
-// run without DynoJEPP still produces estimates, metrics and pictures: the
-// test double of the experiment tooling. The DynoJEPP configurations
-// (undirected, directed, decoupled, cooperative) come from the joint step.
+// "undirected", "directed", "decoupled" and "cooperative" run the joint
+// DynoJEPP step (pipeline/sim_controller.h) with that information-flow
+// configuration (and the cooperation weight); "route" is the blind route
+// follower (route_controller.h) with the estimation module running alongside
+// on the same measurements: the test double of the experiment tooling, and
+// the "what happens without avoidance" reference.
 #ifndef DYNOJEPP_SIM_RUN_CONTROLLERS_H_
 #define DYNOJEPP_SIM_RUN_CONTROLLERS_H_
 
@@ -14,6 +15,8 @@
 #include <vector>
 
 #include "dynojepp/estimation/estimator.h"
+#include "dynojepp/map/esdf.h"
+#include "dynojepp/pipeline/sim_controller.h"
 #include "dynojepp/sim/measurements.h"
 #include "dynojepp/sim/route_controller.h"
 #include "dynojepp/sim/run_telemetry.h"
@@ -54,6 +57,22 @@ class EstimatingRouteController : public ReportingController {
   Estimator estimator_;
   double depth_sigma_;
   std::vector<Eigen::Vector2d> route_points_;
+  StepTelemetry telemetry_;
+};
+
+// DynoJEPP in the loop with telemetry from its StepResult and estimator.
+class DynoJeppRunController : public ReportingController {
+ public:
+  // Throws std::invalid_argument when the scenario has no global path.
+  DynoJeppRunController(const Simulator* simulator,
+                        FlowConfig flow,
+                        double cooperation_weight);
+  EgoCommand Compute(const Frame& frame) override;
+  const StepTelemetry& telemetry() const override { return telemetry_; }
+
+ private:
+  Esdf esdf_;
+  DynoJeppController controller_;
   StepTelemetry telemetry_;
 };
 
