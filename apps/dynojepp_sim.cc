@@ -22,7 +22,7 @@ DEFINE_string(scenario_dir,
               DYNOJEPP_DATA_DIR "/scenarios",
               "where scenario names are looked up");
 DEFINE_string(config,
-              "route",
+              "directed",
               "controller: undirected, directed, decoupled, cooperative "
               "(DynoJEPP) or route (blind route follower + estimator)");
 DEFINE_double(weight, 0.1, "cooperation weight (config cooperative)");

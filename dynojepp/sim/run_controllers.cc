@@ -137,7 +137,8 @@ DynoJeppRunController::DynoJeppRunController(const Simulator* simulator,
 EgoCommand DynoJeppRunController::Compute(const Frame& frame) {
   const EgoCommand command = controller_.Compute(frame);
   const StepResult& r = controller_.results().back();
-  FillEstimationTelemetry(controller_.system().estimator(), frame.k, &telemetry_);
+  FillEstimationTelemetry(
+      controller_.system().estimator(), frame.k, &telemetry_);
   telemetry_.T_world_body = r.ego_pose;
   telemetry_.object_poses.clear();
   for (const ObjectEstimate& o : r.objects) {
@@ -159,17 +160,17 @@ EgoCommand DynoJeppRunController::Compute(const Frame& frame) {
 
 std::vector<std::string> ControllerNames() {
   std::vector<std::string> names;
-  for (FlowConfig flow : AllFlowConfigs()) names.push_back(FlowConfigName(flow));
+  for (FlowConfig flow : AllFlowConfigs())
+    names.push_back(FlowConfigName(flow));
   names.push_back("route");
   return names;
 }
 
-std::unique_ptr<ReportingController> MakeController(
-    const std::string& name,
-    const Simulator* simulator,
-    const Scenario& scenario,
-    double cooperation_weight,
-    std::string* error) {
+std::unique_ptr<ReportingController> MakeController(const std::string& name,
+                                                    const Simulator* simulator,
+                                                    const Scenario& scenario,
+                                                    double cooperation_weight,
+                                                    std::string* error) {
   if (name == "route") {
     return std::make_unique<EstimatingRouteController>(
         simulator, ScenarioRoute(scenario), 0.7);

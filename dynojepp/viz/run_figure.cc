@@ -198,10 +198,9 @@ cv::Mat DrawRunFigure(const OccupancyGrid& map,
   canvas.DrawPolyline(ego_est, run_colors::kEgoEstimation, 3);
   // Predictions.
   for (const auto& [id, pred] : t.predictions) {
-    canvas.DrawPolyline(pred, run_colors::kObjectPrediction, 2);
+    canvas.DrawPolyline(pred, run_colors::kObjectPrediction, 3);
     for (const auto& p : pred) {
-      canvas.DrawMarker(
-          p, MarkerShape::kCircle, run_colors::kObjectPrediction, 5);
+      canvas.DrawDisc(p, 0.035, run_colors::kObjectPrediction);
     }
   }
   // Ego local plan.
@@ -211,8 +210,7 @@ cv::Mat DrawRunFigure(const OccupancyGrid& map,
     for (const auto& p : t.ego_plan) plan.push_back(p.head<2>());
     canvas.DrawPolyline(plan, run_colors::kEgoPlan, 3);
     for (const auto& p : t.ego_plan) {
-      canvas.DrawMarker(
-          p.head<2>(), MarkerShape::kCircle, run_colors::kEgoPlan, 5);
+      canvas.DrawDisc(p.head<2>(), 0.035, run_colors::kEgoPlan);
     }
   }
   // Local goal arrow.

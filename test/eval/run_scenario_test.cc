@@ -119,6 +119,30 @@ TEST(RunScenario, RouteRunIsDeterministicAndWritesItsFiles) {
   std::filesystem::remove_all(dir);
 }
 
+// The DynoJEPP configurations report their plan, global path, local goal
+// and estimates through the telemetry.
+TEST(RunScenario, DynoJeppTelemetryIsFilled) {
+  RunSpec spec;
+  spec.scenario = ShortScenario(6, "exp03_six");
+  spec.config = "directed";
+  int steps = 0;
+  spec.record.on_step = [&](const RunRecord&, const sim::StepTelemetry& t) {
+    ++steps;
+    EXPECT_TRUE(t.T_world_body.has_value());
+    EXPECT_EQ(t.ego_plan.size(), 30u);
+    EXPECT_GE(t.global_path.size(), 2u);
+    EXPECT_TRUE(t.local_goal.has_value());
+    EXPECT_EQ(t.status, "ok");
+    EXPECT_FALSE(t.ego_trajectory.empty());
+  };
+  RunOutput out;
+  std::string error;
+  ASSERT_TRUE(RunScenario(spec, &out, &error)) << error;
+  EXPECT_EQ(steps, 6);
+  EXPECT_EQ(out.summary.config, "directed");
+  EXPECT_LT(out.summary.ate, 0.1);
+}
+
 TEST(ExperimentRunner, RowsAndCsvOfTwoJobs) {
   const std::string scenario = ShortScenario(10);
   ExperimentRunnerOptions options;
