@@ -48,6 +48,12 @@ DEFINE_string(merge,
               "(runs nothing)");
 DEFINE_string(figures_dir, "", "if set, a picture per run");
 DEFINE_bool(dry_run, false, "list this shard's jobs and exit");
+DEFINE_bool(isolate,
+            true,
+            "run every job in a fresh child process (reproducible results "
+            "independent of the job order)");
+DEFINE_string(job, "", "internal (--isolate): run the job with this key");
+DEFINE_string(job_csv, "", "internal (--isolate): where --job writes its row");
 
 namespace {
 
@@ -79,6 +85,22 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::vector<std::string> configs = Split(FLAGS_configs);
+
+  if (!FLAGS_job.empty()) {
+    // A child of --isolate: one job, its row to --job_csv.
+    ExperimentJob job;
+    ResultRow row;
+    ExperimentRunnerOptions options;
+    options.scenario_dir = FLAGS_scenario_dir;
+    options.figures_dir = FLAGS_figures_dir;
+    if (!ParseJobKey(FLAGS_job, &job, &error) ||
+        !RunExperimentJob(job, options, &row, &error)) {
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return 1;
+    }
+    return WriteText(FLAGS_job_csv, ResultsCsvHeader() + ResultRowCsv(row)) ? 0
+                                                                            : 1;
+  }
 
   std::vector<ResultRow> rows;
   std::string csv_path;
@@ -141,6 +163,11 @@ int main(int argc, char** argv) {
     options.scenario_dir = FLAGS_scenario_dir;
     options.csv_path = csv_path;
     options.figures_dir = FLAGS_figures_dir;
+    if (FLAGS_isolate) {
+      options.isolate_executable = "/proc/self/exe";
+      options.isolate_args = {"--scenario_dir=" + FLAGS_scenario_dir,
+                              "--figures_dir=" + FLAGS_figures_dir};
+    }
     options.on_result = [](int i, int n, const ResultRow& r) {
       std::printf(
           "[%d/%d] %-40s %-14s %4d steps  ME_r %6.2f deg  ME_t %.3f m  gap "

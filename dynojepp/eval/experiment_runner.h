@@ -17,6 +17,14 @@ struct ExperimentRunnerOptions {
   std::string scenario_dir = "data/scenarios";
   std::string csv_path;     // empty: no file
   std::string figures_dir;  // empty: no pictures
+  // If set, every job runs in a fresh child process of this executable,
+  // called as `<exe> <isolate_args...> --job=<key> --job_csv=<file>` (it must
+  // run that one job in-process and write its row to the file). Runs then do
+  // not depend on what the parent ran before: the joint step's solves are
+  // reproducible per process but not across runs sharing a heap (some block
+  // and factor sets are ordered by address), see README.
+  std::string isolate_executable;
+  std::vector<std::string> isolate_args;
   // Called after each job: (index in the list, list size, row).
   std::function<void(int, int, const ResultRow&)> on_result;
 };
@@ -26,6 +34,12 @@ bool RunExperimentJob(const ExperimentJob& job,
                       const ExperimentRunnerOptions& options,
                       ResultRow* row,
                       std::string* error);
+
+// One job in a child process (options.isolate_executable must be set).
+bool RunExperimentJobIsolated(const ExperimentJob& job,
+                              const ExperimentRunnerOptions& options,
+                              ResultRow* row,
+                              std::string* error);
 
 // All jobs in order; stops at the first error (false, *error names the job).
 bool RunExperimentJobs(const std::vector<ExperimentJob>& jobs,

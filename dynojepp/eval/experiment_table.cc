@@ -126,6 +126,40 @@ std::string ExperimentJob::Key() const {
          Num(cooperation_weight) + "/r" + std::to_string(repetition);
 }
 
+bool ParseJobKey(const std::string& key,
+                 ExperimentJob* job,
+                 std::string* error) {
+  const size_t first = key.find('/');
+  const size_t r = key.rfind('/');
+  const size_t w = r == std::string::npos || r == 0 ? std::string::npos
+                                                    : key.rfind('/', r - 1);
+  const size_t c = w == std::string::npos || w == 0 ? std::string::npos
+                                                    : key.rfind('/', w - 1);
+  if (first == std::string::npos || c == std::string::npos || c <= first ||
+      key.compare(r + 1, 1, "r") != 0 || key.compare(w + 1, 1, "w") != 0) {
+    *error = "job key '" + key + "': expected group/scenario/config/wW/rR";
+    return false;
+  }
+  ExperimentJob j;
+  j.group = key.substr(0, first);
+  j.scenario = key.substr(first + 1, c - first - 1);
+  j.config = key.substr(c + 1, w - c - 1);
+  const std::string weight = key.substr(w + 2, r - w - 2);
+  const std::string rep = key.substr(r + 2);
+  char* end = nullptr;
+  j.cooperation_weight = std::strtod(weight.c_str(), &end);
+  const bool weight_ok = !weight.empty() && *end == '\0';
+  const long repetition = std::strtol(rep.c_str(), &end, 10);
+  if (!weight_ok || rep.empty() || *end != '\0' || repetition < 0 ||
+      j.group.empty() || j.scenario.empty() || j.config.empty()) {
+    *error = "job key '" + key + "': expected group/scenario/config/wW/rR";
+    return false;
+  }
+  j.repetition = static_cast<int>(repetition);
+  *job = j;
+  return true;
+}
+
 std::vector<ExperimentJob> ExperimentJobs(const ExperimentPlan& plan) {
   std::vector<ExperimentJob> jobs;
   if (plan.table) {

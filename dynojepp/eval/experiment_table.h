@@ -33,6 +33,12 @@ struct ExperimentJob {
   std::string Key() const;
 };
 
+// Inverse of ExperimentJob::Key() (the scenario may contain '/'); false
+// with *error for a malformed key.
+bool ParseJobKey(const std::string& key,
+                 ExperimentJob* job,
+                 std::string* error);
+
 struct ExperimentPlan {
   int repetitions = 1;
   bool table = true;

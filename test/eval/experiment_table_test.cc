@@ -51,6 +51,35 @@ TEST(ExperimentJobs, ShardsPartitionTheListExactly) {
   }
 }
 
+TEST(ExperimentJobs, KeysParseBack) {
+  ExperimentPlan plan;
+  plan.repetitions = 2;
+  std::vector<ExperimentJob> jobs = ExperimentJobs(plan);
+  jobs.push_back({"table", "/tmp/a/exp03_short.yaml", "route", 0.0, 12});
+  for (const ExperimentJob& j : jobs) {
+    ExperimentJob back;
+    std::string error;
+    ASSERT_TRUE(ParseJobKey(j.Key(), &back, &error)) << error;
+    EXPECT_EQ(back.Key(), j.Key());
+    EXPECT_EQ(back.group, j.group);
+    EXPECT_EQ(back.scenario, j.scenario);
+    EXPECT_EQ(back.config, j.config);
+    EXPECT_EQ(back.cooperation_weight, j.cooperation_weight);
+    EXPECT_EQ(back.repetition, j.repetition);
+  }
+  ExperimentJob job;
+  std::string error;
+  for (const char* bad : {"",
+                          "table",
+                          "table/exp03/directed/w0",
+                          "table/exp03/directed/x0/r0",
+                          "table/exp03/directed/w0/r-1",
+                          "table/exp03/directed/wq/r0",
+                          "/exp03/directed/w0/r0"}) {
+    EXPECT_FALSE(ParseJobKey(bad, &job, &error)) << bad;
+  }
+}
+
 TEST(ExperimentJobs, ParseShard) {
   int i = -1, n = -1;
   std::string error;
