@@ -24,10 +24,10 @@ bool MakeDirectories(const std::string& dir, std::string* error) {
 RunFigureOptions FigureOptionsFor(const RunSummary& s, int width) {
   RunFigureOptions o;
   o.width = width;
+  char weight[64];
+  std::snprintf(weight, sizeof(weight), " (w = %g)", s.cooperation_weight);
   o.title = s.scenario + " - " + s.config +
-            (s.config == "cooperative"
-                 ? " (w = " + std::to_string(s.cooperation_weight) + ")"
-                 : "");
+            (s.config == "cooperative" ? std::string(weight) : "");
   char buf[256];
   std::snprintf(buf,
                 sizeof(buf),
