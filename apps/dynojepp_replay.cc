@@ -5,6 +5,7 @@
 // (io/replay.h).
 // Usage: dynojepp_replay DIR [--out OUT] [--window N] [--config FILE]
 //        dynojepp_replay --vdo DIR [...]
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -25,8 +26,8 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "dynojepp_replay DATASET_DIR | --vdo VDO_DIR [--out DIR]");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
-  const std::string dir = FLAGS_vdo.empty() ? (argc > 1 ? argv[1] : "")
-                                            : FLAGS_vdo;
+  const std::string dir =
+      FLAGS_vdo.empty() ? (argc > 1 ? argv[1] : "") : FLAGS_vdo;
   if (dir.empty()) {
     std::fprintf(stderr, "usage: %s DATASET_DIR | --vdo VDO_DIR\n", argv[0]);
     return 2;
@@ -35,9 +36,12 @@ int main(int argc, char** argv) {
   dynojepp::ReplayOptions options;
   options.max_frames = FLAGS_max_frames;
   if (FLAGS_progress) {
-    options.progress = [](int done, int total, double seconds) {
-      std::fprintf(stderr, "\r%s",
-                   dynojepp::ProgressBar(done, total, seconds).c_str());
+    options.progress = [last = -1.0](
+                           int done, int total, double seconds) mutable {
+      if (done < total && seconds - last < 0.2) return;  // 5 updates per s
+      last = seconds;
+      std::fprintf(
+          stderr, "\r%s", dynojepp::ProgressBar(done, total, seconds).c_str());
       if (done == total) std::fprintf(stderr, "\n");
     };
   }
@@ -49,12 +53,14 @@ int main(int argc, char** argv) {
       const dynojepp::MeasurementDataset dataset =
           dynojepp::ReadMeasurementDataset(dir);
       eo = dynojepp::DatasetEstimatorOptions(dataset);
-      if (!FLAGS_config.empty()) dynojepp::ApplyEstimatorConfig(FLAGS_config, &eo);
+      if (!FLAGS_config.empty())
+        dynojepp::ApplyEstimatorConfig(FLAGS_config, &eo);
       if (FLAGS_window > 0) eo.window_size = FLAGS_window;
       result = dynojepp::ReplayDataset(dataset, eo, options, dir);
     } else {
       const dynojepp::VdoDataset dataset = dynojepp::VdoDataset::Open(dir);
-      if (!FLAGS_config.empty()) dynojepp::ApplyEstimatorConfig(FLAGS_config, &eo);
+      if (!FLAGS_config.empty())
+        dynojepp::ApplyEstimatorConfig(FLAGS_config, &eo);
       if (FLAGS_window > 0) eo.window_size = FLAGS_window;
       result = dynojepp::ReplayVdoDataset(
           dataset, dynojepp::VdoReplayOptions(), eo, options);
@@ -65,22 +71,30 @@ int main(int argc, char** argv) {
     }
     const dynojepp::ReplayResult& r = *result;
     dynojepp::WriteReplayOutputs(r, out);
-    std::printf("%s: %d frames in %.2f s = %.1f fps (recorded at %.1f Hz); "
-                "%.1f static + %.1f object observations per frame\n",
-                dir.c_str(), r.frames, r.seconds, r.frames_per_second(),
-                r.dt > 0 ? 1.0 / r.dt : 0.0,
-                double(r.static_observations) / std::max(1, r.frames),
-                double(r.object_observations) / std::max(1, r.frames));
+    std::printf(
+        "%s: %d frames in %.2f s = %.1f fps (recorded at %.1f Hz); "
+        "%.1f static + %.1f object observations per frame\n",
+        dir.c_str(),
+        r.frames,
+        r.seconds,
+        r.frames_per_second(),
+        r.dt > 0 ? 1.0 / r.dt : 0.0,
+        double(r.static_observations) / std::max(1, r.frames),
+        double(r.object_observations) / std::max(1, r.frames));
     if (r.metrics) {
-      std::printf("  ATE %.4f m, RPE %.4f m / %.3f deg, ME_t %.4f m, "
-                  "ME_r %.3f deg\n",
-                  r.metrics->ate, r.metrics->rpe.rmse_t,
-                  r.metrics->rpe.rmse_r_deg, r.metrics->me.me_t,
-                  r.metrics->me.me_r_deg);
+      std::printf(
+          "  ATE %.4f m, RPE %.4f m / %.3f deg, ME_t %.4f m, "
+          "ME_r %.3f deg\n",
+          r.metrics->ate,
+          r.metrics->rpe.rmse_t,
+          r.metrics->rpe.rmse_r_deg,
+          r.metrics->me.me_t,
+          r.metrics->me.me_r_deg);
     }
-    std::printf("  wrote %s/{camera_trajectory.tum,object_pose_log.csv,"
-                "object_motion_log.csv,metrics.json,replay.png}\n",
-                out.c_str());
+    std::printf(
+        "  wrote %s/{camera_trajectory.tum,object_pose_log.csv,"
+        "object_motion_log.csv,metrics.json,replay.png}\n",
+        out.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

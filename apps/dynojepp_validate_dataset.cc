@@ -19,17 +19,18 @@ int main(int argc, char** argv) {
       points += static_cast<long>(f.points.size());
       gps += f.global_pose ? 1 : 0;
     }
-    std::printf("%s: OK: %zu frames (%lld..%lld), %ld points, %d GPS fixes, "
-                "%zu objects, ground truth %s, map %s\n",
-                argv[1],
-                d.frames.size(),
-                static_cast<long long>(d.frames.front().frame),
-                static_cast<long long>(d.frames.back().frame),
-                points,
-                gps,
-                d.object_ids.size(),
-                d.has_ground_truth ? "yes" : "no",
-                d.map.empty() ? "none" : d.map.c_str());
+    std::printf(
+        "%s: OK: %zu frames (%lld..%lld), %ld points, %d GPS fixes, "
+        "%zu objects, ground truth %s, map %s\n",
+        argv[1],
+        d.frames.size(),
+        static_cast<long long>(d.frames.front().frame),
+        static_cast<long long>(d.frames.back().frame),
+        points,
+        gps,
+        d.object_ids.size(),
+        d.has_ground_truth ? "yes" : "no",
+        d.map.empty() ? "none" : d.map.c_str());
     return 0;
   } catch (const dynojepp::ParseError& e) {
     std::fprintf(stderr, "%s: %s\n", argv[1], e.what());

@@ -26,10 +26,10 @@ MeasurementDataset DatasetHeaderFor(const sim::SimulatorConfig& config,
   d.dt = config.dt;
   d.T_body_camera = config.camera.T_body_camera;
   const Eigen::Vector3d start =
-      options.start ? *options.start
-                    : Eigen::Vector3d(config.ego_start.x,
-                                      config.ego_start.y,
-                                      config.ego_start.theta);
+      options.start
+          ? *options.start
+          : Eigen::Vector3d(
+                config.ego_start.x, config.ego_start.y, config.ego_start.theta);
   d.initial_pose = FromPlanar(start.x(), start.y(), start.z());
   d.noise.depth_sigma = config.camera.depth_sigma;
   d.noise.lateral_sigma = options.lateral_sigma;
@@ -60,8 +60,8 @@ DatasetFrame ToDatasetFrame(const sim::Frame& frame) {
     f.points.push_back({m.track_id, m.object_id, m.p_camera});
   }
   if (frame.global_pose) {
-    f.global_pose = DatasetGlobalPose{frame.global_pose->p_world,
-                                      frame.global_pose->yaw};
+    f.global_pose =
+        DatasetGlobalPose{frame.global_pose->p_world, frame.global_pose->yaw};
   }
   return f;
 }
@@ -90,9 +90,8 @@ MeasurementDataset DatasetRecorder::dataset() const {
   d.frames = frames_;
   const std::vector<sim::GroundTruthFrame>& gt = simulator_->ground_truth();
   for (DatasetFrame& f : d.frames) {
-    const auto it = std::find_if(gt.begin(), gt.end(), [&](const auto& g) {
-      return g.k == f.frame;
-    });
+    const auto it = std::find_if(
+        gt.begin(), gt.end(), [&](const auto& g) { return g.k == f.frame; });
     if (it == gt.end()) {
       throw std::runtime_error("DatasetRecorder: no ground truth of frame " +
                                std::to_string(f.frame));
@@ -112,7 +111,10 @@ void DatasetRecorder::Save(const std::string& dir) const {
     fs::create_directories(dir, ec);
     const fs::path map = fs::absolute(d.map, ec);
     const fs::path rel = fs::relative(map, fs::absolute(dir, ec), ec);
-    if (!ec && !rel.empty()) d.map = rel.string();
+    // Relative when the two are close (at most two levels up), else absolute.
+    int up = 0;
+    for (const fs::path& part : rel) up += part == "..";
+    d.map = (!ec && !rel.empty() && up <= 2) ? rel.string() : map.string();
   }
   WriteMeasurementDataset(d, dir);
 }
@@ -137,8 +139,8 @@ ScopedRecording::~ScopedRecording() {
                  recorder_->frames(),
                  dir_.c_str());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "recording into %s failed: %s\n", dir_.c_str(),
-                 e.what());
+    std::fprintf(
+        stderr, "recording into %s failed: %s\n", dir_.c_str(), e.what());
   }
 }
 

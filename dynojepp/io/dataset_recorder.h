@@ -6,7 +6,8 @@
 // writes what was recorded. ScopedRecording wires it into an app in one line
 // and saves when it goes out of scope:
 //
-//   dynojepp::ScopedRecording recording(FLAGS_record, scenario, &sim, &controller);
+//   dynojepp::ScopedRecording recording(FLAGS_record, scenario, &sim,
+//   &controller);
 //
 // (does nothing when the directory is empty; otherwise *controller is
 // replaced by the recorder for the rest of the scope).

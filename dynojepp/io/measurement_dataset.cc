@@ -28,8 +28,8 @@ std::string Num(double v) {
 std::string PoseText(const SE3d& T) {
   const Eigen::Vector3d& t = T.translation();
   const Eigen::Quaterniond& q = T.rotation();
-  return Num(t.x()) + " " + Num(t.y()) + " " + Num(t.z()) + " " +
-         Num(q.x()) + " " + Num(q.y()) + " " + Num(q.z()) + " " + Num(q.w());
+  return Num(t.x()) + " " + Num(t.y()) + " " + Num(t.z()) + " " + Num(q.x()) +
+         " " + Num(q.y()) + " " + Num(q.z()) + " " + Num(q.w());
 }
 
 void WriteText(const std::string& path, const std::string& text) {
@@ -86,8 +86,8 @@ class LineFile {
                                const std::string& label,
                                const std::string& message) const {
     Fail(l,
-         "column " + std::to_string(column + 1) + " (" + label + "): " +
-             message);
+         "column " + std::to_string(column + 1) + " (" + label +
+             "): " + message);
   }
 
   void CheckColumns(const Line& l, const std::string& layout) const {
@@ -189,8 +189,8 @@ void ReadHeader(const std::string& dir, MeasurementDataset* d) {
   const KeyValueFile h = KeyValueFile::Parse(text.str(), "dataset.yaml");
   const KeyValueEntry& format = h.Require("format");
   if (format.value != "dynojepp_measurements") {
-    h.Fail(format, "expected 'dynojepp_measurements', found '" +
-                       format.value + "'");
+    h.Fail(format,
+           "expected 'dynojepp_measurements', found '" + format.value + "'");
   }
   const KeyValueEntry& version = h.Require("version");
   if (h.ToInt(version) != 1) h.Fail(version, "unsupported version");
@@ -255,8 +255,7 @@ size_t FrameIndex(const LineFile& f,
                  0,
                  "frame",
                  "frame " + std::to_string(k) + " is not in frames.txt (" +
-                     std::to_string(first) + ".." + std::to_string(last) +
-                     ")");
+                     std::to_string(first) + ".." + std::to_string(last) + ")");
   }
   if (k < *previous || (strictly_increasing && k == *previous)) {
     f.FailColumn(l,
@@ -331,8 +330,8 @@ MeasurementDataset Read(const std::string& dir) {
     if (previous != d.frames.back().frame) {
       throw ParseError("odometry.txt: truncated: odometry of frame " +
                        std::to_string(previous + 1) + " missing (frames.txt " +
-                       "ends at frame " + std::to_string(d.frames.back().frame) +
-                       ")");
+                       "ends at frame " +
+                       std::to_string(d.frames.back().frame) + ")");
     }
   }
 
@@ -411,19 +410,19 @@ MeasurementDataset Read(const std::string& dir) {
       const int64_t expected = previous + 1;
       const size_t i = FrameIndex(f, l, d, &previous, true);
       if (d.frames[i].frame != expected) {
-        f.FailColumn(l,
-                     0,
-                     "frame",
-                     "ground truth of frame " + std::to_string(expected) +
-                         " missing");
+        f.FailColumn(
+            l,
+            0,
+            "frame",
+            "ground truth of frame " + std::to_string(expected) + " missing");
       }
       d.frames[i].T_world_body = f.Pose(l, 1);
     }
     if (d.has_ground_truth && previous != d.frames.back().frame) {
       throw ParseError("groundtruth.txt: truncated: ground truth of frame " +
                        std::to_string(previous + 1) + " missing (frames.txt " +
-                       "ends at frame " + std::to_string(d.frames.back().frame) +
-                       ")");
+                       "ends at frame " +
+                       std::to_string(d.frames.back().frame) + ")");
     }
   }
   {
@@ -486,10 +485,11 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
   h += "initial_pose: " + PoseText(d.initial_pose) + "\n";
   h += "depth_sigma: " + Num(d.noise.depth_sigma) + "\n";
   h += "lateral_sigma: " + Num(d.noise.lateral_sigma) + "\n";
-  h += "odometry_sigma_translation: " +
-       Num(d.noise.odometry_sigma_translation) + "\n";
-  h += "odometry_sigma_rotation: " + Num(d.noise.odometry_sigma_rotation) +
-       "\n";
+  h +=
+      "odometry_sigma_translation: " + Num(d.noise.odometry_sigma_translation) +
+      "\n";
+  h +=
+      "odometry_sigma_rotation: " + Num(d.noise.odometry_sigma_rotation) + "\n";
   h += "gps_sigma_position: " + Num(d.noise.gps_sigma_position) + "\n";
   h += "gps_sigma_yaw: " + Num(d.noise.gps_sigma_yaw) + "\n";
   std::vector<int64_t> ids = d.object_ids;
@@ -506,8 +506,9 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
 
   std::string frames = "# frame time\n";
   std::string odometry = "# frame tx ty tz qx qy qz qw (T_prev_curr)\n";
-  std::string points = "# frame track object x y z (camera frame; object -1 = "
-                       "static)\n";
+  std::string points =
+      "# frame track object x y z (camera frame; object -1 = "
+      "static)\n";
   std::string gps = "# frame x y z yaw\n";
   std::string gt = "# frame tx ty tz qx qy qz qw (T_world_body)\n";
   std::string objects_gt =

@@ -171,7 +171,8 @@ Result<ReplayResult> ReplayDataset(const MeasurementDataset& dataset,
   r.T_body_camera = estimator_options.T_body_camera;
   r.has_ground_truth = dataset.has_ground_truth;
   r.goal = dataset.goal;
-  if (!dataset_dir.empty()) r.map_path = ResolveDatasetMap(dataset, dataset_dir);
+  if (!dataset_dir.empty())
+    r.map_path = ResolveDatasetMap(dataset, dataset_dir);
   const int total = options.max_frames >= 0
                         ? std::min<int>(options.max_frames,
                                         static_cast<int>(dataset.frames.size()))
@@ -299,8 +300,8 @@ std::string ProgressBar(int done, int total, double seconds) {
   const int filled =
       total > 0 ? static_cast<int>(std::lround(kWidth * double(done) / total))
                 : kWidth;
-  std::string bar = "[" + std::string(filled, '#') +
-                    std::string(kWidth - filled, '.') + "]";
+  std::string bar =
+      "[" + std::string(filled, '#') + std::string(kWidth - filled, '.') + "]";
   char buf[128];
   std::snprintf(buf,
                 sizeof(buf),
@@ -337,8 +338,8 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
     lo.setZero();
     hi.setOnes();
   }
-  const Eigen::Vector2d pad = Eigen::Vector2d::Constant(
-      std::max(0.5, 0.05 * (hi - lo).maxCoeff()));
+  const Eigen::Vector2d pad =
+      Eigen::Vector2d::Constant(std::max(0.5, 0.05 * (hi - lo).maxCoeff()));
   Canvas canvas(1000, 800, lo - pad, hi + pad);
   const double span = (hi - lo).maxCoeff() + 2 * pad.x();
   const double tick = span > 40 ? 10 : span > 16 ? 5 : span > 6 ? 2 : 1;
@@ -354,11 +355,8 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
         const cv::Point2d a = canvas.ToPixel(c - Eigen::Vector2d(h, h));
         const cv::Point2d b = canvas.ToPixel(c + Eigen::Vector2d(h, h));
         cv::Mat image = canvas.image();  // shares the canvas' pixels
-        cv::rectangle(image,
-                      cv::Point(a),
-                      cv::Point(b),
-                      colors::kObstacle,
-                      cv::FILLED);
+        cv::rectangle(
+            image, cv::Point(a), cv::Point(b), colors::kObstacle, cv::FILLED);
       }
     }
   }
@@ -371,8 +369,8 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
   std::vector<LegendEntry> legend;
   if (!r.gt_trajectory.empty()) {
     canvas.DrawPolyline(xy(r.gt_trajectory), colors::kBlack, 2, true);
-    legend.push_back({"ego ground truth", colors::kBlack,
-                      LegendEntry::Kind::kDashedLine});
+    legend.push_back(
+        {"ego ground truth", colors::kBlack, LegendEntry::Kind::kDashedLine});
   }
   canvas.DrawPolyline(xy(r.trajectory), colors::kEstimation, 2);
   legend.push_back({"ego estimate", colors::kEstimation});
@@ -381,20 +379,28 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
     const cv::Scalar c = ObjectColor(i++);
     const auto gt = r.gt_object_poses.find(j);
     if (gt != r.gt_object_poses.end()) {
-      canvas.DrawPolyline(xy(gt->second), c, 1, true);
+      // Over the frames the object was estimated in.
+      std::map<int64_t, SE3d> seen;
+      for (const auto& [k, L] : gt->second) {
+        if (m.count(k)) seen[k] = L;
+      }
+      canvas.DrawPolyline(xy(seen), c, 2, true);
     }
     canvas.DrawPolyline(xy(m), c, 2);
     if (!m.empty()) {
       canvas.DrawText(m.rbegin()->second.translation().head<2>(),
-                      "object " + std::to_string(j), c);
+                      "object " + std::to_string(j),
+                      c);
     }
-    legend.push_back({"object " + std::to_string(j) +
-                          " (dashed: ground truth)", c});
+    legend.push_back(
+        {"object " + std::to_string(j) + " (dashed: ground truth)", c});
   }
   if (r.goal) {
-    canvas.DrawMarker(r.goal->head<2>(), MarkerShape::kStar,
-                      colors::kPlanning, 14);
-    legend.push_back({"goal", colors::kPlanning, LegendEntry::Kind::kMarker,
+    canvas.DrawMarker(
+        r.goal->head<2>(), MarkerShape::kStar, colors::kPlanning, 14);
+    legend.push_back({"goal",
+                      colors::kPlanning,
+                      LegendEntry::Kind::kMarker,
                       MarkerShape::kStar});
   }
   canvas.DrawLegend(legend);
@@ -418,7 +424,8 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
 void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw std::runtime_error(out_dir + ": cannot create: " + ec.message());
+  if (ec)
+    throw std::runtime_error(out_dir + ": cannot create: " + ec.message());
   auto time_of = [&](int64_t k) {
     const auto it = r.times.find(k);
     return it != r.times.end() ? it->second : k * r.dt;
@@ -445,17 +452,17 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
   if (r.has_ground_truth) {
     std::string gt = "# timestamp tx ty tz qx qy qz qw (T_world_camera)\n";
     for (const auto& [k, X] : r.gt_trajectory) {
-      gt += Num(time_of(k)) + " " + PoseColumns(X * r.T_body_camera, " ") +
-            "\n";
+      gt +=
+          Num(time_of(k)) + " " + PoseColumns(X * r.T_body_camera, " ") + "\n";
     }
     WriteText(out_dir + "/groundtruth.tum", gt);
   }
   WriteText(out_dir + "/object_pose_log.csv",
             ObjectLog(r.object_poses, r.gt_object_poses, r.has_ground_truth));
-  WriteText(out_dir + "/object_motion_log.csv",
-            ObjectLog(r.object_motions,
-                      GtMotions(r.gt_object_poses),
-                      r.has_ground_truth));
+  WriteText(
+      out_dir + "/object_motion_log.csv",
+      ObjectLog(
+          r.object_motions, GtMotions(r.gt_object_poses), r.has_ground_truth));
 
   JsonValue j = JsonValue::Object();
   j.Set("name", r.name);

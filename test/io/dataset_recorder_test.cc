@@ -76,8 +76,8 @@ TEST(DatasetRecorderTest, RecordsEveryFrameAndDelegates) {
 
   // Saved, it validates and reads back exactly; the map path is rewritten
   // relative to the dataset and still resolves to the scenario's map.
-  const std::string dir = ::testing::TempDir() + "/dynojepp_recorder_" +
-                          std::to_string(::getpid());
+  const std::string dir =
+      ::testing::TempDir() + "/dynojepp_recorder_" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
   recorder.Save(dir);
   const Status valid = ValidateMeasurementDataset(dir);
@@ -101,8 +101,8 @@ TEST(DatasetRecorderTest, ScopedRecordingWrapsAndSaves) {
   sim::Scenario scenario =
       sim::LoadScenario(ScenarioPath("exp03_head_on.yaml"), &map);
   scenario.config.max_steps = 5;
-  const std::string dir = ::testing::TempDir() + "/dynojepp_scoped_" +
-                          std::to_string(::getpid());
+  const std::string dir =
+      ::testing::TempDir() + "/dynojepp_scoped_" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
   sim::Simulator simulator(scenario.config, map);
   sim::RouteController route(&simulator, sim::ScenarioRoute(scenario), 0.7);

@@ -56,8 +56,9 @@ MeasurementDataset MakeDataset() {
       f.points.push_back(
           {100 + t, object, Eigen::Vector3d(n(rng), n(rng), 1e-300 + n(rng))});
     }
-    if (k % 2 == 0) f.global_pose = DatasetGlobalPose{
-        Eigen::Vector3d(n(rng), n(rng), n(rng)), n(rng)};
+    if (k % 2 == 0)
+      f.global_pose =
+          DatasetGlobalPose{Eigen::Vector3d(n(rng), n(rng), n(rng)), n(rng)};
     f.T_world_body = RandomPose(&rng);
     f.objects.push_back({3, RandomPose(&rng)});
     if (k != 3) f.objects.push_back({7, RandomPose(&rng)});
@@ -172,14 +173,19 @@ TEST_F(MeasurementDatasetTest, RoundTripIsExact) {
     ASSERT_EQ(fb.objects.size(), fa.objects.size());
     for (size_t o = 0; o < fa.objects.size(); ++o) {
       EXPECT_EQ(fb.objects[o].object_id, fa.objects[o].object_id);
-      ExpectSamePose(fb.objects[o].T_world_object, fa.objects[o].T_world_object);
+      ExpectSamePose(fb.objects[o].T_world_object,
+                     fa.objects[o].T_world_object);
     }
   }
   // Writing what was read gives the same bytes (diffable, stable).
   const std::string again = dir_ + "_again";
   WriteMeasurementDataset(b, again);
-  for (const char* file : {"dataset.yaml", "frames.txt", "odometry.txt",
-                           "points.txt", "gps.txt", "groundtruth.txt",
+  for (const char* file : {"dataset.yaml",
+                           "frames.txt",
+                           "odometry.txt",
+                           "points.txt",
+                           "gps.txt",
+                           "groundtruth.txt",
                            "objects_gt.txt"}) {
     std::ifstream x(dir_ + "/" + file), y(again + "/" + file);
     std::stringstream sx, sy;
@@ -229,8 +235,9 @@ TEST_F(MeasurementDatasetTest, TruncatedLastLine) {
   lines.back() = lines.back().substr(0, lines.back().size() / 2);
   // Cut mid-number as an interrupted write would: the column count breaks.
   WriteLines("groundtruth.txt", lines);
-  EXPECT_THAT(Error(), HasSubstr("groundtruth.txt:" + std::to_string(n) +
-                                 ": expected 8 columns"));
+  EXPECT_THAT(Error(),
+              HasSubstr("groundtruth.txt:" + std::to_string(n) +
+                        ": expected 8 columns"));
 }
 
 TEST_F(MeasurementDatasetTest, TruncatedFileMissesFrames) {
@@ -264,8 +271,9 @@ TEST_F(MeasurementDatasetTest, NonIntegerId) {
 
 TEST_F(MeasurementDatasetTest, FramesOutOfOrder) {
   SetLine("frames.txt", 4, "10 1.25");  // was frame 12, after frame 11
-  EXPECT_THAT(Error(), HasSubstr("frames.txt:4: column 1 (frame): frame 10 "
-                                 "out of order (after frame 11)"));
+  EXPECT_THAT(Error(),
+              HasSubstr("frames.txt:4: column 1 (frame): frame 10 "
+                        "out of order (after frame 11)"));
 }
 
 TEST_F(MeasurementDatasetTest, FrameMissing) {
@@ -283,14 +291,16 @@ TEST_F(MeasurementDatasetTest, PointsOutOfOrder) {
   lines.insert(lines.begin() + 11, lines[1]);
   lines.erase(lines.begin() + 1);
   WriteLines("points.txt", lines);
-  EXPECT_THAT(Error(), HasSubstr("points.txt:11: column 1 (frame): frame 10 "
-                                 "out of order (after frame 11)"));
+  EXPECT_THAT(Error(),
+              HasSubstr("points.txt:11: column 1 (frame): frame 10 "
+                        "out of order (after frame 11)"));
 }
 
 TEST_F(MeasurementDatasetTest, FrameNotInFramesFile) {
   SetLine("gps.txt", 2, "99 1 2 3 0.5");
-  EXPECT_THAT(Error(), HasSubstr("gps.txt:2: column 1 (frame): frame 99 is "
-                                 "not in frames.txt (10..15)"));
+  EXPECT_THAT(Error(),
+              HasSubstr("gps.txt:2: column 1 (frame): frame 99 is "
+                        "not in frames.txt (10..15)"));
 }
 
 TEST_F(MeasurementDatasetTest, UnknownObjectInGroundTruth) {
@@ -322,8 +332,9 @@ TEST_F(MeasurementDatasetTest, TrackChangesObject) {
   std::string l = lines[line - 1];
   l.replace(0, 9, "11 102 7 ");
   SetLine("points.txt", line, l);
-  EXPECT_THAT(Error(), HasSubstr("points.txt:9: column 3 (object): track 102 "
-                                 "changes object (was 3)"));
+  EXPECT_THAT(Error(),
+              HasSubstr("points.txt:9: column 3 (object): track 102 "
+                        "changes object (was 3)"));
 }
 
 TEST_F(MeasurementDatasetTest, HeaderErrors) {
@@ -358,9 +369,9 @@ TEST_F(MeasurementDatasetTest, MissingFile) {
 
 TEST_F(MeasurementDatasetTest, ValidatorReportsTheFirstBadLine) {
   std::vector<std::string> lines = Lines("points.txt");
-  lines[6] = "11 100 -1 x 0 1";      // line 7
-  lines[3] = "10 102 3 0.1 0.2";     // line 4: the first bad one
-  lines[10] = "11 104 99 0 0 1";     // line 11
+  lines[6] = "11 100 -1 x 0 1";   // line 7
+  lines[3] = "10 102 3 0.1 0.2";  // line 4: the first bad one
+  lines[10] = "11 104 99 0 0 1";  // line 11
   WriteLines("points.txt", lines);
   const Status s = ValidateMeasurementDataset(dir_);
   ASSERT_FALSE(s.ok());
@@ -374,10 +385,12 @@ TEST_F(MeasurementDatasetTest, ValidatorReportsTheFirstBadLine) {
 TEST_F(MeasurementDatasetTest, WriterRejectsInvalidData) {
   MeasurementDataset d = MakeDataset();
   d.frames[2].points[0].p_camera.x() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(WriteMeasurementDataset(d, dir_ + "_bad"), std::invalid_argument);
+  EXPECT_THROW(WriteMeasurementDataset(d, dir_ + "_bad"),
+               std::invalid_argument);
   d = MakeDataset();
   d.frames[3].odometry.reset();
-  EXPECT_THROW(WriteMeasurementDataset(d, dir_ + "_bad"), std::invalid_argument);
+  EXPECT_THROW(WriteMeasurementDataset(d, dir_ + "_bad"),
+               std::invalid_argument);
   std::filesystem::remove_all(dir_ + "_bad");
 }
 
@@ -397,8 +410,7 @@ TEST(DatasetConversionTest, FrameInputUsesTheHeaderNoise) {
   // Along the ray u = (0.5, 0, 1): variance 0.04 |u|^2 + 1e-4 |u|^0 on u.
   const Eigen::Vector3d u(0.5, 0.0, 1.0);
   EXPECT_NEAR(u.dot(in.points[0].covariance * u),
-              0.04 * u.squaredNorm() * u.squaredNorm() +
-                  1e-4 * u.squaredNorm(),
+              0.04 * u.squaredNorm() * u.squaredNorm() + 1e-4 * u.squaredNorm(),
               1e-12);
   EXPECT_NEAR(in.points[0].covariance(1, 1), 1e-4, 1e-15);
   ASSERT_TRUE(in.global_pose);

@@ -30,14 +30,13 @@ std::string TempDir(const std::string& name) {
 // (ToDatasetFrame + ToFrameInput), then delegates to the route follower.
 class EstimatingController : public sim::Controller {
  public:
-  EstimatingController(const MeasurementDataset& header,
-                       sim::Controller* inner)
+  EstimatingController(const MeasurementDataset& header, sim::Controller* inner)
       : noise_(header.noise),
         estimator_(DatasetEstimatorOptions(header)),
         inner_(inner) {}
   sim::EgoCommand Compute(const sim::Frame& frame) override {
-    const Status s = estimator_.AddFrame(
-        ToFrameInput(noise_, ToDatasetFrame(frame)));
+    const Status s =
+        estimator_.AddFrame(ToFrameInput(noise_, ToDatasetFrame(frame)));
     EXPECT_TRUE(s.ok()) << s.message();
     return inner_->Compute(frame);
   }
@@ -55,9 +54,10 @@ double Distance(const SE3d& a, const SE3d& b) {
 
 TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
   OccupancyGrid map;
-  sim::Scenario scenario = sim::LoadScenario(
-      std::string(DYNOJEPP_SOURCE_DIR) + "/data/scenarios/exp08_two_objects.yaml",
-      &map);
+  sim::Scenario scenario =
+      sim::LoadScenario(std::string(DYNOJEPP_SOURCE_DIR) +
+                            "/data/scenarios/exp08_two_objects.yaml",
+                        &map);
   // Objects 1 and 2 come into view at frames 92 and 103.
   scenario.config.max_steps = 125;
   sim::Simulator simulator(scenario.config, map);
@@ -79,8 +79,8 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
     EXPECT_EQ(done, progress_calls);
     EXPECT_EQ(total, static_cast<int>(dataset.frames.size()));
   };
-  const Result<ReplayResult> result = ReplayDataset(
-      dataset, DatasetEstimatorOptions(dataset), options, dir);
+  const Result<ReplayResult> result =
+      ReplayDataset(dataset, DatasetEstimatorOptions(dataset), options, dir);
   ASSERT_TRUE(result.ok()) << result.message();
   const ReplayResult& r = *result;
   EXPECT_EQ(progress_calls, r.frames);
@@ -110,15 +110,19 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
       ++motions;
     }
     for (int64_t k : e.ObjectFrames(j)) {
-      max_object = std::max(
-          max_object,
-          Distance(r.object_poses.at(j).at(k), *e.ObjectPose(j, k)));
+      max_object =
+          std::max(max_object,
+                   Distance(r.object_poses.at(j).at(k), *e.ObjectPose(j, k)));
     }
   }
   EXPECT_GT(motions, 10);
-  std::printf("replay vs in-loop: poses %.3g, motions %.3g, object poses %.3g; "
-              "replay %.1f fps\n",
-              max_pose, max_motion, max_object, r.frames_per_second());
+  std::printf(
+      "replay vs in-loop: poses %.3g, motions %.3g, object poses %.3g; "
+      "replay %.1f fps\n",
+      max_pose,
+      max_motion,
+      max_object,
+      r.frames_per_second());
   EXPECT_LE(max_pose, 1e-6);
   EXPECT_LE(max_motion, 1e-6);
   EXPECT_LE(max_object, 1e-6);
@@ -149,8 +153,11 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
   rows = 0;
   while (std::getline(csv, line)) ++rows;
   EXPECT_EQ(rows, motions);
-  for (const char* f : {"object_pose_log.csv", "camera_pose_log.csv",
-                        "groundtruth.tum", "metrics.json", "replay.png"}) {
+  for (const char* f : {"object_pose_log.csv",
+                        "camera_pose_log.csv",
+                        "groundtruth.tum",
+                        "metrics.json",
+                        "replay.png"}) {
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
   }
   std::filesystem::remove_all(dir);
@@ -239,11 +246,15 @@ TEST(ReplayTest, VdoSequenceReplaysWithStaticAndDynamicPoints) {
   EXPECT_LT(r.metrics->ate, 0.05);
   EXPECT_LT(r.metrics->me.me_t, 0.05);
   EXPECT_LT(r.metrics->me.me_r_deg, 2.0);
-  std::printf("VDO replay: ATE %.4f m, RPE %.4f m / %.3f deg, ME_t %.4f m, "
-              "ME_r %.3f deg, %.1f fps\n",
-              r.metrics->ate, r.metrics->rpe.rmse_t, r.metrics->rpe.rmse_r_deg,
-              r.metrics->me.me_t, r.metrics->me.me_r_deg,
-              r.frames_per_second());
+  std::printf(
+      "VDO replay: ATE %.4f m, RPE %.4f m / %.3f deg, ME_t %.4f m, "
+      "ME_r %.3f deg, %.1f fps\n",
+      r.metrics->ate,
+      r.metrics->rpe.rmse_t,
+      r.metrics->rpe.rmse_r_deg,
+      r.metrics->me.me_t,
+      r.metrics->me.me_r_deg,
+      r.frames_per_second());
   std::filesystem::remove_all(dir);
 }
 
