@@ -21,6 +21,14 @@ DEFINE_string(config, "", "estimator options, key: value (io/replay.h)");
 DEFINE_int32(window, 0, "estimator window length (0: default or config)");
 DEFINE_int32(max_frames, -1, "replay at most this many frames");
 DEFINE_bool(progress, true, "progress bar on stderr");
+DEFINE_bool(plan,
+            true,
+            "open-loop DynoJEPP (prediction + planning) when the dataset has "
+            "a map, a goal and velocities; false: estimation only");
+DEFINE_int32(horizon, 0, "MPC horizon N (0: default 30)");
+DEFINE_string(flow,
+              "directed",
+              "undirected, directed, decoupled or cooperative");
 
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
@@ -35,6 +43,9 @@ int main(int argc, char** argv) {
   const std::string out = FLAGS_out.empty() ? dir + "/replay" : FLAGS_out;
   dynojepp::ReplayOptions options;
   options.max_frames = FLAGS_max_frames;
+  options.plan = FLAGS_plan;
+  options.horizon = FLAGS_horizon;
+  options.flow = FLAGS_flow;
   if (FLAGS_progress) {
     options.progress = [last = -1.0](
                            int done, int total, double seconds) mutable {

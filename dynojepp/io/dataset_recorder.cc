@@ -44,6 +44,11 @@ MeasurementDataset DatasetHeaderFor(const sim::SimulatorConfig& config,
   d.map = options.map_path;
   d.start = options.start;
   d.goal = options.goal;
+  d.ego_radius = config.ego.radius;
+  d.ego_max_speed = config.ego.max_speed;
+  d.ego_max_yaw_rate = config.ego.max_yaw_rate;
+  for (const sim::ObjectSpec& o : config.objects)
+    d.object_radii[o.id] = o.radius;
   return d;
 }
 
@@ -59,6 +64,8 @@ DatasetFrame ToDatasetFrame(const sim::Frame& frame) {
   for (const sim::ObjectPointMeasurement& m : frame.object_points) {
     f.points.push_back({m.track_id, m.object_id, m.p_camera});
   }
+  f.velocity =
+      Eigen::Vector2d(frame.executed_velocity.v, frame.executed_velocity.omega);
   if (frame.global_pose) {
     f.global_pose =
         DatasetGlobalPose{frame.global_pose->p_world, frame.global_pose->yaw};

@@ -231,6 +231,23 @@ void ReadHeader(const std::string& dir, MeasurementDataset* d) {
   if (const KeyValueEntry* e = h.Find("map")) d->map = e->value;
   d->start = OptionalPlanar(h, "start");
   d->goal = OptionalPlanar(h, "goal");
+  for (const auto& [key, value] :
+       {std::make_pair("ego_radius", &d->ego_radius),
+        std::make_pair("ego_max_speed", &d->ego_max_speed),
+        std::make_pair("ego_max_yaw_rate", &d->ego_max_yaw_rate)}) {
+    if (h.Find(key) != nullptr) *value = NonNegative(h, key);
+  }
+  d->object_radii.clear();
+  if (const KeyValueEntry* e = h.Find("object_radii")) {
+    const std::vector<double> r =
+        h.ToDoubles(*e, static_cast<int>(d->object_ids.size()));
+    for (size_t i = 0; i < r.size(); ++i) {
+      if (!std::isfinite(r[i]) || r[i] <= 0.0) {
+        h.Fail(*e, "expected radii > 0, one per object");
+      }
+      d->object_radii[d->object_ids[i]] = r[i];
+    }
+  }
 }
 
 std::string IdList(const std::vector<int64_t>& ids) {
@@ -397,6 +414,30 @@ MeasurementDataset Read(const std::string& dir) {
     }
   }
 
+  // velocity.txt (optional; then every frame)
+  {
+    const LineFile f(dir, "velocity.txt", false);
+    int64_t previous = d.frames.front().frame - 1;
+    for (const LineFile::Line& l : f.lines()) {
+      f.CheckColumns(l, "frame v omega");
+      const int64_t expected = previous + 1;
+      const size_t i = FrameIndex(f, l, d, &previous, true);
+      if (d.frames[i].frame != expected) {
+        f.FailColumn(
+            l,
+            0,
+            "frame",
+            "velocity of frame " + std::to_string(expected) + " missing");
+      }
+      d.frames[i].velocity =
+          Eigen::Vector2d(f.Double(l, 1, "v"), f.Double(l, 2, "omega"));
+    }
+    if (f.exists() && previous != d.frames.back().frame) {
+      throw ParseError("velocity.txt: truncated: velocity of frame " +
+                       std::to_string(previous + 1) + " missing");
+    }
+  }
+
   // groundtruth.txt and objects_gt.txt
   {
     const LineFile f(dir, "groundtruth.txt", d.has_ground_truth);
@@ -503,6 +544,26 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
   };
   if (d.start) h += "start: " + planar(*d.start) + "\n";
   if (d.goal) h += "goal: " + planar(*d.goal) + "\n";
+  if (d.ego_radius > 0) h += "ego_radius: " + Num(d.ego_radius) + "\n";
+  if (d.ego_max_speed > 0) {
+    h += "ego_max_speed: " + Num(d.ego_max_speed) + "\n";
+  }
+  if (d.ego_max_yaw_rate > 0) {
+    h += "ego_max_yaw_rate: " + Num(d.ego_max_yaw_rate) + "\n";
+  }
+  if (!d.object_radii.empty()) {
+    h += "object_radii:";
+    for (int64_t id : ids) {
+      const auto it = d.object_radii.find(id);
+      if (it == d.object_radii.end()) {
+        throw std::invalid_argument(
+            "WriteMeasurementDataset: no radius for object " +
+            std::to_string(id));
+      }
+      h += " " + Num(it->second);
+    }
+    h += "\n";
+  }
 
   std::string frames = "# frame time\n";
   std::string odometry = "# frame tx ty tz qx qy qz qw (T_prev_curr)\n";
@@ -510,6 +571,8 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
       "# frame track object x y z (camera frame; object -1 = "
       "static)\n";
   std::string gps = "# frame x y z yaw\n";
+  std::string velocity = "# frame v omega (executed over the last step)\n";
+  const bool has_velocity = d.frames.front().velocity.has_value();
   std::string gt = "# frame tx ty tz qx qy qz qw (T_world_body)\n";
   std::string objects_gt =
       "# frame object tx ty tz qx qy qz qw (T_world_object)\n";
@@ -537,6 +600,14 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
       gps += k + " " + Num(g.p_world.x()) + " " + Num(g.p_world.y()) + " " +
              Num(g.p_world.z()) + " " + Num(g.yaw) + "\n";
     }
+    if (f.velocity.has_value() != has_velocity) {
+      throw std::invalid_argument(
+          "WriteMeasurementDataset: velocity given for some frames only");
+    }
+    if (has_velocity) {
+      velocity +=
+          k + " " + Num(f.velocity->x()) + " " + Num(f.velocity->y()) + "\n";
+    }
     if (d.has_ground_truth) {
       if (!f.T_world_body) {
         throw std::invalid_argument("WriteMeasurementDataset: frame " + k +
@@ -555,6 +626,8 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
   WriteText(dir + "/odometry.txt", odometry);
   WriteText(dir + "/points.txt", points);
   std::filesystem::remove(dir + "/gps.txt", ec);
+  std::filesystem::remove(dir + "/velocity.txt", ec);
+  if (has_velocity) WriteText(dir + "/velocity.txt", velocity);
   std::filesystem::remove(dir + "/groundtruth.txt", ec);
   std::filesystem::remove(dir + "/objects_gt.txt", ec);
   if (any_gps) WriteText(dir + "/gps.txt", gps);

@@ -19,7 +19,10 @@
 //                      yaw), objects (ids, "none" if there are none),
 //                      ground_truth (true/false), optional map (map_server
 //                      YAML, relative to the dataset directory), start and
-//                      goal (x y theta).
+//                      goal (x y theta); optional ego_radius,
+//                      ego_max_speed, ego_max_yaw_rate (m, m/s, rad/s) and
+//                      object_radii (one per object, in the order of
+//                      objects) for planning.
 //   frames.txt       frame time                    (one line per frame;
 //                                                   consecutive ids)
 //   odometry.txt     frame tx ty tz qx qy qz qw    (T_prev_curr, every frame
@@ -27,6 +30,10 @@
 //   points.txt       frame track object x y z      (object -1 = static;
 //                                                   p in the camera frame)
 //   gps.txt          frame x y z yaw               (optional fixes)
+//   velocity.txt     frame v omega                 (optional: the ego's
+//                                                   executed velocity over
+//                                                   the last step, every
+//                                                   frame; for planning)
 //   groundtruth.txt  frame tx ty tz qx qy qz qw    (T_world_body, every
 //                                                   frame, if ground_truth)
 //   objects_gt.txt   frame object tx ty tz qx qy qz qw  (T_world_object)
@@ -38,6 +45,7 @@
 #define DYNOJEPP_IO_MEASUREMENT_DATASET_H_
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -72,6 +80,8 @@ struct DatasetFrame {
   std::optional<SE3d> odometry;  // T_prev_curr; absent on the first frame
   std::vector<DatasetPoint> points;
   std::optional<DatasetGlobalPose> global_pose;
+  // Executed (v, omega) over the step k-1 -> k (zero at the first frame).
+  std::optional<Eigen::Vector2d> velocity;
   // Ground truth (when the dataset has it).
   std::optional<SE3d> T_world_body;
   std::vector<DatasetObjectPose> objects;
@@ -99,6 +109,12 @@ struct MeasurementDataset {
   std::string map;
   std::optional<Eigen::Vector3d> start;
   std::optional<Eigen::Vector3d> goal;
+  // Ego footprint and limits (0 = not given) and object radii (by id; empty
+  // or one per object).
+  double ego_radius = 0.0;
+  double ego_max_speed = 0.0;
+  double ego_max_yaw_rate = 0.0;
+  std::map<int64_t, double> object_radii;
   std::vector<DatasetFrame> frames;
 };
 

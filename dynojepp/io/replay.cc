@@ -6,11 +6,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 
 #include "dynojepp/frontend/pinhole_camera.h"
+#include "dynojepp/geometry/se2.h"
+#include "dynojepp/graph/flow_policy.h"
 #include "dynojepp/io/json_writer.h"
+#include "dynojepp/map/esdf.h"
 #include "dynojepp/map/map_io.h"
+#include "dynojepp/pipeline/dynojepp_system.h"
 #include "dynojepp/viz/canvas.h"
 #include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
@@ -158,12 +163,139 @@ void ApplyEstimatorConfig(const std::string& path, EstimatorOptions* o) {
   }
 }
 
+namespace {
+
+bool CanPlan(const MeasurementDataset& d, const std::string& map_path) {
+  return !map_path.empty() && d.goal.has_value() && !d.frames.empty() &&
+         d.frames.front().velocity.has_value();
+}
+
+// The joint step's configuration for a dataset, as SimDynoJeppConfig does
+// for a simulator configuration.
+DynoJeppConfig JointConfig(const MeasurementDataset& d,
+                           const EstimatorOptions& eo,
+                           const ReplayOptions& options,
+                           FlowConfig flow,
+                           double map_resolution) {
+  DynoJeppConfig c;
+  c.flow = flow;
+  c.mpc.dt = d.dt;
+  if (options.horizon > 0) c.mpc.horizon = options.horizon;
+  const double radius = d.ego_radius > 0 ? d.ego_radius : 0.3;
+  const double speed = d.ego_max_speed > 0 ? d.ego_max_speed : 1.0;
+  const double yaw_rate = d.ego_max_yaw_rate > 0 ? d.ego_max_yaw_rate : 1.5;
+  c.mpc.velocity_max = Eigen::Vector2d(speed, yaw_rate);
+  c.mpc.velocity_min = Eigen::Vector2d(-0.3, -yaw_rate);
+  c.robot_radius = radius;
+  c.mpc.d_os = radius + 0.05 + 0.5 * map_resolution;
+  c.global_planner.robot_radius = radius;
+  c.lookahead = 0.8 * speed * c.mpc.horizon * c.mpc.dt;
+  // The joint step keeps its own marginalisation policy and solver.
+  c.estimator.T_body_camera = eo.T_body_camera;
+  c.estimator.initial_pose = eo.initial_pose;
+  c.estimator.window_size = eo.window_size;
+  c.estimator.huber_threshold = eo.huber_threshold;
+  c.estimator.min_object_points = eo.min_object_points;
+  return c;
+}
+
+Result<ReplayResult> ReplayDatasetJoint(
+    const MeasurementDataset& dataset,
+    const EstimatorOptions& estimator_options,
+    const ReplayOptions& options,
+    const std::string& map_path) {
+  const std::optional<FlowConfig> flow = ParseFlowConfig(options.flow);
+  if (!flow) return Status::Error("unknown flow config '" + options.flow + "'");
+  OccupancyGrid grid;
+  try {
+    grid = LoadOccupancyGrid(map_path);
+  } catch (const ParseError& e) {
+    return Status::Error(e.what());
+  }
+  const Esdf esdf(grid);
+  const DynoJeppConfig config =
+      JointConfig(dataset, estimator_options, options, *flow, grid.resolution);
+  std::unique_ptr<DynoJeppSystem> system;
+  try {
+    system = std::make_unique<DynoJeppSystem>(config, &esdf);
+  } catch (const std::invalid_argument& e) {
+    return Status::Error(e.what());
+  }
+  const Eigen::Vector2d start =
+      dataset.start ? dataset.start->head<2>()
+                    : estimator_options.initial_pose.translation().head<2>();
+  const Status goal = system->SetGoal(start, *dataset.goal);
+  if (!goal.ok()) return Status::Error("goal: " + goal.message());
+
+  ReplayResult r;
+  r.name = dataset.name;
+  r.dt = dataset.dt;
+  r.T_body_camera = estimator_options.T_body_camera;
+  r.has_ground_truth = dataset.has_ground_truth;
+  r.goal = dataset.goal;
+  r.map_path = map_path;
+  r.planned = true;
+  r.flow = FlowConfigName(*flow);
+  const int total = options.max_frames >= 0
+                        ? std::min<int>(options.max_frames,
+                                        static_cast<int>(dataset.frames.size()))
+                        : static_cast<int>(dataset.frames.size());
+  const Clock::time_point t0 = Clock::now();
+  for (int i = 0; i < total; ++i) {
+    const DatasetFrame& f = dataset.frames[i];
+    StepInput in;
+    in.frame = ToFrameInput(dataset.noise, f);
+    in.velocity = f.velocity ? *f.velocity : Eigen::Vector2d::Zero();
+    in.object_radii = dataset.object_radii;
+    const StepResult step = system->Step(in);
+    // A failed plan still estimates (braking command); an estimator error
+    // leaves the frame out, which the next frame cannot recover from.
+    const std::vector<int64_t> frames = system->estimator().Frames();
+    if (frames.empty() || frames.back() != f.frame) {
+      return Status::Error("frame " + std::to_string(f.frame) + ": " +
+                           step.reason);
+    }
+    if (!step.ok) {
+      if (r.failed_steps++ == 0) {
+        r.first_failure =
+            "frame " + std::to_string(f.frame) + ": " + step.reason;
+      }
+    }
+    r.plans[f.frame] = step.plan_poses;
+    for (const ObjectPrediction& p : step.predictions) {
+      r.predictions[f.frame][p.object] = p.poses;
+    }
+    for (const DatasetPoint& p : f.points) {
+      (p.object_id == kStaticObject ? r.static_observations
+                                    : r.object_observations)++;
+    }
+    r.times[f.frame] = f.time;
+    if (f.T_world_body) r.gt_trajectory[f.frame] = *f.T_world_body;
+    for (const DatasetObjectPose& o : f.objects) {
+      r.gt_object_poses[o.object_id][f.frame] = o.T_world_object;
+    }
+    ++r.frames;
+    if (options.progress) options.progress(i + 1, total, Since(t0));
+  }
+  r.seconds = Since(t0);
+  CollectEstimates(system->estimator(), &r);
+  ComputeMetrics(&r);
+  return r;
+}
+
+}  // namespace
+
 Result<ReplayResult> ReplayDataset(const MeasurementDataset& dataset,
                                    const EstimatorOptions& estimator_options,
                                    const ReplayOptions& options,
                                    const std::string& dataset_dir) {
   const Status valid = Estimator::ValidateOptions(estimator_options);
   if (!valid.ok()) return valid;
+  const std::string map_path =
+      dataset_dir.empty() ? "" : ResolveDatasetMap(dataset, dataset_dir);
+  if (options.plan && CanPlan(dataset, map_path)) {
+    return ReplayDatasetJoint(dataset, estimator_options, options, map_path);
+  }
   Estimator estimator(estimator_options);
   ReplayResult r;
   r.name = dataset.name;
@@ -395,6 +527,31 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
     legend.push_back(
         {"object " + std::to_string(j) + " (dashed: ground truth)", c});
   }
+  if (r.planned) {
+    // Every 10th plan, and the predictions made at the same frames.
+    int n = 0;
+    for (const auto& [k, poses] : r.plans) {
+      if (n++ % 10 != 0 || poses.empty()) continue;
+      std::vector<Eigen::Vector2d> line;
+      const auto X = r.trajectory.find(k);
+      if (X != r.trajectory.end()) {
+        line.push_back(X->second.translation().head<2>());
+      }
+      for (const Eigen::Vector3d& p : poses) line.push_back(p.head<2>());
+      canvas.DrawPolyline(line, colors::kPlanning, 1);
+      const auto pred = r.predictions.find(k);
+      if (pred == r.predictions.end()) continue;
+      for (const auto& [obj, poses_j] : pred->second) {
+        std::vector<Eigen::Vector2d> pl;
+        for (const SE3d& L : poses_j) pl.push_back(L.translation().head<2>());
+        canvas.DrawPolyline(pl, colors::kPrediction, 1, true);
+      }
+    }
+    legend.push_back(
+        {"plans (every 10th frame, open loop)", colors::kPlanning});
+    legend.push_back(
+        {"predictions", colors::kPrediction, LegendEntry::Kind::kDashedLine});
+  }
   if (r.goal) {
     canvas.DrawMarker(
         r.goal->head<2>(), MarkerShape::kStar, colors::kPlanning, 14);
@@ -417,6 +574,7 @@ cv::Mat DrawReplayFigure(const ReplayResult& r) {
                   r.metrics->me.me_r_deg);
     subtitle += buf;
   }
+  if (r.planned) subtitle += ", " + r.flow + " DynoJEPP";
   canvas.DrawTitle("Replay: " + r.name, subtitle);
   return canvas.image().clone();
 }
@@ -464,12 +622,41 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
       ObjectLog(
           r.object_motions, GtMotions(r.gt_object_poses), r.has_ground_truth));
 
+  if (r.planned) {
+    std::string plans = "frame_id,step,x,y,theta\n";
+    for (const auto& [k, poses] : r.plans) {
+      for (size_t i = 0; i < poses.size(); ++i) {
+        plans += std::to_string(k) + "," + std::to_string(i + 1) + "," +
+                 Num(poses[i].x()) + "," + Num(poses[i].y()) + "," +
+                 Num(poses[i].z()) + "\n";
+      }
+    }
+    WriteText(out_dir + "/plans.csv", plans);
+    std::string pred = "frame_id,object_id,step,tx,ty,tz,qx,qy,qz,qw\n";
+    for (const auto& [k, objects] : r.predictions) {
+      for (const auto& [j, poses] : objects) {
+        for (size_t i = 0; i < poses.size(); ++i) {
+          pred += std::to_string(k) + "," + std::to_string(j) + "," +
+                  std::to_string(i + 1) + "," + PoseColumns(poses[i], ",") +
+                  "\n";
+        }
+      }
+    }
+    WriteText(out_dir + "/predictions.csv", pred);
+  }
+
   JsonValue j = JsonValue::Object();
   j.Set("name", r.name);
   j.Set("frames", r.frames);
   j.Set("seconds", r.seconds);
   j.Set("frames_per_second", r.frames_per_second());
   j.Set("recording_rate_hz", r.dt > 0 ? 1.0 / r.dt : 0.0);
+  j.Set("planned", r.planned);
+  if (r.planned) {
+    j.Set("flow", r.flow);
+    j.Set("failed_steps", r.failed_steps);
+    j.Set("first_failure", r.first_failure);
+  }
   j.Set("static_observations", static_cast<double>(r.static_observations));
   j.Set("object_observations", static_cast<double>(r.object_observations));
   if (r.metrics) {

@@ -17,7 +17,13 @@
 // camera_pose_log.csv likewise for the camera; metrics.json (ATE, RPE,
 // ME_t, ME_r, frames per second); replay.png (map, trajectories).
 //
-// Prediction and planning are not replayed yet (estimation only).
+// With planning (ReplayOptions::plan, the default, when the dataset has a
+// map, a goal and the executed velocities): the joint DynoJEPP step
+// (pipeline/dynojepp_system.h: estimation, prediction and MPC planning in one
+// problem, flow config ReplayOptions::flow) runs open loop on every frame:
+// the plans and predictions are computed and written (plans.csv,
+// predictions.csv, drawn in replay.png) but not executed, since the recorded
+// run is what happened. Without, the Estimator alone.
 #ifndef DYNOJEPP_IO_REPLAY_H_
 #define DYNOJEPP_IO_REPLAY_H_
 
@@ -40,6 +46,10 @@ struct ReplayOptions {
   // Called after every frame with (frames done, total, seconds so far).
   std::function<void(int, int, double)> progress;
   int max_frames = -1;  // < 0: all
+  // Open-loop DynoJEPP when the dataset allows it (see the file comment).
+  bool plan = true;
+  int horizon = 0;                // MPC horizon N (0 = MpcConfig default)
+  std::string flow = "directed";  // undirected|directed|decoupled|cooperative
 };
 
 struct ReplayMetrics {
@@ -71,6 +81,14 @@ struct ReplayResult {
   // Map (resolved path, may be empty) and goal of the dataset.
   std::string map_path;
   std::optional<Eigen::Vector3d> goal;
+  // Open-loop planning results (planned = the joint step ran).
+  bool planned = false;
+  std::string flow;
+  int failed_steps = 0;       // steps whose plan failed (braking command)
+  std::string first_failure;  // "frame k: reason"
+  std::map<int64_t, std::vector<Eigen::Vector3d>> plans;  // k -> x_{k+1..k+N}
+  // k -> object -> predicted L_{k+1..k+N}.
+  std::map<int64_t, std::map<int64_t, std::vector<SE3d>>> predictions;
 
   double frames_per_second() const {
     return seconds > 0.0 ? frames / seconds : 0.0;
@@ -107,7 +125,9 @@ Result<ReplayResult> ReplayVdoDataset(const VdoDataset& dataset,
                                       const ReplayOptions& options);
 
 // Writes camera_trajectory.tum, [groundtruth.tum], camera_pose_log.csv,
-// object_pose_log.csv, object_motion_log.csv, metrics.json, replay.png into
+// object_pose_log.csv, object_motion_log.csv, [plans.csv (frame_id,step,x,y,
+// theta), predictions.csv (frame_id,object_id,step,tx,...,qw)],
+// metrics.json, replay.png into
 // out_dir (created). Throws std::runtime_error on failure.
 void WriteReplayOutputs(const ReplayResult& result, const std::string& out_dir);
 

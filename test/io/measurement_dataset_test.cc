@@ -46,11 +46,16 @@ MeasurementDataset MakeDataset() {
   d.map = "../maps/warehouse.yaml";
   d.start = Eigen::Vector3d(1.0, -2.5, 0.3);
   d.goal = Eigen::Vector3d(10.0 / 3.0, 4.0, -M_PI);
+  d.ego_radius = 0.3;
+  d.ego_max_speed = 1.0;
+  d.ego_max_yaw_rate = 1.5;
+  d.object_radii = {{3, 0.25}, {7, 0.4}};
   for (int k = 0; k < 6; ++k) {
     DatasetFrame f;
     f.frame = 10 + k;  // ids need not start at 0
     f.time = 1.0 + 0.1 * k;
     if (k > 0) f.odometry = RandomPose(&rng);
+    f.velocity = Eigen::Vector2d(n(rng), n(rng));
     for (int t = 0; t < 5; ++t) {
       const int64_t object = t < 2 ? kStaticObject : (t < 4 ? 3 : 7);
       f.points.push_back(
@@ -148,6 +153,10 @@ TEST_F(MeasurementDatasetTest, RoundTripIsExact) {
   ASSERT_TRUE(b.start && b.goal);
   ExpectSameVector(*b.start, *a.start);
   ExpectSameVector(*b.goal, *a.goal);
+  EXPECT_TRUE(Same(b.ego_radius, a.ego_radius));
+  EXPECT_TRUE(Same(b.ego_max_speed, a.ego_max_speed));
+  EXPECT_TRUE(Same(b.ego_max_yaw_rate, a.ego_max_yaw_rate));
+  EXPECT_EQ(b.object_radii, a.object_radii);
   ASSERT_EQ(b.frames.size(), a.frames.size());
   for (size_t i = 0; i < a.frames.size(); ++i) {
     SCOPED_TRACE(i);
@@ -163,6 +172,9 @@ TEST_F(MeasurementDatasetTest, RoundTripIsExact) {
       EXPECT_EQ(fb.points[p].object_id, fa.points[p].object_id);
       ExpectSameVector(fb.points[p].p_camera, fa.points[p].p_camera);
     }
+    ASSERT_TRUE(fb.velocity);
+    EXPECT_TRUE(Same(fb.velocity->x(), fa.velocity->x()));
+    EXPECT_TRUE(Same(fb.velocity->y(), fa.velocity->y()));
     ASSERT_EQ(fb.global_pose.has_value(), fa.global_pose.has_value());
     if (fa.global_pose) {
       ExpectSameVector(fb.global_pose->p_world, fa.global_pose->p_world);
@@ -204,7 +216,9 @@ TEST_F(MeasurementDatasetTest, NoGroundTruthNoGpsNoObjects) {
   d.object_ids.clear();
   d.map.clear();
   d.goal.reset();
+  d.object_radii.clear();
   for (DatasetFrame& f : d.frames) {
+    f.velocity.reset();
     f.global_pose.reset();
     f.objects.clear();
     f.T_world_body.reset();
@@ -213,6 +227,7 @@ TEST_F(MeasurementDatasetTest, NoGroundTruthNoGpsNoObjects) {
   WriteMeasurementDataset(d, dir_);
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/groundtruth.txt"));
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/gps.txt"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/velocity.txt"));
   const MeasurementDataset b = ReadMeasurementDataset(dir_);
   EXPECT_FALSE(b.has_ground_truth);
   EXPECT_TRUE(b.object_ids.empty());
@@ -247,6 +262,15 @@ TEST_F(MeasurementDatasetTest, TruncatedFileMissesFrames) {
   EXPECT_THAT(Error(),
               HasSubstr("odometry.txt: truncated: odometry of frame 15 "
                         "missing"));
+}
+
+TEST_F(MeasurementDatasetTest, VelocityMissingAFrame) {
+  std::vector<std::string> lines = Lines("velocity.txt");
+  lines.erase(lines.begin() + 2);  // frame 11
+  WriteLines("velocity.txt", lines);
+  EXPECT_THAT(Error(),
+              HasSubstr("velocity.txt:3: column 1 (frame): velocity "
+                        "of frame 11 missing"));
 }
 
 TEST_F(MeasurementDatasetTest, NonNumericValue) {

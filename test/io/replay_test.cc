@@ -74,6 +74,7 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
   const MeasurementDataset dataset = ReadMeasurementDataset(dir);
   int progress_calls = 0;
   ReplayOptions options;
+  options.plan = false;  // the estimator alone, as in the loop
   options.progress = [&](int done, int total, double) {
     ++progress_calls;
     EXPECT_EQ(done, progress_calls);
@@ -160,6 +161,64 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
                         "replay.png"}) {
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
   }
+  std::filesystem::remove_all(dir);
+}
+
+// Open-loop DynoJEPP on a recorded run: every frame gets a plan from the
+// estimated pose and, once an object has two motion estimates, predictions.
+TEST(ReplayTest, PlansOpenLoopWhenTheDatasetHasAMapAndAGoal) {
+  OccupancyGrid map;
+  sim::Scenario scenario = sim::LoadScenario(
+      std::string(DYNOJEPP_SOURCE_DIR) + "/data/scenarios/exp03_head_on.yaml",
+      &map);
+  scenario.config.max_steps = 55;  // object 1 is seen from frame 41
+  sim::Simulator simulator(scenario.config, map);
+  sim::RouteController route(&simulator, sim::ScenarioRoute(scenario), 0.7);
+  DatasetRecorder recorder(&simulator, &route, RecorderOptionsFor(scenario));
+  sim::RunEpisode(&simulator, &recorder);
+  const std::string dir = TempDir("plan_replay");
+  std::filesystem::remove_all(dir);
+  recorder.Save(dir);
+  const MeasurementDataset dataset = ReadMeasurementDataset(dir);
+  ReplayOptions options;
+  options.horizon = 10;
+  const Result<ReplayResult> result =
+      ReplayDataset(dataset, DatasetEstimatorOptions(dataset), options, dir);
+  ASSERT_TRUE(result.ok()) << result.message();
+  const ReplayResult& r = *result;
+  ASSERT_TRUE(r.planned);
+  EXPECT_EQ(r.flow, "directed");
+  EXPECT_EQ(r.frames, 55);
+  EXPECT_EQ(static_cast<int>(r.plans.size()), r.frames);
+  ASSERT_TRUE(r.metrics);
+  std::printf(
+      "open-loop replay: %d failed steps (%s), %zu frames with "
+      "predictions, ATE %.4f m, ME_t %.4f m, %.1f fps\n",
+      r.failed_steps,
+      r.first_failure.c_str(),
+      r.predictions.size(),
+      r.metrics->ate,
+      r.metrics->me.me_t,
+      r.frames_per_second());
+  EXPECT_EQ(r.failed_steps, 0) << r.first_failure;
+  for (const auto& [k, plan] : r.plans) {
+    ASSERT_EQ(plan.size(), 10u) << k;
+    // The first planned pose is one step (<= v_max dt + slack) from X_k.
+    const Eigen::Vector2d x = r.trajectory.at(k).translation().head<2>();
+    EXPECT_LT((plan[0].head<2>() - x).norm(), 0.15) << k;
+  }
+  EXPECT_GE(r.predictions.size(), 8u);  // frames 43.. with object 1
+  EXPECT_LT(r.metrics->ate, 0.2);
+  WriteReplayOutputs(r, dir + "/replay");
+  EXPECT_TRUE(std::filesystem::exists(dir + "/replay/plans.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/replay/predictions.csv"));
+  // plan = false: the estimator alone on the same dataset.
+  options.plan = false;
+  const Result<ReplayResult> alone =
+      ReplayDataset(dataset, DatasetEstimatorOptions(dataset), options, dir);
+  ASSERT_TRUE(alone.ok());
+  EXPECT_FALSE(alone->planned);
+  EXPECT_TRUE(alone->plans.empty());
   std::filesystem::remove_all(dir);
 }
 
