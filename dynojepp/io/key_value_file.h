@@ -54,8 +54,7 @@ class KeyValueFile {
 
   // "path:line: key: message", for callers' own checks.
   std::string Where(const KeyValueEntry& e) const;
-  [[noreturn]] void Fail(const KeyValueEntry& e,
-                         const std::string& message) const;
+  [[noreturn]] void Fail(const KeyValueEntry& e, const std::string& message) const;
 
  private:
   std::string path_;
