@@ -86,8 +86,12 @@ DatasetRecorder::DatasetRecorder(const sim::Simulator* simulator,
                                  const RecorderOptions& options)
     : simulator_(simulator), inner_(inner), options_(options) {}
 
-sim::EgoCommand DatasetRecorder::Compute(const sim::Frame& frame) {
+void DatasetRecorder::Record(const sim::Frame& frame) {
   frames_.push_back(ToDatasetFrame(frame));
+}
+
+sim::EgoCommand DatasetRecorder::Compute(const sim::Frame& frame) {
+  Record(frame);
   if (inner_ == nullptr) return sim::EgoCommand::Velocity(0.0, 0.0);
   return inner_->Compute(frame);
 }

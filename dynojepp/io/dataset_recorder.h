@@ -57,7 +57,12 @@ class DatasetRecorder : public sim::Controller {
                   sim::Controller* inner,
                   const RecorderOptions& options);
 
+  // Records the frame, then returns the wrapped controller's command.
   sim::EgoCommand Compute(const sim::Frame& frame) override;
+  // Records a frame without delegating: for loops that own their controller
+  // and call this once per frame, in order, e.g. from a per-step hook with
+  // simulator.frame() before the simulator steps.
+  void Record(const sim::Frame& frame);
 
   // The recorded frames with their ground truth.
   MeasurementDataset dataset() const;

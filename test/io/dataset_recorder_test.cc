@@ -96,6 +96,25 @@ TEST(DatasetRecorderTest, RecordsEveryFrameAndDelegates) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(DatasetRecorderTest, RecordWithoutDelegating) {
+  OccupancyGrid map;
+  sim::Scenario scenario =
+      sim::LoadScenario(ScenarioPath("exp03_head_on.yaml"), &map);
+  scenario.config.max_steps = 6;
+  sim::Simulator simulator(scenario.config, map);
+  sim::RouteController route(&simulator, sim::ScenarioRoute(scenario), 0.7);
+  DatasetRecorder recorder(&simulator, nullptr, RecorderOptionsFor(scenario));
+  while (simulator.status() == sim::EpisodeStatus::kRunning) {
+    const sim::EgoCommand command = route.Compute(simulator.frame());
+    recorder.Record(simulator.frame());  // as a per-step hook would
+    simulator.Step(command);
+  }
+  const MeasurementDataset d = recorder.dataset();
+  ASSERT_EQ(d.frames.size(), 6u);
+  EXPECT_EQ(d.frames.back().frame, 5);
+  EXPECT_GT(d.frames.back().velocity->x(), 0.0);  // the route follower moved
+}
+
 TEST(DatasetRecorderTest, ScopedRecordingWrapsAndSaves) {
   OccupancyGrid map;
   sim::Scenario scenario =
