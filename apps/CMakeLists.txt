@@ -11,4 +11,7 @@ dynojepp_add_app(dynojepp_experiments dynojepp_experiments.cc)
 # Scenario names resolve against the source tree's data/ by default.
 target_compile_definitions(dynojepp_sim PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_compile_definitions(dynojepp_experiments PRIVATE DYNOJEPP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+dynojepp_add_app(dynojepp_validate_dataset dynojepp_validate_dataset.cc)
+dynojepp_add_app(dynojepp_record dynojepp_record.cc)
+dynojepp_add_app(dynojepp_replay dynojepp_replay.cc)
 dynojepp_add_app(dynojepp_joint_run joint_run.cc)
