@@ -130,11 +130,13 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   }
 
   // The factors touching M: the estimation blanket and the dropped rest.
-  std::set<ceres::ResidualBlockId> touching;
+  // In insertion order, so that the prior does not depend on heap addresses.
+  std::vector<ceres::ResidualBlockId> touching;
   for (const Key& key : marg) {
     for (ceres::ResidualBlockId id : window->FactorsOf(key))
-      touching.insert(id);
+      touching.push_back(id);
   }
+  window->SortByInsertion(&touching);
   std::vector<ceres::ResidualBlockId> blanket;
   for (ceres::ResidualBlockId id : touching) {
     const FactorInfo* f = window->Factor(id);

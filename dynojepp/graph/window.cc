@@ -1,6 +1,7 @@
 #include "dynojepp/graph/window.h"
 
 #include <algorithm>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -184,6 +185,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   factor.directed = dynamic_cast<const DirectedCostFunction*>(cost) != nullptr;
   factor.keys = std::move(keys);
   factor.frame = frame;
+  factor.sequence = next_sequence_++;
   factor.id = problem_->AddResidualBlock(cost, loss, blocks);
   factors_.emplace(factor.id, factor);
   return factor.id;
@@ -207,7 +209,26 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOf(const Key& key) const {
   if (const double* d = Data(key)) {
     problem_->GetResidualBlocksForParameterBlock(d, &ids);
   }
+  SortByInsertion(&ids);
   return ids;
+}
+
+void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {
+  std::vector<std::pair<int64_t, ceres::ResidualBlockId>> keyed;
+  keyed.reserve(ids->size());
+  int64_t unknown = std::numeric_limits<int64_t>::max() / 2;
+  for (ceres::ResidualBlockId id : *ids) {
+    const FactorInfo* f = Factor(id);
+    keyed.emplace_back(f != nullptr ? f->sequence : unknown++, id);
+  }
+  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+    return a.first < b.first;
+  });
+  ids->clear();
+  for (size_t i = 0; i < keyed.size(); ++i) {
+    if (i > 0 && keyed[i].second == keyed[i - 1].second) continue;
+    ids->push_back(keyed[i].second);
+  }
 }
 
 std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
@@ -216,6 +237,7 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
   for (const auto& kv : factors_) {
     if (kv.second.owner == owner) ids.push_back(kv.first);
   }
+  SortByInsertion(&ids);
   return ids;
 }
 

@@ -76,6 +76,10 @@ struct FactorInfo {
   // A free tag for the owner's bookkeeping (estimation stores the frame that
   // produced a measurement here; -1 if unused).
   int64_t frame = -1;
+  // Insertion order, unique per window. Lists of factors are returned in this
+  // order so that every solve and marginalisation is independent of heap
+  // addresses (Ceres hands out residual blocks in hash order).
+  int64_t sequence = -1;
 };
 
 class Window {
@@ -142,6 +146,9 @@ class Window {
   const FactorInfo* Factor(ceres::ResidualBlockId id) const;
   std::vector<ceres::ResidualBlockId> FactorsOf(const Key& key) const;
   std::vector<ceres::ResidualBlockId> FactorsOfModule(Module owner) const;
+  // Sorts ids by insertion order (factors unknown to the window last, in their
+  // given order) and removes duplicates.
+  void SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const;
   int NumFactors() const { return static_cast<int>(factors_.size()); }
   int NumBlocks() const { return static_cast<int>(blocks_.size()); }
 
@@ -162,6 +169,7 @@ class Window {
   std::map<Key, Block> blocks_;
   std::unordered_map<const double*, Key> key_of_data_;
   std::unordered_map<ceres::ResidualBlockId, FactorInfo> factors_;
+  int64_t next_sequence_ = 0;
 };
 
 }  // namespace dynojepp
