@@ -28,6 +28,10 @@ DEFINE_string(config,
 DEFINE_double(weight, 0.1, "cooperation weight (config cooperative)");
 DEFINE_int32(repetition, 0, "repetition r: simulator seed = scenario seed + r");
 DEFINE_string(map, "", "map_server YAML replacing the scenario's map");
+DEFINE_string(record,
+              "",
+              "also save the run as a measurement dataset in this directory "
+              "(replay it with dynojepp_replay)");
 DEFINE_string(out_dir, "out", "where the default output files go");
 DEFINE_string(
     summary,
@@ -61,6 +65,7 @@ int main(int argc, char** argv) {
   spec.cooperation_weight = FLAGS_config == "cooperative" ? FLAGS_weight : 0.0;
   spec.repetition = FLAGS_repetition;
   spec.map_override = FLAGS_map;
+  spec.record_dir = FLAGS_record;
   std::string error;
 
   // Frames need the map and the scenario's view before the run: load them

@@ -1,8 +1,10 @@
 #include "dynojepp/eval/run_scenario.h"
 
+#include <exception>
 #include <fstream>
 #include <memory>
 
+#include "dynojepp/io/dataset_recorder.h"
 #include "dynojepp/io/key_value_file.h"
 #include "dynojepp/map/map_io.h"
 #include "dynojepp/sim/run_controllers.h"
@@ -66,7 +68,31 @@ bool RunScenario(const RunSpec& spec, RunOutput* out, std::string* error) {
   std::unique_ptr<sim::ReportingController> controller = sim::MakeController(
       spec.config, &simulator, out->scenario, spec.cooperation_weight, error);
   if (!controller) return false;
-  out->record = RecordEpisode(&simulator, controller.get(), spec.record);
+  RecordOptions record_options = spec.record;
+  std::unique_ptr<DatasetRecorder> recorder;
+  if (!spec.record_dir.empty()) {
+    recorder = std::make_unique<DatasetRecorder>(
+        &simulator, nullptr, RecorderOptionsFor(out->scenario));
+    // on_step runs after Compute and before the simulator steps, so
+    // simulator.frame() is the frame the controller just saw.
+    record_options.on_step = [&simulator,
+                              rec = recorder.get(),
+                              next = spec.record.on_step](
+                                 const RunRecord& r,
+                                 const sim::StepTelemetry& t) {
+      rec->Record(simulator.frame());
+      if (next) next(r, t);
+    };
+  }
+  out->record = RecordEpisode(&simulator, controller.get(), record_options);
+  if (recorder) {
+    try {
+      recorder->Save(spec.record_dir);
+    } catch (const std::exception& e) {
+      *error = e.what();
+      return false;
+    }
+  }
   out->summary =
       SummarizeRun(out->record,
                    out->scenario.name.empty() ? path : out->scenario.name,

@@ -27,6 +27,9 @@ struct RunSpec {
   // are validated against it).
   std::string map_override;
   RecordOptions record;
+  // If set, the run's measurements and ground truth are saved into this
+  // directory as a measurement dataset (io/measurement_dataset.h).
+  std::string record_dir;
 };
 
 struct RunOutput {

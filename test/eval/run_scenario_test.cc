@@ -9,6 +9,7 @@
 
 #include "dynojepp/eval/experiment_runner.h"
 #include "dynojepp/eval/run_outputs.h"
+#include "dynojepp/io/measurement_dataset.h"
 #include "dynojepp/io/tum_writer.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -172,6 +173,33 @@ TEST(ExperimentRunner, RowsAndCsvOfTwoJobs) {
   EXPECT_FALSE(RunExperimentJobs(
       {{"table", scenario, "nope", 0.0, 0}}, options, &bad, &error));
   EXPECT_THAT(error, HasSubstr("table/"));
+}
+
+// dynojepp_sim --record: the run is saved as a measurement dataset with one
+// frame per step whose ground truth is the run's (to the writer's 17 digits).
+TEST(RunScenario, RecordDirSavesTheRunAsADataset) {
+  RunSpec spec;
+  spec.scenario = ShortScenario(12, "exp03_recorded");
+  spec.config = "route";
+  spec.record_dir = std::string(DYNOJEPP_BINARY_DIR) + "/test/recorded_run";
+  std::filesystem::remove_all(spec.record_dir);
+  RunOutput out;
+  std::string error;
+  ASSERT_TRUE(RunScenario(spec, &out, &error)) << error;
+  const MeasurementDataset d = ReadMeasurementDataset(spec.record_dir);
+  ASSERT_EQ(d.frames.size(), out.record.steps.size());
+  ASSERT_TRUE(d.has_ground_truth);
+  for (size_t k = 0; k < d.frames.size(); ++k) {
+    ASSERT_TRUE(d.frames[k].T_world_body.has_value());
+    const Eigen::Vector3d t = d.frames[k].T_world_body->translation();
+    EXPECT_NEAR(t.x(), out.record.steps[k].gt_ego.x, 1e-12) << k;
+    EXPECT_NEAR(t.y(), out.record.steps[k].gt_ego.y, 1e-12) << k;
+  }
+  EXPECT_FALSE(d.frames.back().points.empty());
+  // An unwritable directory is an error, not a crash.
+  spec.record_dir = "/proc/dynojepp_cannot_write_here";
+  EXPECT_FALSE(RunScenario(spec, &out, &error));
+  EXPECT_FALSE(error.empty());
 }
 
 }  // namespace
