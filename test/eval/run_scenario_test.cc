@@ -19,8 +19,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// exp03 cut to `steps` steps, written to a scratch directory with the map
-// path made absolute.
+// exp03 cut to `steps` steps, written to a scratch directory of the calling
+// test with the map path made absolute.
 std::string ShortScenario(int steps, const std::string& name = "exp03_short") {
   const std::string source = DYNOJEPP_SOURCE_DIR;
   std::ifstream in(source + "/data/scenarios/exp03_head_on.yaml");
@@ -33,7 +33,11 @@ std::string ShortScenario(int steps, const std::string& name = "exp03_short") {
   text = std::regex_replace(text,
                             std::regex("map: \\.\\./maps/warehouse.yaml"),
                             "map: " + source + "/data/maps/warehouse.yaml");
-  const std::string dir = ::testing::TempDir() + "/run_scenario_test";
+  // One directory per test: ctest runs the tests of this file in parallel
+  // processes, and a shared file would be rewritten under a running test.
+  const std::string dir =
+      ::testing::TempDir() + "/run_scenario_test/" +
+      ::testing::UnitTest::GetInstance()->current_test_info()->name();
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/" + name + ".yaml";
   std::ofstream(path) << text;
