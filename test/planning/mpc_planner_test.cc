@@ -264,23 +264,35 @@ TEST(MpcPlannerTest, ClosedLoopThroughASyntheticWarehouse) {
   }
 }
 
-TEST(MpcPlannerTest, ClosedLoopThroughTheProjectWarehouseMapIfPresent) {
-  const std::string yaml =
-      std::string(DYNOJEPP_SOURCE_DIR) + "/data/maps/warehouse.yaml";
-  if (!std::filesystem::exists(yaml)) {
-    GTEST_SKIP() << yaml << " not present yet";
-  }
+// Closed loop on real map_server maps: the project's warehouse (once it is in
+// data/maps/) and the shared ROS maps (never copied into the repo). Start and
+// goal: the cells of largest clearance in the left and right fifths of the
+// free area.
+class RealMapClosedLoopTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RealMapClosedLoopTest, ReachesTheGoalWithoutCollision) {
+  const std::string yaml = std::string(DYNOJEPP_SOURCE_DIR) + "/" + GetParam();
+  if (!std::filesystem::exists(yaml)) GTEST_SKIP() << yaml << " not present";
   const OccupancyGrid grid = LoadOccupancyGrid(yaml);
   const Esdf esdf(grid);
-  // Start and goal: the cells of largest clearance in the left and right
-  // fifths of the map.
+  // Fifths of the columns that hold free cells (maps often have a wide
+  // unknown border).
+  int c_min = grid.width, c_max = -1;
+  for (int r = 0; r < grid.height; ++r) {
+    for (int c = 0; c < grid.width; ++c) {
+      if (grid.At(r, c) == CellState::kFree) {
+        c_min = std::min(c_min, c);
+        c_max = std::max(c_max, c);
+      }
+    }
+  }
+  ASSERT_GE(c_max, c_min);
+  const int fifth = (c_max - c_min + 1) / 5;
   Eigen::Vector2d best[2];
   double best_d[2] = {-1, -1};
   for (int r = 0; r < grid.height; ++r) {
-    for (int c = 0; c < grid.width; ++c) {
-      const int side = c < grid.width / 5        ? 0
-                       : c >= 4 * grid.width / 5 ? 1
-                                                 : -1;
+    for (int c = c_min; c <= c_max; ++c) {
+      const int side = c < c_min + fifth ? 0 : c > c_max - fifth ? 1 : -1;
       if (side < 0) continue;
       const double d = esdf.AtCell(r, c);
       if (d > best_d[side]) {
@@ -298,10 +310,19 @@ TEST(MpcPlannerTest, ClosedLoopThroughTheProjectWarehouseMapIfPresent) {
                     Eigen::Vector3d(best[0].x(), best[0].y(), 0.0),
                     best[1],
                     0.25,
-                    3000);
+                    4000);
   EXPECT_TRUE(stats.reached) << "steps " << stats.steps;
   EXPECT_FALSE(stats.collided) << "min clearance " << stats.min_clearance;
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Maps,
+    RealMapClosedLoopTest,
+    ::testing::Values("data/maps/warehouse.yaml",
+                      "../shared/data/maps/nav2/depot.yaml",
+                      "../shared/data/maps/nav2/tb3_sandbox.yaml",
+                      "../shared/data/maps/nav2/warehouse.yaml",
+                      "../shared/data/maps/aws_small_warehouse/map.yaml"));
 
 TEST(MpcPlannerTest, AvoidsAPredictedObstacle) {
   const OccupancyGrid grid = EmptyGrid(12.0, 8.0);
