@@ -133,6 +133,12 @@ ceres::CostFunction* DirectedSolver::MakeDirected(
 
 SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
                                   ceres::Problem* problem) {
+  return Solve(options, problem, max_rounds_);
+}
+
+SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
+                                  ceres::Problem* problem,
+                                  int max_rounds) {
   const auto start = std::chrono::steady_clock::now();
   SolveReport report;
   report.policy = policy_;
@@ -166,7 +172,7 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     return report;
   }
   const bool per_solve = policy_ == DirectedPolicy::kFrozenPerSolve;
-  const int rounds = per_solve ? max_rounds_ : 1;
+  const int rounds = per_solve ? std::max(1, max_rounds) : 1;
   const double tolerance_scale = solver_options.parameter_tolerance;
   double radius = solver_options.initial_trust_region_radius;
   for (int round = 0; round < rounds; ++round) {

@@ -152,6 +152,13 @@ class DirectedSolver {
   // the problem was built without it, or the options enable inner iterations.
   SolveReport Solve(const ceres::Solver::Options& options,
                     ceres::Problem* problem);
+  // As Solve, with at most `max_rounds` (>= 1) kFrozenPerSolve rounds
+  // instead of the constructor's (1: one ceres::Solve with the sources
+  // frozen at their values on entry, e.g. a stage whose sources are
+  // constant blocks).
+  SolveReport Solve(const ceres::Solver::Options& options,
+                    ceres::Problem* problem,
+                    int max_rounds);
 
   const SourceSnapshot& snapshot() const { return snapshot_; }
 

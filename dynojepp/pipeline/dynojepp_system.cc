@@ -40,6 +40,16 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 }  // namespace
 
+const char* SolveStrategyName(SolveStrategy strategy) {
+  switch (strategy) {
+    case SolveStrategy::kModuleSweep:
+      return "module_sweep";
+    case SolveStrategy::kJointLM:
+      return "joint_lm";
+  }
+  return "unknown";
+}
+
 DynoJeppConfig::DynoJeppConfig() {
   // Prediction needs object estimates that stay anchored once the object's
   // keyframe leaves the window. Measured on exp03_head_on: with
@@ -203,7 +213,6 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
 
 void DynoJeppSystem::WarmStartHorizon(const Eigen::Vector3d& pose,
                                       const Eigen::Vector2d& velocity) {
-  const int n = config_.mpc.horizon;
   const bool warm =
       has_previous_plan_ &&
       (Eigen::Vector2d(previous_plan_.poses[0][0], previous_plan_.poses[0][1]) -
@@ -213,24 +222,32 @@ void DynoJeppSystem::WarmStartHorizon(const Eigen::Vector3d& pose,
     RollOutConstantVelocity(pose, velocity, config_.mpc.dt, &horizon_);
     return;
   }
-  for (int i = 0; i + 1 < n; ++i) {
-    horizon_.poses[i] = previous_plan_.poses[i + 1];
-    horizon_.velocities[i] = previous_plan_.velocities[i + 1];
-    horizon_.accelerations[i] = previous_plan_.accelerations[i + 1];
+  ShiftHorizon(previous_plan_, config_.mpc.dt, &horizon_);
+}
+
+bool DynoJeppSystem::StagedEstimation() const {
+  return config_.flow == FlowConfig::kDecoupled ||
+         (config_.strategy == SolveStrategy::kModuleSweep &&
+          config_.flow != FlowConfig::kUndirected);
+}
+
+size_t DynoJeppSystem::ExpectedStages() const {
+  const bool sweep = config_.strategy == SolveStrategy::kModuleSweep;
+  switch (config_.flow) {
+    case FlowConfig::kUndirected:
+      return 1;
+    case FlowConfig::kDecoupled:
+      return 2;
+    case FlowConfig::kDirected:
+      return sweep ? 3 : 1;
+    case FlowConfig::kCooperative:
+      return sweep ? 2 : 1;
   }
-  const auto& last_pose = previous_plan_.poses[n - 1];
-  const auto& last_v = previous_plan_.velocities[n - 1];
-  const Eigen::Vector3d x_last = UnicyclePropagate(
-      Eigen::Vector3d(last_pose[0], last_pose[1], last_pose[2]),
-      Eigen::Vector2d(last_v[0], last_v[1]),
-      config_.mpc.dt);
-  horizon_.poses[n - 1] = {x_last[0], x_last[1], x_last[2]};
-  horizon_.velocities[n - 1] = last_v;
-  horizon_.accelerations[n - 1] = previous_plan_.accelerations[n - 1];
+  return 1;
 }
 
 SolveReport DynoJeppSystem::SolveStage(
-    const std::vector<Module>& variable_modules) {
+    const std::vector<Module>& variable_modules, int max_rounds) {
   Window& window = estimator_.window();
   std::vector<Key> frozen;
   for (const Key& key : window.Keys()) {
@@ -242,7 +259,10 @@ SolveReport DynoJeppSystem::SolveStage(
       frozen.push_back(key);
     }
   }
-  SolveReport report = solver_.Solve(config_.solver, &window.problem());
+  SolveReport report =
+      solver_.Solve(config_.solver,
+                    &window.problem(),
+                    max_rounds >= 1 ? max_rounds : config_.max_rounds);
   for (const Key& key : frozen) window.SetVariable(key);
   return report;
 }
@@ -312,11 +332,15 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
 
   // 3. Prediction.
   std::vector<ObjectPredictionBlocks> predicted;
+  std::vector<PredictionAnchor> predicted_anchors;
   std::vector<double> d_ros;
   for (const PredictionAnchor& anchor : FindAnchors(k, input)) {
+    // Staged solves re-initialise the predictions after the estimation
+    // stage (below); a warm start would only add a large constant to the
+    // estimation stage's cost, loosening its relative function tolerance.
     std::map<int64_t, SE3d> warm;
     auto it = previous_predictions_.find(anchor.object);
-    if (it != previous_predictions_.end() &&
+    if (!StagedEstimation() && it != previous_predictions_.end() &&
         (it->second.L_e.translation() - anchor.L_e.translation()).norm() <
             1e-9) {
       warm = it->second.motions;
@@ -325,6 +349,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         config_.prediction, anchor, k + n, esdf_, warm, &window, add);
     if (blocks.motions.empty()) continue;
     predicted.push_back(std::move(blocks));
+    predicted_anchors.push_back(anchor);
     d_ros.push_back(config_.robot_radius + anchor.radius +
                     config_.dynamic_safety);
   }
@@ -398,18 +423,83 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   result.num_planning_factors = after_planning - after_prediction;
   result.num_cooperative_factors = window.NumFactors() - after_planning;
 
-  // 5. Solve.
+  // 5. Solve (README "The joint step": what "one problem" means per config).
   const auto t_solve = std::chrono::steady_clock::now();
-  if (config_.flow == FlowConfig::kDecoupled) {
-    result.solve = SolveStage({Module::kEstimation});
-    if (result.solve.usable()) {
-      result.downstream_solve =
-          SolveStage({Module::kPrediction, Module::kPlanning});
+  const std::vector<Module> all = {
+      Module::kEstimation, Module::kPrediction, Module::kPlanning};
+  std::vector<SolveReport> stages;
+  auto stage = [&](const std::vector<Module>& modules, int rounds) {
+    stages.push_back(SolveStage(modules, rounds));
+    return stages.back().usable();
+  };
+  // After an estimation stage the predictions start from the roll-out of
+  // the *solved* H_{f-1}, H_f (the smoothing factors' optimum) rather than
+  // from values made for the unsolved estimate: measured on exp03, starting
+  // from those, the prediction stage of the first five predicted steps hit
+  // the 100-iteration limit with the predicted chain 36 m off the roll-out.
+  auto estimation_stage = [&]() {
+    if (!stage({Module::kEstimation}, 1)) return false;
+    for (size_t j = 0; j < predicted.size(); ++j) {
+      const PredictionAnchor& a = predicted_anchors[j];
+      const std::vector<SE3d> roll =
+          RollOutMotion(SE3d::FromArray(a.H_prev),
+                        SE3d::FromArray(a.H_last),
+                        static_cast<int>(predicted[j].motions.size()));
+      for (size_t i = 0; i < roll.size(); ++i)
+        roll[i].ToArray(predicted[j].motions[i]);
     }
-  } else {
-    result.solve = SolveStage(
-        {Module::kEstimation, Module::kPrediction, Module::kPlanning});
+    return true;
+  };
+  const bool sweep = config_.strategy == SolveStrategy::kModuleSweep;
+  switch (config_.flow) {
+    case FlowConfig::kUndirected:
+      stage(all, 0);
+      break;
+    case FlowConfig::kDecoupled:
+      estimation_stage() && stage({Module::kPrediction, Module::kPlanning}, 0);
+      break;
+    case FlowConfig::kDirected:
+      // A DAG of modules: with the upstream modules solved and held constant
+      // each stage's sources are constant, so one round per stage reaches
+      // the directed fixed point in one sweep.
+      if (sweep) {
+        estimation_stage() && stage({Module::kPrediction}, 1) &&
+            stage({Module::kPlanning}, 1);
+      } else {
+        stage(all, 0);
+      }
+      break;
+    case FlowConfig::kCooperative:
+      // Estimation is upstream of both; prediction <-> planning is a cycle
+      // (the game), solved in kFrozenPerSolve rounds.
+      if (sweep) {
+        estimation_stage() &&
+            stage({Module::kPrediction, Module::kPlanning}, 0);
+      } else {
+        stage(all, 0);
+      }
+      break;
   }
+  result.solve = stages.front();
+  if (stages.size() > 1) {
+    // The downstream stages as one report.
+    SolveReport down = stages[1];
+    for (size_t i = 2; i < stages.size(); ++i) {
+      const SolveReport& r = stages[i];
+      down.rounds += r.rounds;
+      down.successful_steps += r.successful_steps;
+      down.unsuccessful_steps += r.unsuccessful_steps;
+      down.iterations += r.iterations;
+      down.time_seconds += r.time_seconds;
+      down.final_cost = r.final_cost;
+      if (!r.usable() || down.usable()) {
+        down.termination = r.termination;
+        down.message = r.message;
+      }
+    }
+    result.downstream_solve = down;
+  }
+  result.stages = stages;
   result.solve_seconds = Seconds(t_solve);
   result.iterations = result.solve.iterations;
   result.rejected_steps = result.solve.unsuccessful_steps;
@@ -434,9 +524,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       failure = "solver made no iteration (" + r->message + ")";
     }
   }
-  if (failure.empty() && config_.flow == FlowConfig::kDecoupled &&
-      !result.downstream_solve) {
-    failure = "decoupled: the estimation stage failed";
+  if (failure.empty() && result.stages.size() < ExpectedStages()) {
+    failure = "a solve stage failed";
   }
   bool finite = AllFinite(X_k, kPoseSize);
   for (int i = 0; i < n; ++i) {

@@ -22,10 +22,14 @@
 //  5. every factor enters through MakeFlowAddFactorFn(config.flow, ...):
 //     identical factors and covariances in every config (cooperative adds
 //     its C-factors), directedness chosen when a factor is added;
-//  6. solve with the DirectedSolver (kFrozenPerSolve by default):
-//     undirected / directed / cooperative in one solve; decoupled in two
-//     (estimation alone with prediction + planning blocks constant, then
-//     prediction + planning with the estimation blocks constant);
+//  6. solve (SolveStrategy below; the DirectedSolver, kFrozenPerSolve):
+//     undirected in one solve; decoupled in two (estimation alone with
+//     prediction + planning blocks constant, then prediction + planning
+//     with the estimation blocks constant); directed and cooperative, by
+//     default (kModuleSweep), module by module in the flow graph's
+//     topological order (directed: estimation, prediction, planning;
+//     cooperative: estimation, then the prediction <-> planning game), or
+//     (kJointLM) in one solve over all modules;
 //  7. the results are read, the prediction and planning blocks and factors
 //     are removed (they never enter the marginalisation prior), and the
 //     Estimator reads back its estimates and marginalises
@@ -55,6 +59,24 @@
 #include "dynojepp/prediction/object_predictor.h"
 
 namespace dynojepp {
+
+// How the joint problem of one step is solved (all in the same
+// ceres::Problem, the Estimator's Window; see the header comment and README
+// "The joint step" for what "one problem" means per config and the
+// measurements that chose the default).
+enum class SolveStrategy {
+  // One Ceres solve per module, in the topological order of the flow graph,
+  // each with the other modules' blocks constant: directed = estimation,
+  // then prediction, then planning; cooperative = estimation, then the
+  // prediction <-> planning game (kFrozenPerSolve rounds); decoupled =
+  // estimation, then prediction + planning; undirected = one solve.
+  kModuleSweep,
+  // One DirectedSolver solve over all modules at once (one damping, one
+  // accept/reject test, one set of termination tests for everything);
+  // decoupled keeps its two stages.
+  kJointLM,
+};
+const char* SolveStrategyName(SolveStrategy strategy);
 
 struct DynoJeppConfig {
   FlowConfig flow = FlowConfig::kDirected;
@@ -87,8 +109,9 @@ struct DynoJeppConfig {
   // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
   // 30 iterations, one thread, silent).
   ceres::Solver::Options solver;
+  SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
-  int max_rounds = 5;  // kFrozenPerSolve re-solves
+  int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)
 
   DynoJeppConfig();
 };
@@ -144,10 +167,13 @@ struct StepResult {
   Eigen::Vector3d local_goal = Eigen::Vector3d::Zero();
   bool goal_is_final = false;
 
-  // Solver statistics. `solve` is the joint solve (decoupled: the estimation
-  // stage), `downstream_solve` decoupled's prediction + planning stage.
+  // Solver statistics. `solve` is the first stage (the joint solve, or the
+  // estimation stage), `downstream_solve` the later stages summed (absent
+  // for a single joint solve).
   SolveReport solve;
   std::optional<SolveReport> downstream_solve;
+  // Every stage's own report, in order (one for a single joint solve).
+  std::vector<SolveReport> stages;
   int iterations = 0;      // over both stages
   int rejected_steps = 0;  // over both stages
   double solve_seconds = 0.0;
@@ -191,7 +217,14 @@ class DynoJeppSystem {
   std::vector<PredictionAnchor> FindAnchors(int64_t k, const StepInput& input);
   void WarmStartHorizon(const Eigen::Vector3d& pose,
                         const Eigen::Vector2d& velocity);
-  SolveReport SolveStage(const std::vector<Module>& variable_modules);
+  // One Ceres solve with only `variable_modules`' blocks variable;
+  // max_rounds < 1: config_.max_rounds.
+  // The number of solve stages of the config and strategy, and whether the
+  // estimation blocks are solved alone first.
+  size_t ExpectedStages() const;
+  bool StagedEstimation() const;
+  SolveReport SolveStage(const std::vector<Module>& variable_modules,
+                         int max_rounds = 0);
 
   DynoJeppConfig config_;
   const Esdf* esdf_;

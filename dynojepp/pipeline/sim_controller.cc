@@ -1,8 +1,10 @@
 #include "dynojepp/pipeline/sim_controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/geometry/se2.h"
 
 namespace dynojepp {
@@ -19,7 +21,61 @@ Eigen::Matrix3d PointCovariance(const Eigen::Vector3d& p,
   return cov;
 }
 
+bool IsFinite(const OdometryMeasurement& m) {
+  return m.T_prev_curr.translation().allFinite() &&
+         m.T_prev_curr.rotation().coeffs().allFinite() &&
+         m.covariance.allFinite();
+}
+
+// Adjoint of T for tangents [rho; phi]: T Exp(xi) T^{-1} = Exp(Ad(T) xi).
+Matrix6d Adjoint(const SE3d& T) {
+  const Eigen::Matrix3d R = T.rotation().toRotationMatrix();
+  Matrix6d ad = Matrix6d::Zero();
+  ad.topLeftCorner<3, 3>() = R;
+  ad.topRightCorner<3, 3>() = internal::Hat<double>(T.translation()) * R;
+  ad.bottomRightCorner<3, 3>() = R;
+  return ad;
+}
+
 }  // namespace
+
+OdometryMeasurement ComposeOdometry(const OdometryMeasurement& a,
+                                    const OdometryMeasurement& b) {
+  // A Exp(da) B Exp(db) = A B Exp(Ad(B^{-1}) da) Exp(db).
+  OdometryMeasurement out;
+  out.T_prev_curr = a.T_prev_curr * b.T_prev_curr;
+  const Matrix6d ad = Adjoint(b.T_prev_curr.inverse());
+  out.covariance = ad * a.covariance * ad.transpose() + b.covariance;
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  return out;
+}
+
+void OdometryChain::AddRejected(
+    const std::optional<OdometryMeasurement>& odometry,
+    const Eigen::Vector2d& executed,
+    double dt) {
+  OdometryMeasurement step;
+  if (odometry && IsFinite(*odometry)) {
+    step = *odometry;
+  } else {
+    const Eigen::Vector2d v =
+        executed.allFinite() ? executed : Eigen::Vector2d::Zero();
+    const Eigen::Vector3d x = UnicyclePropagate(Eigen::Vector3d::Zero(), v, dt);
+    step.T_prev_curr = FromPlanar(x[0], x[1], x[2]);
+    const double st = fallback_sigma_translation * fallback_sigma_translation;
+    const double sr = fallback_sigma_rotation * fallback_sigma_rotation;
+    Vector6d d;
+    d << st, st, st, sr, sr, sr;
+    step.covariance = d.asDiagonal();
+  }
+  pending_ = pending_ ? ComposeOdometry(*pending_, step) : step;
+}
+
+std::optional<OdometryMeasurement> OdometryChain::Chain(
+    const std::optional<OdometryMeasurement>& odometry) const {
+  if (!pending_ || !odometry) return odometry;
+  return ComposeOdometry(*pending_, *odometry);
+}
 
 StepInput StepInputFromSim(const sim::Frame& frame,
                            const SimAdapterOptions& options) {
@@ -84,6 +140,22 @@ DynoJeppConfig SimDynoJeppConfig(const sim::SimulatorConfig& config,
   c.estimator.T_body_camera = config.camera.T_body_camera;
   c.estimator.initial_pose = FromPlanar(
       config.ego_start.x, config.ego_start.y, config.ego_start.theta);
+  // Object smoothing (Eq. 7, estimation and prediction alike): the
+  // translation sigma of the change of the per-frame body-frame motion is
+  // the largest change the simulator's objects can make, max_accel dt^2
+  // (1 cm at 1 m/s^2, dt 0.1 s), instead of EstimatorOptions' generic 0.1 m.
+  // Measured on exp03 (test/pipeline, 1 s ahead): median prediction error
+  // 0.18 m with 0.1 m, 0.05 m with 1 cm (the velocity of the last two
+  // motion estimates was barely smoothed). The rotation sigma is kept.
+  double max_accel = 0.0;
+  for (const sim::ObjectSpec& o : config.objects)
+    max_accel = std::max(max_accel, o.max_accel);
+  if (max_accel > 0.0) {
+    const double s = std::max(max_accel * config.dt * config.dt, 1e-3);
+    c.estimator.smoothing_covariance.topLeftCorner<3, 3>() =
+        s * s * Eigen::Matrix3d::Identity();
+    c.prediction.smoothing_covariance = c.estimator.smoothing_covariance;
+  }
   return c;
 }
 
@@ -108,7 +180,18 @@ DynoJeppController::DynoJeppController(const DynoJeppConfig& config,
 sim::EgoCommand DynoJeppController::Compute(const sim::Frame& frame) {
   StepInput input = StepInputFromSim(frame, adapter_);
   input.object_radii = object_radii_;
+  const std::optional<OdometryMeasurement> own = input.frame.odometry;
+  input.frame.odometry = odometry_chain_.Chain(own);
   StepResult result = system_->Step(input);
+  const std::vector<int64_t> frames = system_->estimator().Frames();
+  if (!frames.empty() && frames.back() == frame.k) {
+    odometry_chain_.Reset();  // accepted: the next odometry is from k
+  } else if (!frames.empty()) {
+    // Rejected after an accepted frame: the next frame's odometry must
+    // chain from the last accepted one (before the first accepted frame
+    // odometry is ignored, nothing to chain).
+    odometry_chain_.AddRejected(own, input.velocity, system_->config().mpc.dt);
+  }
   const sim::EgoCommand command = sim::EgoCommand::Acceleration(
       result.acceleration[0], result.acceleration[1]);
   if (!keep_all_) results_.clear();

@@ -16,6 +16,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "dynojepp/map/esdf.h"
@@ -37,11 +38,49 @@ StepInput StepInputFromSim(const sim::Frame& frame,
                            const SimAdapterOptions& options = {});
 
 // A DynoJeppConfig for a simulator configuration: dt, the ego's limits and
-// radius (d_os = radius + 0.05 m + half a map cell), the camera extrinsic
-// and the known start pose. `flow` selects the information-flow config.
+// radius (d_os = radius + 0.05 m + half a map cell), the camera extrinsic,
+// the known start pose, and the object smoothing translation sigma
+// max_accel dt^2 of the scenario's objects (the same in estimation and
+// prediction; see the .cc for the measurement). `flow` selects the
+// information-flow config.
 DynoJeppConfig SimDynoJeppConfig(const sim::SimulatorConfig& config,
                                  double map_resolution,
                                  FlowConfig flow = FlowConfig::kDirected);
+
+// Odometry over frames the estimator rejected (e.g. a NaN measurement).
+// The simulator's odometry is always relative to the previous *simulator*
+// frame; after a rejected frame the estimator's previous frame is an older
+// one, so the next odometry must be the composition of the motions since
+// then. OdometryChain keeps that composition:
+//   T = T_{a,a+1} T_{a+1,a+2} ... (a: the last accepted frame),
+//   Sigma_{AB} = Ad(B^{-1}) Sigma_A Ad(B^{-1})^T + Sigma_B
+// (right-perturbation tangents [rho; phi], first order). A rejected frame
+// whose own odometry is not finite contributes the motion of the executed
+// velocity over dt (the unicycle, Eq. 8) with `fallback_sigma_*`.
+class OdometryChain {
+ public:
+  // Frame k was rejected; `odometry` is its (possibly absent or non-finite)
+  // measurement, `executed` the velocity (v, w) executed into it.
+  void AddRejected(const std::optional<OdometryMeasurement>& odometry,
+                   const Eigen::Vector2d& executed,
+                   double dt);
+  // The odometry to hand the estimator for an accepted-to-be frame whose own
+  // measurement is `odometry` (unchanged when nothing is pending).
+  std::optional<OdometryMeasurement> Chain(
+      const std::optional<OdometryMeasurement>& odometry) const;
+  void Reset() { pending_.reset(); }
+  bool pending() const { return pending_.has_value(); }
+
+  double fallback_sigma_translation = 0.05;  // m
+  double fallback_sigma_rotation = 0.05;     // rad
+
+ private:
+  std::optional<OdometryMeasurement> pending_;
+};
+
+// First-order composition of two right-perturbed relative motions (above).
+OdometryMeasurement ComposeOdometry(const OdometryMeasurement& a,
+                                    const OdometryMeasurement& b);
 
 class DynoJeppController final : public sim::Controller {
  public:
@@ -65,6 +104,7 @@ class DynoJeppController final : public sim::Controller {
   std::unique_ptr<DynoJeppSystem> system_;
   SimAdapterOptions adapter_;
   std::map<int64_t, double> object_radii_;
+  OdometryChain odometry_chain_;
   std::vector<StepResult> results_;
   bool keep_all_ = true;
 };

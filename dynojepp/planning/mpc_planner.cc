@@ -137,6 +137,25 @@ void RollOutConstantVelocity(const Eigen::Vector3d& pose,
   }
 }
 
+void ShiftHorizon(const MpcHorizon& previous, double dt, MpcHorizon* horizon) {
+  const int n = horizon->size();
+  if (n < 1 || previous.size() != n) return;
+  for (int i = 0; i + 1 < n; ++i) {
+    horizon->poses[i] = previous.poses[i + 1];
+    horizon->velocities[i] = previous.velocities[i + 1];
+    horizon->accelerations[i] = previous.accelerations[i + 1];
+  }
+  const auto& last_pose = previous.poses[n - 1];
+  const auto& last_v = previous.velocities[n - 1];
+  const Eigen::Vector3d x_last = UnicyclePropagate(
+      Eigen::Vector3d(last_pose[0], last_pose[1], last_pose[2]),
+      Eigen::Vector2d(last_v[0], last_v[1]),
+      dt);
+  horizon->poses[n - 1] = {x_last[0], x_last[1], x_last[2]};
+  horizon->velocities[n - 1] = last_v;
+  horizon->accelerations[n - 1] = previous.accelerations[n - 1];
+}
+
 Eigen::Vector2d BrakingAcceleration(const MpcConfig& config,
                                     const Eigen::Vector2d& velocity) {
   Eigen::Vector2d a;
@@ -259,20 +278,7 @@ MpcResult MpcPlanner::Plan(const Eigen::Vector3d& pose,
        pose.head<2>())
               .norm() <= config_.warm_start_max_offset;
   if (warm) {
-    for (int i = 0; i + 1 < n; ++i) {
-      horizon.poses[i] = previous_.poses[i + 1];
-      horizon.velocities[i] = previous_.velocities[i + 1];
-      horizon.accelerations[i] = previous_.accelerations[i + 1];
-    }
-    const auto& last_pose = previous_.poses[n - 1];
-    const auto& last_v = previous_.velocities[n - 1];
-    const Eigen::Vector3d x_last = UnicyclePropagate(
-        Eigen::Vector3d(last_pose[0], last_pose[1], last_pose[2]),
-        Eigen::Vector2d(last_v[0], last_v[1]),
-        config_.dt);
-    horizon.poses[n - 1] = {x_last[0], x_last[1], x_last[2]};
-    horizon.velocities[n - 1] = last_v;
-    horizon.accelerations[n - 1] = previous_.accelerations[n - 1];
+    ShiftHorizon(previous_, config_.dt, &horizon);
   } else {
     RollOutConstantVelocity(pose, velocity, config_.dt, &horizon);
   }

@@ -160,6 +160,13 @@ void RollOutConstantVelocity(const Eigen::Vector3d& pose,
                              double dt,
                              MpcHorizon* horizon);
 
+// The receding-horizon warm start: `previous` (the plan of step k-1) shifted
+// one step, x_{k+1..k+N-1} <- x_{k+2..k+N} (likewise v and a), the last
+// pose propagated by Eq. 8 with the last velocity, the last velocity and
+// acceleration repeated. Writes into horizon's existing arrays (their
+// addresses may be parameter blocks); both must have the same size >= 1.
+void ShiftHorizon(const MpcHorizon& previous, double dt, MpcHorizon* horizon);
+
 // The braking command: per component a = clamp(-v / dt, a_min, a_max).
 Eigen::Vector2d BrakingAcceleration(const MpcConfig& config,
                                     const Eigen::Vector2d& velocity);

@@ -145,8 +145,10 @@ struct Prior {
 // frozen initial x1 = 0 (x2 = 0.5); rounds to convergence plan for the
 // estimate x1 = 2 (x2 = 1.5).
 TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
-  for (const int max_rounds : {1, 5}) {
-    DirectedSolver solver(DirectedPolicy::kFrozenPerSolve, max_rounds);
+  // -1: the constructor's 5 rounds, overridden per call to 1.
+  for (const int max_rounds : {1, 5, -1}) {
+    DirectedSolver solver(DirectedPolicy::kFrozenPerSolve,
+                          max_rounds < 0 ? 5 : max_rounds);
     double x1 = 0.0, x2 = 0.0;
     ceres::Problem problem(solver.ProblemOptions());
     problem.AddResidualBlock(
@@ -163,10 +165,12 @@ TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
         new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
         nullptr,
         &x2);
-    const SolveReport report = solver.Solve(TightSolverOptions(), &problem);
+    const SolveReport report =
+        max_rounds < 0 ? solver.Solve(TightSolverOptions(), &problem, 1)
+                       : solver.Solve(TightSolverOptions(), &problem);
     ASSERT_TRUE(report.usable()) << report.message;
     EXPECT_NEAR(x1, 2.0, 1e-7);  // LM's function-tolerance limit here
-    if (max_rounds == 1) {
+    if (max_rounds != 5) {
       EXPECT_EQ(report.rounds, 1);
       EXPECT_NEAR(x2, 0.5, 1e-7);
     } else {

@@ -213,12 +213,12 @@ TEST(DynoJeppSystemTest, DirectedEstimatesEqualEstimationOnlyWithoutObjects) {
   EXPECT_LT(diff, 1e-6);
 }
 
-// KNOWN FAILURE (README "The joint step"): once predictions are in the
-// problem, the joint directed solve does not converge within the iteration
-// budget (step 44: 20 rounds, 1042 iterations, 368 rejected, NO_CONVERGENCE)
-// and the estimate ends 4e-5 (that step) to 3e-2 (the run) away from the
-// estimation-only optimum. Decoupled meets 1e-6 on the same measurements.
-TEST(DynoJeppSystemTest, DISABLED_DirectedEstimatesEqualEstimationOnly) {
+// The acceptance test of DynoJEPP (issue #5): over the whole closed loop,
+// with predictions and dynamic obstacle factors in the problem, `directed`
+// estimates equal estimation alone (both converged tightly). The default
+// kModuleSweep meets it; the single joint LM solve (kJointLM) does not
+// (README "The joint step": 0.28 over the run).
+TEST(DynoJeppSystemTest, DirectedEstimatesEqualEstimationOnly) {
   const double diff = MaxEstimateDifference(DirectedRun().results);
   std::cout << "directed vs estimation-only: max difference " << diff << "\n";
   EXPECT_LT(diff, 1e-6);
@@ -247,14 +247,11 @@ TEST(DynoJeppSystemTest, CooperativeMovesPredictionsNotEstimates) {
   const Recording& rec = DirectedRun();
   const std::vector<StepResult> coop = Replay(rec, FlowConfig::kCooperative);
   const std::vector<StepResult> directed = Replay(rec, FlowConfig::kDirected);
-  // KNOWN FAILURE, as DISABLED_DirectedEstimatesEqualEstimationOnly: the
-  // joint solve does not converge once predictions are in it (measured max
-  // difference 0.147); checked before the first prediction only.
-  const double diff =
-      MaxEstimateDifference(coop, FirstStepWithPrediction(coop));
-  std::cout << "cooperative vs estimation-only before the first prediction: "
-               "max difference "
-            << diff << ", over the run " << MaxEstimateDifference(coop) << "\n";
+  // Cooperation never moves an estimate (estimation is upstream of the
+  // prediction <-> planning game), over the whole run.
+  const double diff = MaxEstimateDifference(coop);
+  std::cout << "cooperative vs estimation-only: max difference " << diff
+            << "\n";
   EXPECT_LT(diff, 1e-6);
   // Where the plan comes within d_ros of a prediction, the cooperative
   // prediction lies farther from the (cooperative) plan than the directed
@@ -292,38 +289,58 @@ TEST(DynoJeppSystemTest, CooperativeMovesPredictionsNotEstimates) {
   EXPECT_GT(max_push, 1e-3);
 }
 
-// The object drives at a constant 0.8 m/s once it has accelerated: predicted
-// displacements match the true ones (compared as displacements from frame k,
-// since L_e sits at the centroid of the visible points, not the centre).
-// KNOWN FAILURE: measured median errors 6.0 m (1 s ahead) and 9.6 m (3 s)
-// in this tight-tolerance closed loop, where the joint directed solve ends
-// NO_CONVERGENCE once predictions are in the problem (see above); the
-// exact constant-velocity prediction is tested in test/prediction/.
-TEST(DynoJeppSystemTest,
-     DISABLED_ConstantVelocityPredictionMatchesTheTrueFuture) {
+const sim::ObjectGroundTruth* TrueObject(const Recording& rec,
+                                         int64_t k,
+                                         int64_t object) {
+  if (k < 0 || k >= static_cast<int64_t>(rec.ground_truth.size()))
+    return nullptr;
+  for (const auto& o : rec.ground_truth[k].objects)
+    if (o.object_id == object) return &o;
+  return nullptr;
+}
+
+// In `directed` the prediction is the constant-velocity roll-out of the last
+// two motion estimates (the smoothing factors' optimum; the static hinges
+// are inactive in the aisle and nothing downstream pulls on it), and that
+// roll-out matches the object's true future within a bound derived from the
+// estimation noise. The object drives at a constant 0.8 m/s; displacements
+// are compared from frame k (L_e sits at the centroid of the first visible
+// points, not at the object's centre).
+TEST(DynoJeppSystemTest, ConstantVelocityPredictionMatchesTheTrueFuture) {
   const Recording& rec = DirectedRun();
+  // Frames of each object's track: the first predictions rest on the very
+  // first motion estimates (two frames), which are not what is tested.
+  constexpr int kWarmUp = 3;
+  std::map<int64_t, int64_t> first_seen;
+  std::vector<Eigen::Vector2d> position_error;
   std::vector<double> e1, e3;
+  double rollout = 0.0;
   for (const StepResult& r : rec.results) {
-    if (r.frame < 20) continue;  // accelerating / first estimates
     for (const ObjectPrediction& p : r.predictions) {
       if (p.last_estimate_frame != r.frame) continue;
-      const sim::ObjectGroundTruth* now = nullptr;
-      for (const auto& o : rec.ground_truth[r.frame].objects)
-        if (o.object_id == p.object) now = &o;
-      ASSERT_NE(now, nullptr);
-      // The estimated pose at k: one step back from the first prediction.
-      SE3d est_k;
+      first_seen.emplace(p.object, r.frame);
+      const ObjectEstimate* est = nullptr;
       for (const ObjectEstimate& o : r.objects)
-        if (o.object == p.object) est_k = o.L;
+        if (o.object == p.object) est = &o;
+      ASSERT_NE(est, nullptr);
+      ASSERT_TRUE(est->frame_to_frame.has_value());
+      // The roll-out H_{k+i} = W^i H_k, W the last frame-to-frame motion.
+      SE3d H = est->H;
+      for (size_t i = 0; i < p.motions.size(); ++i) {
+        H = *est->frame_to_frame * H;
+        rollout = std::max(rollout, PoseDistance(H, p.motions[i]));
+      }
+      if (r.frame - first_seen[p.object] < kWarmUp) continue;
+      const sim::ObjectGroundTruth* now = TrueObject(rec, r.frame, p.object);
+      ASSERT_NE(now, nullptr);
+      position_error.push_back(
+          (est->L.translation() - now->T_world_object.translation()).head<2>());
       for (int i : {10, 30}) {
-        const int64_t t = r.frame + i;
-        if (t >= static_cast<int64_t>(rec.ground_truth.size())) continue;
-        const sim::ObjectGroundTruth* later = nullptr;
-        for (const auto& o : rec.ground_truth[t].objects)
-          if (o.object_id == p.object) later = &o;
-        ASSERT_NE(later, nullptr);
+        const sim::ObjectGroundTruth* later =
+            TrueObject(rec, r.frame + i, p.object);
+        if (later == nullptr) continue;
         const Eigen::Vector2d pred =
-            (p.poses[i - 1].translation() - est_k.translation()).head<2>();
+            (p.poses[i - 1].translation() - est->L.translation()).head<2>();
         const Eigen::Vector2d truth = (later->T_world_object.translation() -
                                        now->T_world_object.translation())
                                           .head<2>();
@@ -331,17 +348,109 @@ TEST(DynoJeppSystemTest,
       }
     }
   }
+  std::cout << "prediction vs the roll-out of the last two estimates: max "
+            << rollout << "\n";
+  EXPECT_LT(rollout, 1e-6);
+
+  // The noise level: the scatter of the estimated position about its mean
+  // offset from the true centre (the depth noise is 0.1 m per point).
+  ASSERT_GT(position_error.size(), 20u);
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& e : position_error) mean += e / position_error.size();
+  double var = 0.0;
+  for (const auto& e : position_error)
+    var += (e - mean).squaredNorm() / position_error.size();
+  const double sigma_p = std::sqrt(var);
+  // A velocity from two independent positions has error sqrt(2) sigma_p per
+  // frame, 10 sqrt(2) sigma_p at 1 s; the smoothing factors (Eq. 7) must do
+  // clearly better than that unsmoothed bound in the median, and no
+  // prediction may exceed 3 of it (1 s) or 3 times its 3 s value / 2.
+  const double unsmoothed_1s = 10.0 * std::sqrt(2.0) * sigma_p;
   ASSERT_GT(e1.size(), 20u);
   ASSERT_GT(e3.size(), 10u);
   std::sort(e1.begin(), e1.end());
   std::sort(e3.begin(), e3.end());
-  std::cout << "prediction error 1 s ahead: median " << e1[e1.size() / 2]
+  std::cout << "position noise sigma_p " << sigma_p << " m (mean offset "
+            << mean.transpose() << "); unsmoothed 1 s bound " << unsmoothed_1s
+            << " m\n"
+            << "prediction error 1 s ahead: median " << e1[e1.size() / 2]
             << " max " << e1.back() << " m; 3 s ahead: median "
             << e3[e3.size() / 2] << " max " << e3.back() << " m\n";
-  EXPECT_LT(e1[e1.size() / 2], 0.1);
-  EXPECT_LT(e1.back(), 0.3);
-  EXPECT_LT(e3[e3.size() / 2], 0.3);
-  EXPECT_LT(e3.back(), 0.9);
+  EXPECT_LT(sigma_p, 0.03);
+  EXPECT_LT(e1[e1.size() / 2], 0.5 * unsmoothed_1s);
+  EXPECT_LT(e1[e1.size() / 2], 0.1);  // "a few cm" at 1 s, 0.8 m travelled
+  EXPECT_LT(e1.back(), 3.0 * unsmoothed_1s);
+  EXPECT_LT(e3[e3.size() / 2], 0.5 * 3.0 * unsmoothed_1s);
+  EXPECT_LT(e3.back(), 3.0 * 3.0 * unsmoothed_1s);
+}
+
+// An object that leaves the field of view keeps being predicted from its
+// last estimate for max_unseen_seconds (first from its motion blocks in the
+// window, then from constant copies once they left it), then is dropped;
+// when it is measured again it joins as a new track once it has two motions.
+// The same measurements with the object's points removed for frames
+// [gap_begin, gap_end).
+TEST(DynoJeppSystemTest, UnseenObjectsArePredictedForAWhileAndRejoin) {
+  const Recording& rec = DirectedRun();
+  const int64_t gap_begin = 56, gap_end = 82;
+  ASSERT_LT(gap_end + 3, static_cast<int64_t>(rec.frames.size()));
+  for (int64_t k = gap_begin - 2; k <= gap_end + 1; ++k)
+    ASSERT_FALSE(rec.frames[k].object_points.empty()) << k;
+  for (const double unseen : {0.5, 2.0}) {
+    DynoJeppConfig c = TestConfig(
+        rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
+    c.prediction.max_unseen_seconds = unseen;
+    DynoJeppSystem system(c, rec.esdf.get());
+    const auto& sc = rec.scenario.config;
+    ASSERT_TRUE(system
+                    .SetGoal(Eigen::Vector2d(sc.ego_start.x, sc.ego_start.y),
+                             Eigen::Vector3d(sc.ego_goal.x, sc.ego_goal.y, 0))
+                    .ok());
+    const int64_t last_predicted =
+        gap_begin - 1 + static_cast<int64_t>(std::lround(unseen / c.mpc.dt));
+    double worst = 0.0;
+    for (int64_t k = 0; k <= gap_end + 2; ++k) {
+      StepInput in = StepInputFromSim(rec.frames[k]);
+      in.object_radii = rec.radii;
+      if (k >= gap_begin && k < gap_end) {
+        std::vector<PointObservation> kept;
+        for (const PointObservation& p : in.frame.points)
+          if (p.object_id == kStaticObject) kept.push_back(p);
+        in.frame.points = kept;
+      }
+      const StepResult r = system.Step(in);
+      ASSERT_TRUE(r.ok) << "step " << k << ": " << r.reason;
+      if (k < gap_begin) continue;
+      if (k <= last_predicted) {
+        ASSERT_EQ(r.predictions.size(), 1u) << "step " << k;
+        const ObjectPrediction& p = r.predictions[0];
+        EXPECT_EQ(p.last_estimate_frame, gap_begin - 1) << "step " << k;
+        ASSERT_EQ(p.frames.size(), static_cast<size_t>(c.mpc.horizon));
+        EXPECT_EQ(p.frames.front(), k + 1);
+        EXPECT_EQ(r.num_planning_factors > 0, true);
+        // The extrapolation from the last estimate still tracks the truth.
+        const SE3d L_last =
+            system.estimator().ObjectPose(p.object, gap_begin - 1).value();
+        const Eigen::Vector2d pred =
+            (p.poses[0].translation() - L_last.translation()).head<2>();
+        const Eigen::Vector2d truth =
+            (TrueObject(rec, k + 1, p.object)->T_world_object.translation() -
+             TrueObject(rec, gap_begin - 1, p.object)
+                 ->T_world_object.translation())
+                .head<2>();
+        worst = std::max(worst, (pred - truth).norm());
+      } else if (k <= gap_end) {
+        // Dropped; at gap_end the object is back with one motion only.
+        EXPECT_TRUE(r.predictions.empty()) << "step " << k;
+      } else {
+        ASSERT_EQ(r.predictions.size(), 1u) << "step " << k;
+        EXPECT_EQ(r.predictions[0].last_estimate_frame, k);
+      }
+    }
+    std::cout << "unseen for up to " << unseen
+              << " s: worst extrapolation error " << worst << " m\n";
+    EXPECT_LT(worst, 0.1 + 0.1 * unseen);
+  }
 }
 
 // Failures give the braking command and a reason, never garbage.

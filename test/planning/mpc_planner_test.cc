@@ -413,6 +413,33 @@ TEST(MpcPlannerTest, WarmStartReusesTheShiftedPlan) {
   EXPECT_FALSE(third.warm_started);
 }
 
+// The one warm-start shift (used by MpcPlanner and the joint step).
+TEST(MpcPlannerTest, ShiftHorizonMovesEveryBlockOneStep) {
+  const int n = 4;
+  MpcHorizon previous(n), shifted(n);
+  for (int i = 0; i < n; ++i) {
+    previous.poses[i] = {1.0 * i, 0.5 * i, 0.1 * i};
+    previous.velocities[i] = {0.2 + i, -0.1 * i};
+    previous.accelerations[i] = {0.01 * i, 0.02 * i};
+  }
+  const std::array<double, 3>* address = shifted.poses.data();
+  ShiftHorizon(previous, 0.1, &shifted);
+  EXPECT_EQ(shifted.poses.data(), address);  // blocks stay where they were
+  for (int i = 0; i + 1 < n; ++i) {
+    EXPECT_EQ(shifted.poses[i], previous.poses[i + 1]);
+    EXPECT_EQ(shifted.velocities[i], previous.velocities[i + 1]);
+    EXPECT_EQ(shifted.accelerations[i], previous.accelerations[i + 1]);
+  }
+  const auto& p = previous.poses[n - 1];
+  const auto& v = previous.velocities[n - 1];
+  const Eigen::Vector3d expected = UnicyclePropagate(
+      Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector2d(v[0], v[1]), 0.1);
+  for (int j = 0; j < 3; ++j)
+    EXPECT_DOUBLE_EQ(shifted.poses[n - 1][j], expected[j]);
+  EXPECT_EQ(shifted.velocities[n - 1], v);
+  EXPECT_EQ(shifted.accelerations[n - 1], previous.accelerations[n - 1]);
+}
+
 // The joint-problem interface: the current pose as an SE(3) block owned by
 // the caller, every factor through a recording AddFactorFn. The plan equals
 // the standalone planar one.
