@@ -22,6 +22,7 @@ DEFINE_bool(verbose, false, "print every step");
 DEFINE_bool(markov_blanket, false, "marginalise with the exact Markov blanket");
 DEFINE_int32(max_rounds, -1, "DirectedSolver rounds (-1: the config default)");
 DEFINE_int32(max_iterations, -1, "LM iterations per round (-1: default)");
+DEFINE_string(strategy, "module_sweep", "module_sweep or joint_lm");
 
 int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
@@ -44,6 +45,12 @@ int main(int argc, char** argv) {
   DynoJeppConfig config =
       SimDynoJeppConfig(scenario.config, map.resolution, *flow);
   config.cooperation_weight = FLAGS_cooperation_weight;
+  if (FLAGS_strategy == "joint_lm") {
+    config.strategy = SolveStrategy::kJointLM;
+  } else if (FLAGS_strategy != "module_sweep") {
+    std::fprintf(stderr, "unknown --strategy %s\n", FLAGS_strategy.c_str());
+    return 1;
+  }
   if (FLAGS_markov_blanket)
     config.estimator.point_marginalization =
         PointMarginalization::kMarkovBlanket;
@@ -92,10 +99,10 @@ int main(int argc, char** argv) {
           1e3 * r.solve_seconds,
           r.predictions.size(),
           r.reason.c_str());
-      std::printf("    solve: %s\n", r.solve.BriefReport().c_str());
-      if (r.downstream_solve)
-        std::printf("    downstream: %s\n",
-                    r.downstream_solve->BriefReport().c_str());
+      for (const SolveReport& st : r.stages)
+        std::printf("    stage: %s; %s\n",
+                    st.BriefReport().c_str(),
+                    st.message.c_str());
       for (const ObjectPrediction& p : r.predictions) {
         const auto& gto = gt.objects;
         double true_x = 0, true_y = 0;

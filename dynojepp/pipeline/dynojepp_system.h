@@ -61,9 +61,18 @@
 namespace dynojepp {
 
 // How the joint problem of one step is solved (all in the same
-// ceres::Problem, the Estimator's Window; see the header comment and README
-// "The joint step" for what "one problem" means per config and the
-// measurements that chose the default).
+// ceres::Problem, the Estimator's Window; README "The joint step" says what
+// "one problem" means per config). Measured (dynojepp_bench_joint: exp03,
+// 100 steps, reduced landmarks, window 10, tolerances 1e-15/1e-14/1e-13,
+// 2 shared cores at load 8-10; per step):
+//   directed     sweep  35 iterations (9 rejected), solve median 142 ms,
+//                       estimate 1.1e-7 from estimation-only
+//                joint  72 iterations (15 rejected), median 504 ms, 1.1e-7
+//   cooperative  sweep  55 (10), 199 ms, 8.7e-8;  joint 80 (17), 469 ms, 1.1e-7
+// (same median final cost, 247.185, in all four). The test's closed loop
+// driven by kJointLM ends 2.8e-6 away; before predictions were re-initialised
+// after the estimation stage, kJointLM ended 0.28 away. kModuleSweep is exact
+// by construction and about 3x faster: the default.
 enum class SolveStrategy {
   // One Ceres solve per module, in the topological order of the flow graph,
   // each with the other modules' blocks constant: directed = estimation,
