@@ -11,8 +11,10 @@
 //  3. prediction: for every object with two consecutive motion estimates
 //     H_{f-1}, H_f (f = k in view, f < k for up to max_unseen_seconds after
 //     it left the view), predicted H_{f+1..k+N}
-//     (prediction/object_predictor.h), warm-started from the previous step's
-//     prediction;
+//     (prediction/object_predictor.h); with a single joint solve
+//     warm-started from the previous step's prediction, with a separate
+//     estimation stage (kModuleSweep, decoupled) re-initialised after it to
+//     the constant-velocity roll-out of the solved H_{f-1}, H_f;
 //  4. planning: the MPC horizon (planning/mpc_planner.h) on the estimated
 //     SE(3) pose block X_k, with the known v_k and a_{k-1} as constant
 //     blocks, warm-started from the previous plan shifted one step, and a
