@@ -192,8 +192,10 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     ceres::Solver::Summary summary;
     ceres::Solve(round_options, problem, &summary);
     ++report.rounds;
-    report.successful_steps += summary.num_successful_steps;
-    report.unsuccessful_steps += summary.num_unsuccessful_steps;
+    // Ceres leaves the counts at -1 when it returns before iterating (no
+    // variable parameter block).
+    report.successful_steps += std::max(0, summary.num_successful_steps);
+    report.unsuccessful_steps += std::max(0, summary.num_unsuccessful_steps);
     report.termination = summary.termination_type;
     report.message = summary.message;
     if (!summary.iterations.empty()) {

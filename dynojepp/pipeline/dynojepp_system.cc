@@ -231,21 +231,6 @@ bool DynoJeppSystem::StagedEstimation() const {
           config_.flow != FlowConfig::kUndirected);
 }
 
-size_t DynoJeppSystem::ExpectedStages() const {
-  const bool sweep = config_.strategy == SolveStrategy::kModuleSweep;
-  switch (config_.flow) {
-    case FlowConfig::kUndirected:
-      return 1;
-    case FlowConfig::kDecoupled:
-      return 2;
-    case FlowConfig::kDirected:
-      return sweep ? 3 : 1;
-    case FlowConfig::kCooperative:
-      return sweep ? 2 : 1;
-  }
-  return 1;
-}
-
 SolveReport DynoJeppSystem::SolveStage(
     const std::vector<Module>& variable_modules, int max_rounds) {
   Window& window = estimator_.window();
@@ -463,7 +448,10 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       // each stage's sources are constant, so one round per stage reaches
       // the directed fixed point in one sweep.
       if (sweep) {
-        estimation_stage() && stage({Module::kPrediction}, 1) &&
+        // (No prediction stage without predicted objects: nothing is
+        // variable in it.)
+        estimation_stage() &&
+            (predicted.empty() || stage({Module::kPrediction}, 1)) &&
             stage({Module::kPlanning}, 1);
       } else {
         stage(all, 0);
@@ -523,9 +511,6 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       // Ceres counts iteration 0 of every round as a step: none was taken.
       failure = "solver made no iteration (" + r->message + ")";
     }
-  }
-  if (failure.empty() && result.stages.size() < ExpectedStages()) {
-    failure = "a solve stage failed";
   }
   bool finite = AllFinite(X_k, kPoseSize);
   for (int i = 0; i < n; ++i) {

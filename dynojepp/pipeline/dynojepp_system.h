@@ -230,9 +230,7 @@ class DynoJeppSystem {
                         const Eigen::Vector2d& velocity);
   // One Ceres solve with only `variable_modules`' blocks variable;
   // max_rounds < 1: config_.max_rounds.
-  // The number of solve stages of the config and strategy, and whether the
-  // estimation blocks are solved alone first.
-  size_t ExpectedStages() const;
+  // Whether the estimation blocks are solved alone first.
   bool StagedEstimation() const;
   SolveReport SolveStage(const std::vector<Module>& variable_modules,
                          int max_rounds = 0);

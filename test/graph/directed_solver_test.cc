@@ -182,6 +182,25 @@ TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
   }
 }
 
+// A stage with nothing variable (Ceres returns before iterating and leaves
+// its step counts at -1): the report counts zero steps, not negative ones.
+TEST(DirectedSolverTest, NothingVariableCountsNoSteps) {
+  DirectedSolver solver;
+  double x = 1.0;
+  ceres::Problem problem(solver.ProblemOptions());
+  problem.AddResidualBlock(
+      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{2.0}),
+      nullptr,
+      &x);
+  problem.SetParameterBlockConstant(&x);
+  const SolveReport report = solver.Solve(TightSolverOptions(), &problem);
+  EXPECT_TRUE(report.usable()) << report.message;
+  EXPECT_EQ(report.successful_steps, 0);
+  EXPECT_EQ(report.unsuccessful_steps, 0);
+  EXPECT_EQ(report.iterations, 0);
+  EXPECT_EQ(x, 1.0);
+}
+
 TEST(DirectedSolverTest, OptionsFollowThePolicy) {
   EXPECT_TRUE(DirectedSolver(DirectedPolicy::kNonmonotonic)
                   .SolverOptions()
