@@ -24,9 +24,14 @@ DEFINE_int32(object_points, 30, "points per object");
 DEFINE_int32(frames, 100, "frames per run");
 DEFINE_string(policy,
               "tracks",
-              "point marginalisation: blanket, tracks or drop");
+              "point marginalisation: blanket, tracks (the default), drop or "
+              "all_tracks");
 DEFINE_int32(iterations, 10, "max LM iterations per frame");
 DEFINE_int32(seed, 1, "scene seed");
+DEFINE_bool(head_on,
+            false,
+            "add a third object driving head-on past the robot "
+            "(HeadOnSceneObjects)");
 DEFINE_string(linear_solver, "SPARSE_SCHUR", "Ceres linear solver type");
 DEFINE_bool(batch,
             true,
@@ -60,6 +65,8 @@ void RunOne(const dynojepp::SyntheticScene& scene,
       FLAGS_policy == "drop" ? dynojepp::PointMarginalization::kDropObservations
       : FLAGS_policy == "tracks"
           ? dynojepp::PointMarginalization::kMarginalizeTracks
+      : FLAGS_policy == "all_tracks"
+          ? dynojepp::PointMarginalization::kMarginalizeAllTracks
           : dynojepp::PointMarginalization::kMarkovBlanket;
   dynojepp::Estimator est(options);
   std::vector<double> total_ms, solve_ms, marg_ms, cpu_ms;
@@ -157,6 +164,7 @@ int main(int argc, char** argv) {
     so.static_points = sp;
     so.points_per_object = FLAGS_object_points;
     so.seed = FLAGS_seed;
+    if (FLAGS_head_on) so.objects = dynojepp::HeadOnSceneObjects();
     const dynojepp::SyntheticScene scene = dynojepp::MakeSyntheticScene(so);
     for (int w : ParseList(FLAGS_windows)) RunOne(scene, w, sp);
     if (FLAGS_batch) RunOne(scene, FLAGS_frames + 1, sp);

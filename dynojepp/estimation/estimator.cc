@@ -458,9 +458,16 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
         observations.push_back({key, id});
     }
   }
-  if (options_.point_marginalization ==
-      PointMarginalization::kMarginalizeTracks) {
+  const PointMarginalization policy = options_.point_marginalization;
+  if (policy == PointMarginalization::kMarginalizeTracks ||
+      policy == PointMarginalization::kMarginalizeAllTracks) {
     for (const auto& obs : observations) {
+      // Dynamic tracks stay (Markov blanket) under kMarginalizeTracks: they
+      // are what links the object's motions across frames (estimator.h).
+      if (policy == PointMarginalization::kMarginalizeTracks &&
+          obs.first.symbol == 'm') {
+        continue;
+      }
       if (marg_points.insert(obs.first).second) {
         marg.push_back(obs.first);
         point_last_frame_.erase(obs.first);
@@ -542,13 +549,48 @@ Result<Matrix6d> Estimator::Covariance(const Key& key) const {
   const double* d = window_.Data(key);
   if (d == nullptr)
     return Status::Error(KeyToString(key) + ": not in the window");
+  // The estimation problem alone, over the same storage, costs and losses
+  // (not owned): the window may hold prediction and planning blocks that
+  // only directed factors constrain, which would make the full problem
+  // rank-deficient, and undirected cross-module factors must not count.
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem estimation(problem_options);
+  const ceres::Problem& full = window_.problem();
+  std::set<const double*> added;
+  for (ceres::ResidualBlockId id :
+       window_.FactorsOfModule(Module::kEstimation)) {
+    const FactorInfo* f = window_.Factor(id);
+    if (f == nullptr || f->directed) continue;
+    std::vector<double*> blocks;
+    for (const Key& k : f->keys) {
+      const BlockInfo* b = window_.Find(k);
+      blocks.push_back(b->data);
+      if (!added.insert(b->data).second) continue;
+      estimation.AddParameterBlock(
+          b->data, b->size, const_cast<ceres::Manifold*>(b->manifold));
+      if (b->module != Module::kEstimation || window_.IsConstant(k))
+        estimation.SetParameterBlockConstant(b->data);
+    }
+    estimation.AddResidualBlock(const_cast<ceres::CostFunction*>(
+                                    full.GetCostFunctionForResidualBlock(id)),
+                                const_cast<ceres::LossFunction*>(
+                                    full.GetLossFunctionForResidualBlock(id)),
+                                blocks);
+  }
+  if (added.count(d) == 0 || estimation.IsParameterBlockConstant(d)) {
+    return Status::Error(KeyToString(key) +
+                         ": no estimation factor constrains it");
+  }
   ceres::Covariance::Options options;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> pairs = {{d, d}};
-  if (!covariance.Compute(pairs,
-                          const_cast<ceres::Problem*>(&window_.problem()))) {
+  if (!covariance.Compute(pairs, &estimation)) {
     return Status::Error(KeyToString(key) +
-                         ": covariance failed (rank-deficient window)");
+                         ": covariance failed (rank-deficient estimation "
+                         "problem)");
   }
   Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
   covariance.GetCovarianceBlockInTangentSpace(d, d, c.data());

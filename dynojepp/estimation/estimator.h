@@ -84,14 +84,26 @@ enum class PointMarginalization {
   // The exact Markov blanket: such points are kept and enter the prior, which
   // becomes dense in them (exact, but slow with many tracked points).
   kMarkovBlanket,
-  // Such points are marginalised too, with all their observations in the
-  // window (as VINS-Mono does with the features anchored in the oldest
-  // frame): the prior stays over poses and motions, no information is lost,
-  // but a track seen again later becomes a new, unlinked variable.
+  // The default. Static tracks are marginalised too, with all their
+  // observations in the window (as VINS-Mono does with the features anchored
+  // in the oldest frame): their information stays (linearised) in a prior
+  // over poses and motions, but a static track seen again later becomes a
+  // new, unlinked variable (the robot poses stay linked by odometry). Dynamic
+  // tracks are kept in the Markov blanket as in kMarkovBlanket: an object's
+  // points are the only strong link between its motions H_k at consecutive
+  // frames, so the prior is dense only in the (few) object points.
   kMarginalizeTracks,
   // Their observations in the marginalised frame are dropped first, so they
-  // never enter the prior (discards information).
+  // never enter the prior (discards information; object estimates drift).
   kDropObservations,
+  // NOT for dynamic scenes; kept to measure what kMarginalizeTracks avoids.
+  // Every track, static or dynamic, is marginalised with all its window
+  // observations. An object's tracks then all restart together every
+  // window_size + 1 frames, and the new points fix the object's motions only
+  // up to a 6-DoF re-anchoring that nothing but the (weak) smoothing factors
+  // holds: the object estimate random-walks (measured: a head-on object's
+  // position off by metres ~25 frames after its first observation).
+  kMarginalizeAllTracks,
 };
 
 // The RGB-D optical frame (z forward, x right, y down) at the origin of a body
@@ -179,7 +191,11 @@ class Estimator {
   // k-1 the previous frame fed; the object must be seen in both.
   Result<SE3d> FrameToFrameMotion(int64_t object, int64_t frame) const;
   Result<Eigen::Vector3d> StaticPoint(int64_t track) const;  // in the window
-  // Marginal covariances (right-perturbation tangent), frames in the window.
+  // Marginal covariances (right-perturbation tangent), frames in the window,
+  // of the estimation problem alone: computed over the estimation factors
+  // (and the marginalisation prior) with every block of another module held
+  // constant, so prediction/planning blocks and directed factors sharing the
+  // window change nothing (they carry no information about the estimate).
   Result<Matrix6d> PoseCovariance(int64_t frame) const;
   Result<Matrix6d> MotionCovariance(int64_t object, int64_t frame) const;
 

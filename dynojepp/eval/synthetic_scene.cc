@@ -23,6 +23,27 @@ bool Visible(const Eigen::Vector3d& p_camera) {
 
 }  // namespace
 
+std::vector<SyntheticObject> DefaultSceneObjects() {
+  SyntheticObject a, b;
+  a.L0 = SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(4.0, 1.0, 0.0));
+  a.vx = 1.0;
+  b.L0 = SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(6.0, -1.8, 0.0));
+  b.vx = 1.3;
+  b.wz = 0.35;
+  return {a, b};
+}
+
+std::vector<SyntheticObject> HeadOnSceneObjects() {
+  std::vector<SyntheticObject> objects = DefaultSceneObjects();
+  SyntheticObject c;
+  c.L0 = SE3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d(18.0, 2.5, 0.0));
+  c.vx = 0.8;
+  objects.push_back(c);
+  return objects;
+}
+
 SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> n01_dist(0.0, 1.0);
@@ -43,7 +64,8 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
     statics.emplace_back(x, y, z);
   }
   // Object points on a sphere of radius 0.5 around each centre.
-  std::vector<Eigen::Vector3d> object_points[2];
+  const size_t num_objects = o.objects.size();
+  std::vector<std::vector<Eigen::Vector3d>> object_points(num_objects);
   for (auto& pts : object_points) {
     for (int n = 0; n < o.points_per_object; ++n) {
       Eigen::Vector3d d(n01(rng), n01(rng), n01(rng));
@@ -52,20 +74,21 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   }
   // Motions per frame (constant body-frame twists).
   const SE3d robot_step = Twist(1.0, 0.0, 0.03, o.dt);
-  const SE3d object_step[2] = {Twist(1.0, 0.0, 0.0, o.dt),
-                               Twist(1.3, 0.0, 0.35, o.dt)};
+  std::vector<SE3d> object_step, L;
+  for (const SyntheticObject& ob : o.objects) {
+    object_step.push_back(Twist(ob.vx, ob.vy, ob.wz, o.dt));
+    L.push_back(ob.L0);
+  }
   SE3d X;
-  SE3d L[2] = {
-      SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(4.0, 1.0, 0.0)),
-      SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(6.0, -1.8, 0.0))};
 
   for (int k = 0; k < o.frames; ++k) {
     if (k > 0) {
       X = X * robot_step;
-      for (int j = 0; j < 2; ++j) L[j] = L[j] * object_step[j];
+      for (size_t j = 0; j < num_objects; ++j) L[j] = L[j] * object_step[j];
     }
     scene.gt_poses[k] = X;
-    for (int j = 0; j < 2; ++j) scene.gt_object_poses[j][k] = L[j];
+    for (size_t j = 0; j < num_objects; ++j)
+      scene.gt_object_poses[static_cast<int64_t>(j)][k] = L[j];
 
     FrameInput in;
     in.frame = k;
@@ -107,11 +130,12 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
         };
     for (size_t i = 0; i < statics.size(); ++i)
       observe(static_cast<int64_t>(i), kStaticObject, statics[i]);
-    for (int j = 0; j < 2; ++j) {
+    for (size_t j = 0; j < num_objects; ++j) {
       for (size_t n = 0; n < object_points[j].size(); ++n) {
-        observe(1000000 + 10000 * j + static_cast<int64_t>(n),
-                j,
-                L[j] * object_points[j][n]);
+        observe(
+            1000000 + 10000 * static_cast<int64_t>(j) + static_cast<int64_t>(n),
+            static_cast<int64_t>(j),
+            L[j] * object_points[j][n]);
       }
     }
     scene.frames.push_back(std::move(in));

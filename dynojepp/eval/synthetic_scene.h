@@ -7,6 +7,10 @@
 // frame with isotropic Gaussian noise; odometry is the true body motion
 // perturbed on the right; every `global_pose_every` frames a noisy position
 // fix is given. Fully determined by the seed.
+//
+// The objects are configurable (SyntheticObject: start pose and constant
+// body-frame twist); the default is the two above. HeadOnSceneObjects() adds
+// a third that drives towards the robot and passes it.
 #ifndef DYNOJEPP_EVAL_SYNTHETIC_SCENE_H_
 #define DYNOJEPP_EVAL_SYNTHETIC_SCENE_H_
 
@@ -18,6 +22,24 @@
 #include "dynojepp/geometry/se3.h"
 
 namespace dynojepp {
+
+// A spherical object (radius 0.5 m, points on its surface) starting at L_0
+// and moving with a constant body-frame twist (vx, vy forward/left, wz yaw
+// rate; m/s, rad/s), i.e. L_k = L_{k-1} Exp([vx, vy, 0, 0, 0, wz] dt).
+struct SyntheticObject {
+  SE3d L0;
+  double vx = 0.0;
+  double vy = 0.0;
+  double wz = 0.0;
+};
+
+// The default two objects: 0 constant-velocity ahead of the robot, 1 turning
+// on a circle (it leaves and re-enters the view).
+std::vector<SyntheticObject> DefaultSceneObjects();
+// The default two plus object 2, driving head-on towards the robot at
+// 0.8 m/s on a line 1 m to the left of the robot's path: first measured at
+// frame ~44 (10 m), passes the robot at frame ~100.
+std::vector<SyntheticObject> HeadOnSceneObjects();
 
 struct SyntheticSceneOptions {
   int frames = 100;
@@ -33,6 +55,7 @@ struct SyntheticSceneOptions {
   // false: exact measurements, still reported with the sigmas above.
   bool add_noise = true;
   SE3d T_body_camera = DefaultTBodyCamera();
+  std::vector<SyntheticObject> objects = DefaultSceneObjects();
 };
 
 struct SyntheticScene {

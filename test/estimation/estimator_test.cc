@@ -11,9 +11,9 @@
 #include "dynojepp/estimation/keys.h"
 #include "dynojepp/eval/metrics.h"
 #include "dynojepp/eval/synthetic_scene.h"
-#include "gmock/gmock.h"
 #include "dynojepp/graph/directed_solver.h"
 #include "dynojepp/graph/flow_policy.h"
+#include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
 namespace dynojepp {
@@ -36,6 +36,8 @@ std::string PolicyName(
       return "MarginalizeTracks";
     case PointMarginalization::kDropObservations:
       return "DropObservations";
+    case PointMarginalization::kMarginalizeAllTracks:
+      return "MarginalizeAllTracks";
   }
   return "Unknown";
 }
@@ -321,7 +323,8 @@ INSTANTIATE_TEST_SUITE_P(
     WindowConsistencyTest,
     ::testing::Values(PointMarginalization::kMarkovBlanket,
                       PointMarginalization::kMarginalizeTracks,
-                      PointMarginalization::kDropObservations),
+                      PointMarginalization::kDropObservations,
+                      PointMarginalization::kMarginalizeAllTracks),
     PolicyName);
 
 }  // namespace
