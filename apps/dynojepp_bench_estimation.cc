@@ -26,6 +26,10 @@ DEFINE_string(policy,
               "tracks",
               "point marginalisation: blanket, tracks (the default), drop or "
               "all_tracks");
+DEFINE_int32(anchors,
+             -1,
+             "tracks policy: dynamic tracks per object kept in the Markov "
+             "blanket (-1: all)");
 DEFINE_int32(iterations, 10, "max LM iterations per frame");
 DEFINE_int32(seed, 1, "scene seed");
 DEFINE_bool(head_on,
@@ -59,6 +63,7 @@ void RunOne(const dynojepp::SyntheticScene& scene,
   dynojepp::EstimatorOptions options;
   options.window_size = window;
   options.solver.max_num_iterations = FLAGS_iterations;
+  options.max_anchor_tracks_per_object = FLAGS_anchors;
   ceres::StringToLinearSolverType(FLAGS_linear_solver,
                                   &options.solver.linear_solver_type);
   options.point_marginalization =

@@ -101,6 +101,10 @@ Status Estimator::ValidateOptions(const EstimatorOptions& o) {
   if (!(o.huber_threshold > 0.0) || !std::isfinite(o.huber_threshold)) {
     return Status::Error("options.huber_threshold: must be finite and > 0");
   }
+  if (o.max_anchor_tracks_per_object < -1) {
+    return Status::Error(
+        "options.max_anchor_tracks_per_object: must be >= -1 (-1: all)");
+  }
   if (o.min_object_points < 1) {
     return Status::Error("options.min_object_points: must be >= 1");
   }
@@ -459,15 +463,42 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
     }
   }
   const PointMarginalization policy = options_.point_marginalization;
+  // Dynamic tracks kept in the Markov blanket (kMarginalizeTracks): the
+  // anchors already in the prior, then, per object up to
+  // max_anchor_tracks_per_object, the most recently observed (the likeliest
+  // to live on), ties by key.
+  std::set<Key> anchors;
+  if (policy == PointMarginalization::kMarginalizeTracks) {
+    const int cap = options_.max_anchor_tracks_per_object;
+    std::map<int64_t, int> count;  // anchors per object
+    for (const Key& key : anchors_) {
+      if (window_.Has(key) && marg_points.count(key) == 0) {
+        anchors.insert(key);
+        ++count[track_object_.at(key.i)];
+      }
+    }
+    std::vector<std::pair<int64_t, Key>> candidates;  // (-last frame, key)
+    for (const auto& obs : observations) {
+      const Key& key = obs.first;
+      if (key.symbol != 'm' || marg_points.count(key) || anchors.count(key))
+        continue;
+      candidates.push_back({-point_last_frame_.at(key), key});
+    }
+    std::sort(candidates.begin(), candidates.end());
+    for (const auto& c : candidates) {
+      int& n = count[track_object_.at(c.second.i)];
+      if (cap < 0 || n < cap) {
+        anchors.insert(c.second);
+        ++n;
+      }
+    }
+  }
   if (policy == PointMarginalization::kMarginalizeTracks ||
       policy == PointMarginalization::kMarginalizeAllTracks) {
     for (const auto& obs : observations) {
-      // Dynamic tracks stay (Markov blanket) under kMarginalizeTracks: they
-      // are what links the object's motions across frames (estimator.h).
-      if (policy == PointMarginalization::kMarginalizeTracks &&
-          obs.first.symbol == 'm') {
-        continue;
-      }
+      // Anchors stay (Markov blanket): they are what links the object's
+      // motions across frames (estimator.h).
+      if (anchors.count(obs.first)) continue;
       if (marg_points.insert(obs.first).second) {
         marg.push_back(obs.first);
         point_last_frame_.erase(obs.first);
@@ -487,6 +518,7 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
                          ": " + error);
   }
   window_frames_.pop_front();
+  anchors_ = std::move(anchors);
   sum->marginalized = true;
   sum->prior_rank = report.prior_rank;
   sum->marginalize_seconds =

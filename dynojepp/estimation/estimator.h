@@ -88,10 +88,13 @@ enum class PointMarginalization {
   // observations in the window (as VINS-Mono does with the features anchored
   // in the oldest frame): their information stays (linearised) in a prior
   // over poses and motions, but a static track seen again later becomes a
-  // new, unlinked variable (the robot poses stay linked by odometry). Dynamic
-  // tracks are kept in the Markov blanket as in kMarkovBlanket: an object's
-  // points are the only strong link between its motions H_k at consecutive
-  // frames, so the prior is dense only in the (few) object points.
+  // new, unlinked variable (the robot poses stay linked by odometry). Up to
+  // EstimatorOptions::max_anchor_tracks_per_object dynamic tracks per object
+  // ("anchors") are kept in the Markov blanket as in kMarkovBlanket, the
+  // others are marginalised like static tracks: an object's points are the
+  // only strong link between its motions H_k at consecutive frames, and the
+  // anchors keep that link across the restart of the other tracks. The prior
+  // is dense only in the anchors.
   kMarginalizeTracks,
   // Their observations in the marginalised frame are dropped first, so they
   // never enter the prior (discards information; object estimates drift).
@@ -135,6 +138,9 @@ struct EstimatorOptions {
   int min_object_points = 3;
   PointMarginalization point_marginalization =
       PointMarginalization::kMarginalizeTracks;
+  // kMarginalizeTracks: dynamic tracks per object kept in the Markov blanket
+  // (-1: all, exact for the objects).
+  int max_anchor_tracks_per_object = -1;
   Marginalizer::Options marginalizer;
   // Solver settings used at each frame (the defaults are set by the
   // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
@@ -241,6 +247,8 @@ class Estimator {
   std::map<int64_t, ObjectState> objects_;
   // Last frame observing each point variable still in the window.
   std::map<Key, int64_t> point_last_frame_;
+  // Dynamic tracks kept in the Markov blanket (kMarginalizeTracks).
+  std::set<Key> anchors_;
   std::map<int64_t, SE3d> poses_;
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
 };

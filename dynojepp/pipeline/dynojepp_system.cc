@@ -42,13 +42,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 DynoJeppConfig::DynoJeppConfig() {
   // Prediction needs object estimates that stay anchored once the object's
-  // keyframe leaves the window. Measured on exp03_head_on: with
-  // kDropObservations the estimate of the head-on object drifts (z from 0.34
-  // to -3.4 m within 20 frames) from about window_size frames after its
-  // first observation, because the dropped observations took the keyframe's
-  // gauge constraint with them; the exact Markov blanket keeps it (at a
-  // higher cost per solve, README "The joint step").
-  estimator.point_marginalization = PointMarginalization::kMarkovBlanket;
+  // keyframe leaves the window. The estimator's default kMarginalizeTracks
+  // keeps dynamic tracks in the Markov blanket (estimator.h), so it does:
+  // replaying exp03_head_on it tracks the head-on object as well as the
+  // exact kMarkovBlanket (max centre error 0.333 vs 0.331 m, window 10) at
+  // ~1/9 of the cost; kDropObservations drifts there (5.8 m).
+  estimator.point_marginalization = PointMarginalization::kMarginalizeTracks;
   solver.minimizer_type = ceres::TRUST_REGION;
   solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   solver.linear_solver_type = ceres::SPARSE_SCHUR;

@@ -64,8 +64,8 @@ struct DynoJeppConfig {
   // every step.
   double cooperation_weight = 0.1;
 
-  // Defaults as EstimatorOptions, except point_marginalization =
-  // kMarkovBlanket (see the constructor).
+  // Defaults as EstimatorOptions (point_marginalization = kMarginalizeTracks,
+  // see the constructor).
   EstimatorOptions estimator;
   MpcConfig mpc;
   PredictionConfig prediction;  // smoothing_covariance: see estimator below

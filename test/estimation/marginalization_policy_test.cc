@@ -330,3 +330,94 @@ TEST(MarginalizationPolicy, CovarianceQueriesIgnoreOtherModulesBlocks) {
 
 }  // namespace
 }  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// Issue 3, item 2: with many long-lived static tracks the default's ATE is a
+// stated factor above the batch's, and the exact blanket's is not. The
+// default marginalises a static track with all its window observations when
+// the oldest frame that saw it leaves; the track then restarts as a new
+// variable, so the equality of the old and new variable (the long-range link
+// a point seen for ~100 frames gives the batch) is lost, while the robot
+// poses stay linked by odometry. The more points are seen for long, the
+// more the batch profits; the exact blanket keeps the links and tracks the
+// batch. Measured (60 frames, 600 static points, window 10, seed 3): ATE
+// batch 0.0179 m, kMarkovBlanket 0.0179 (1.001x), default 0.0464 (2.59x);
+// the bounds are these factors rounded up.
+TEST(MarginalizationPolicy, FixedLagVsBatch600Points) {
+  SyntheticSceneOptions so;
+  so.frames = 60;
+  so.static_points = 600;
+  so.seed = 3;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  auto ate = [&](const EstimatorOptions& options) {
+    Estimator est(options);
+    for (const FrameInput& in : scene.frames)
+      EXPECT_TRUE(est.AddFrame(in).ok());
+    return AbsoluteTrajectoryError(est.Trajectory(), scene.gt_poses);
+  };
+  EstimatorOptions options;
+  options.window_size = so.frames + 1;
+  const double batch = ate(options);
+  options.window_size = 10;
+  const double def = ate(options);
+  options.point_marginalization = PointMarginalization::kMarkovBlanket;
+  const double exact = ate(options);
+  std::cout << "600 points: ATE batch " << batch << ", kMarkovBlanket " << exact
+            << " (" << exact / batch << "x), default " << def << " ("
+            << def / batch << "x)\n";
+  EXPECT_LT(exact, 1.2 * batch);
+  EXPECT_LT(def, 3.0 * batch);
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// max_anchor_tracks_per_object caps the dynamic tracks the prior holds per
+// object (the rest are marginalised like static tracks), and nothing is
+// stranded.
+TEST(MarginalizationPolicy, AnchorCapBoundsTheDynamicTracksInThePrior) {
+  SyntheticSceneOptions so;
+  so.frames = 40;
+  so.static_points = 80;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  for (int cap : {2, -1}) {
+    EstimatorOptions options;
+    options.window_size = 5;
+    options.max_anchor_tracks_per_object = cap;
+    Estimator est(options);
+    size_t most = 0;
+    for (const FrameInput& in : scene.frames) {
+      ASSERT_TRUE(est.AddFrame(in).ok());
+      for (ceres::ResidualBlockId id :
+           est.window().FactorsOfModule(Module::kEstimation)) {
+        if (dynamic_cast<const MarginalPriorFactor*>(
+                est.window().problem().GetCostFunctionForResidualBlock(id)) ==
+            nullptr)
+          continue;
+        std::map<int64_t, size_t> per_object;
+        for (const Key& key : est.window().Factor(id)->keys) {
+          if (key.symbol == 'm') ++per_object[key.i / 10000];
+        }
+        for (const auto& kv : per_object) {
+          if (cap >= 0) {
+            EXPECT_LE(kv.second, static_cast<size_t>(cap));
+          }
+          most = std::max(most, kv.second);
+        }
+      }
+    }
+    if (cap < 0) {
+      EXPECT_GT(most, 10u);  // all of an object's ~30 tracks
+    } else {
+      EXPECT_EQ(most, static_cast<size_t>(cap));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dynojepp
