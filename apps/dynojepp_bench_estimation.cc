@@ -24,9 +24,18 @@ DEFINE_int32(object_points, 30, "points per object");
 DEFINE_int32(frames, 100, "frames per run");
 DEFINE_string(policy,
               "tracks",
-              "point marginalisation: blanket, tracks or drop");
+              "point marginalisation: blanket, tracks (the default), drop or "
+              "all_tracks");
+DEFINE_int32(anchors,
+             -1,
+             "tracks policy: dynamic tracks per object kept in the Markov "
+             "blanket (-1: all)");
 DEFINE_int32(iterations, 10, "max LM iterations per frame");
 DEFINE_int32(seed, 1, "scene seed");
+DEFINE_bool(head_on,
+            false,
+            "add a third object driving head-on past the robot "
+            "(HeadOnSceneObjects)");
 DEFINE_string(linear_solver, "SPARSE_SCHUR", "Ceres linear solver type");
 DEFINE_bool(batch,
             true,
@@ -54,12 +63,15 @@ void RunOne(const dynojepp::SyntheticScene& scene,
   dynojepp::EstimatorOptions options;
   options.window_size = window;
   options.solver.max_num_iterations = FLAGS_iterations;
+  options.max_anchor_tracks_per_object = FLAGS_anchors;
   ceres::StringToLinearSolverType(FLAGS_linear_solver,
                                   &options.solver.linear_solver_type);
   options.point_marginalization =
       FLAGS_policy == "drop" ? dynojepp::PointMarginalization::kDropObservations
       : FLAGS_policy == "tracks"
           ? dynojepp::PointMarginalization::kMarginalizeTracks
+      : FLAGS_policy == "all_tracks"
+          ? dynojepp::PointMarginalization::kMarginalizeAllTracks
           : dynojepp::PointMarginalization::kMarkovBlanket;
   dynojepp::Estimator est(options);
   std::vector<double> total_ms, solve_ms, marg_ms, cpu_ms;
@@ -157,6 +169,7 @@ int main(int argc, char** argv) {
     so.static_points = sp;
     so.points_per_object = FLAGS_object_points;
     so.seed = FLAGS_seed;
+    if (FLAGS_head_on) so.objects = dynojepp::HeadOnSceneObjects();
     const dynojepp::SyntheticScene scene = dynojepp::MakeSyntheticScene(so);
     for (int w : ParseList(FLAGS_windows)) RunOne(scene, w, sp);
     if (FLAGS_batch) RunOne(scene, FLAGS_frames + 1, sp);
