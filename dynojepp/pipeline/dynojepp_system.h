@@ -174,6 +174,11 @@ class DynoJeppSystem {
   StepResult Step(const StepInput& input);
 
   void set_cooperation_weight(double w) { config_.cooperation_weight = w; }
+  // The joint solve's Ceres options from the next Step on (fault injection
+  // caps the iterations, sim/fault_injection.h).
+  void set_solver_options(const ceres::Solver::Options& options) {
+    config_.solver = options;
+  }
   const DynoJeppConfig& config() const { return config_; }
   const Estimator& estimator() const { return estimator_; }
   const std::vector<Eigen::Vector2d>& global_path() const { return path_; }

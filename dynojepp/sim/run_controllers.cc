@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "dynojepp/geometry/se2.h"
+#include "dynojepp/sim/fault_injection.h"
 
 namespace dynojepp {
 namespace sim {
@@ -132,6 +133,16 @@ DynoJeppRunController::DynoJeppRunController(const Simulator* simulator,
             return adapter;
           }()) {
   controller_.set_keep_all_results(false);
+  configured_max_iterations_ =
+      controller_.system().config().solver.max_num_iterations;
+}
+
+bool DynoJeppRunController::SetSolverIterationLimit(int max_iterations) {
+  ceres::Solver::Options options = controller_.system().config().solver;
+  options.max_num_iterations =
+      max_iterations > 0 ? max_iterations : configured_max_iterations_;
+  controller_.system().set_solver_options(options);
+  return true;
 }
 
 EgoCommand DynoJeppRunController::Compute(const Frame& frame) {
@@ -166,11 +177,14 @@ std::vector<std::string> ControllerNames() {
   return names;
 }
 
-std::unique_ptr<ReportingController> MakeController(const std::string& name,
-                                                    const Simulator* simulator,
-                                                    const Scenario& scenario,
-                                                    double cooperation_weight,
-                                                    std::string* error) {
+namespace {
+
+std::unique_ptr<ReportingController> MakePlainController(
+    const std::string& name,
+    const Simulator* simulator,
+    const Scenario& scenario,
+    double cooperation_weight,
+    std::string* error) {
   if (name == "route") {
     return std::make_unique<EstimatingRouteController>(
         simulator, ScenarioRoute(scenario), 0.7);
@@ -188,6 +202,20 @@ std::unique_ptr<ReportingController> MakeController(const std::string& name,
   for (const std::string& n : ControllerNames()) *error += " " + n;
   *error += ")";
   return nullptr;
+}
+
+}  // namespace
+
+std::unique_ptr<ReportingController> MakeController(const std::string& name,
+                                                    const Simulator* simulator,
+                                                    const Scenario& scenario,
+                                                    double cooperation_weight,
+                                                    std::string* error) {
+  std::unique_ptr<ReportingController> controller =
+      MakePlainController(name, simulator, scenario, cooperation_weight, error);
+  if (controller == nullptr || scenario.faults.empty()) return controller;
+  return std::make_unique<FaultInjectingController>(std::move(controller),
+                                                    scenario.faults);
 }
 
 }  // namespace sim

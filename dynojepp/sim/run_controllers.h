@@ -69,10 +69,13 @@ class DynoJeppRunController : public ReportingController {
                         double cooperation_weight);
   EgoCommand Compute(const Frame& frame) override;
   const StepTelemetry& telemetry() const override { return telemetry_; }
+  // Caps the joint solve's Ceres iterations (0: the configured limit).
+  bool SetSolverIterationLimit(int max_iterations) override;
 
  private:
   Esdf esdf_;
   DynoJeppController controller_;
+  int configured_max_iterations_ = 0;
   StepTelemetry telemetry_;
 };
 
@@ -80,7 +83,9 @@ class DynoJeppRunController : public ReportingController {
 std::vector<std::string> ControllerNames();
 
 // A controller by name for a simulator running `scenario` (the simulator
-// must outlive it). Unknown name: nullptr with *error set.
+// must outlive it), wrapped in a FaultInjectingController when the scenario
+// declares faults (sim/fault_injection.h). Unknown name: nullptr with *error
+// set.
 std::unique_ptr<ReportingController> MakeController(const std::string& name,
                                                     const Simulator* simulator,
                                                     const Scenario& scenario,

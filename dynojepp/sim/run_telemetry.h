@@ -45,6 +45,9 @@ struct StepTelemetry {
   int iterations = 0;
   // A short word on the step ("ok", "brake: plan collides", ...).
   std::string status;
+  // The injected faults active at this frame (sim/fault_injection.h),
+  // comma-separated; empty without fault injection.
+  std::string faults;
 };
 
 // A controller that reports telemetry() after each Compute().
@@ -52,6 +55,13 @@ class ReportingController : public Controller {
  public:
   // The telemetry of the last Compute() call.
   virtual const StepTelemetry& telemetry() const = 0;
+  // Limits the controller's solver to `max_iterations` iterations per solve
+  // from the next Compute() on (0: back to its own setting). False if the
+  // controller has no solver to limit (fault injection, fault_injection.h).
+  virtual bool SetSolverIterationLimit(int max_iterations) {
+    (void)max_iterations;
+    return false;
+  }
 };
 
 }  // namespace sim

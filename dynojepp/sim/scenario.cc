@@ -5,6 +5,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -197,6 +198,48 @@ void ParseObject(const KeyValueFile& f,
   s->object_waypoint_lines.push_back(waypoints_line);
 }
 
+void ParseFault(const KeyValueFile& f,
+                const std::vector<KeyValueEntry>& entries,
+                int header_line,
+                Scenario* s) {
+  FaultSpec fault;
+  SectionReader r(f, "fault");
+  r.On("kind", [&](const KeyValueEntry& e) {
+    const std::optional<FaultKind> kind = ParseFaultKind(e.value);
+    if (!kind) {
+      std::string known;
+      for (FaultKind k : AllFaultKinds()) {
+        known += (known.empty() ? "" : ", ") + FaultKindName(k);
+      }
+      f.Fail(e,
+             "unknown fault kind '" + e.value + "' (expected " + known + ")");
+    }
+    fault.kind = *kind;
+  });
+  r.On("first_frame", [&](const KeyValueEntry& e) {
+    fault.first_frame = f.ToInt(e);
+    if (fault.first_frame < 0) f.Fail(e, "must be >= 0");
+  });
+  r.On("frames", [&](const KeyValueEntry& e) {
+    fault.num_frames = f.ToInt(e);
+    if (fault.num_frames < 1) f.Fail(e, "must be >= 1");
+  });
+  r.On("object", [&](const KeyValueEntry& e) { fault.object_id = f.ToInt(e); });
+  r.On("spike_translation", [&](const KeyValueEntry& e) {
+    fault.spike_translation = f.ToDouble(e);
+  });
+  r.On("spike_yaw",
+       [&](const KeyValueEntry& e) { fault.spike_yaw = f.ToDouble(e); });
+  r.On("max_iterations", [&](const KeyValueEntry& e) {
+    fault.max_iterations = f.ToInt(e);
+    if (fault.max_iterations < 1) f.Fail(e, "must be >= 1");
+  });
+  for (const KeyValueEntry& e : entries) r.Read(e);
+  r.Require({"kind", "first_frame", "frames"}, header_line);
+  s->faults.push_back(fault);
+  s->fault_lines.push_back(header_line);
+}
+
 [[noreturn]] void FailAt(const Scenario& s,
                          int line,
                          const std::string& field,
@@ -368,9 +411,32 @@ Scenario ParseScenario(const std::string& text, const std::string& path) {
       ParseObject(f, section, e.line, &s);
       continue;
     }
+    if (e.key == "fault") {
+      if (!e.value.empty()) f.Fail(e, "a section header takes no value");
+      std::vector<KeyValueEntry> section;
+      while (i + 1 < entries.size() && entries[i + 1].indent > 0) {
+        section.push_back(entries[++i]);
+      }
+      ParseFault(f, section, e.line, &s);
+      continue;
+    }
     r.Read(e);
   }
   r.Require({"map", "seed", "max_steps", "ego_start", "ego_goal"}, 0);
+  for (size_t j = 0; j < s.faults.size(); ++j) {
+    const FaultSpec& fault = s.faults[j];
+    if (fault.kind != FaultKind::kObjectOcclusion || fault.object_id < 0) {
+      continue;
+    }
+    bool known = false;
+    for (const ObjectSpec& o : c.objects)
+      known = known || o.id == fault.object_id;
+    if (!known) {
+      throw ParseError(path + ":" + std::to_string(s.fault_lines[j]) +
+                       ": fault: object: no object with id " +
+                       std::to_string(fault.object_id));
+    }
+  }
   if (c.camera.min_depth >= c.camera.max_depth) {
     throw ParseError(path + ":" + std::to_string(depth_line) +
                      ": camera_min_depth: must be < camera_max_depth");

@@ -17,6 +17,10 @@
 //     speed: 0.8
 //     start_delay: 0.5
 //     waypoints: 21.5 7.1, 12 7.1 2.0, 2.5 7.1   # x y [wait s], ...
+//   fault:                           # optional, sim/fault_injection.h
+//     kind: sensor_dropout
+//     first_frame: 20
+//     frames: 10
 //
 // Every malformed input throws ParseError naming file, line and field:
 // missing or duplicated fields, unknown keys, bad numbers, out-of-range
@@ -31,6 +35,7 @@
 
 #include "dynojepp/io/key_value_file.h"
 #include "dynojepp/map/occupancy_grid.h"
+#include "dynojepp/sim/fault_injection.h"
 #include "dynojepp/sim/simulator.h"
 
 namespace dynojepp {
@@ -53,6 +58,10 @@ struct Scenario {
   int ego_route_line = 0;
   std::vector<int> object_lines;           // the "object:" header lines
   std::vector<int> object_waypoint_lines;  // their "waypoints:" lines
+  // Injected faults ("fault:" sections, sim/fault_injection.h) and their
+  // header lines.
+  std::vector<FaultSpec> faults;
+  std::vector<int> fault_lines;
 };
 
 // Parses the text of a scenario file named path (syntax and value ranges).
