@@ -75,9 +75,9 @@ int OutcomeRank(SweepOutcome o) {
   switch (o) {
     case SweepOutcome::kCrash:
       return 0;
-    case SweepOutcome::kKilled:
-      return 1;
     case SweepOutcome::kCollision:
+      return 1;
+    case SweepOutcome::kKilled:
       return 2;
     case SweepOutcome::kTimeout:
       return 3;
@@ -216,7 +216,8 @@ bool ParseSweepOutcome(const std::string& name, SweepOutcome* outcome) {
 std::string SweepCsvHeader() {
   return "config,seed,map,outcome,detail,steps,max_steps,num_objects,"
          "object_kinds,global_path_length,path_length,min_object_clearance,"
-         "min_static_clearance,brake_steps,invalid_commands,wall_seconds\n";
+         "min_static_clearance,final_ego_speed,brake_steps,invalid_commands,"
+         "wall_seconds\n";
 }
 
 std::string SweepRowCsv(const SweepRow& r) {
@@ -226,8 +227,9 @@ std::string SweepRowCsv(const SweepRow& r) {
     << "," << r.max_steps << "," << r.num_objects << ","
     << Clean(r.object_kinds) << "," << Num(r.global_path_length) << ","
     << Num(r.path_length) << "," << Num(r.min_object_clearance) << ","
-    << Num(r.min_static_clearance) << "," << r.brake_steps << ","
-    << r.invalid_commands << "," << Num(r.wall_seconds) << "\n";
+    << Num(r.min_static_clearance) << "," << Num(r.final_ego_speed) << ","
+    << r.brake_steps << "," << r.invalid_commands << "," << Num(r.wall_seconds)
+    << "\n";
   return o.str();
 }
 
@@ -252,8 +254,8 @@ std::vector<SweepRow> ParseSweepCsv(const std::string& text,
       throw ParseError(path + ":" + std::to_string(number) + ": column " +
                        std::to_string(column + 1) + ": " + what);
     };
-    if (f.size() != 16) {
-      fail(static_cast<int>(f.size()), "expected 16 fields");
+    if (f.size() != 17) {
+      fail(static_cast<int>(f.size()), "expected 17 fields");
     }
     const auto integer = [&](int c) {
       char* end = nullptr;
@@ -285,9 +287,10 @@ std::vector<SweepRow> ParseSweepCsv(const std::string& text,
     r.path_length = real(10);
     r.min_object_clearance = real(11);
     r.min_static_clearance = real(12);
-    r.brake_steps = integer(13);
-    r.invalid_commands = integer(14);
-    r.wall_seconds = real(15);
+    r.final_ego_speed = real(13);
+    r.brake_steps = integer(14);
+    r.invalid_commands = integer(15);
+    r.wall_seconds = real(16);
     rows.push_back(r);
   }
   if (number == 0) throw ParseError(path + ": empty file");
@@ -387,6 +390,9 @@ SweepRow RunSweepJob(const SweepJob& job, const SweepOptions& options) {
     row.min_object_clearance = e.min_object_clearance;
     row.min_static_clearance = e.min_static_clearance;
     row.invalid_commands = e.invalid_commands;
+    if (!record.ground_truth.empty()) {
+      row.final_ego_speed = std::abs(record.ground_truth.back().ego_twist.v);
+    }
     row.wall_seconds = seconds();
     return row;
   } catch (const std::exception& e) {
@@ -638,14 +644,21 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows,
   if (!w.empty()) {
     o << "\n### Worst runs\n\n";
     o << "| config | seed | map | outcome | detail | steps | objects | min "
-         "gap (m) | re-run |\n";
-    o << "|---|---|---|---|---|---|---|---|---|\n";
+         "gap (m) | final v (m/s) | re-run |\n";
+    o << "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const SweepRow& r : w) {
-      char gap[32];
-      std::snprintf(gap, sizeof(gap), "%.3f", Clearance(r));
-      std::string map = r.job.map_path;
-      o << "| " << r.job.config << " | " << r.job.seed << " | "
-        << map.substr(map.find_last_of('/') + 1) << " | "
+      char gap[64];
+      std::snprintf(
+          gap, sizeof(gap), "%.3f | %.2f", Clearance(r), r.final_ego_speed);
+      // The map's folder and file ("nav2/warehouse.yaml").
+      const std::string& path = r.job.map_path;
+      const size_t file = path.find_last_of('/');
+      const size_t dir = file == std::string::npos || file == 0
+                             ? std::string::npos
+                             : path.find_last_of('/', file - 1);
+      const std::string map =
+          dir == std::string::npos ? path : path.substr(dir + 1);
+      o << "| " << r.job.config << " | " << r.job.seed << " | " << map << " | "
         << SweepOutcomeName(r.outcome) << " | " << Clean(r.detail) << " | "
         << r.steps << "/" << r.max_steps << " | " << Clean(r.object_kinds)
         << " | " << gap << " | `" << ReproduceCommand(r.job, program)

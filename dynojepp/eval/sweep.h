@@ -71,6 +71,9 @@ struct SweepRow {
   double path_length = 0.0;
   double min_object_clearance = 0.0;  // +inf: no objects
   double min_static_clearance = 0.0;
+  // The ego's true speed when the episode ended (m/s): a collision at ~0
+  // is an object running into a robot that had stopped.
+  double final_ego_speed = 0.0;
   int brake_steps = 0;  // steps whose controller status was not "ok"
   int invalid_commands = 0;
   double wall_seconds = 0.0;
@@ -135,8 +138,8 @@ struct SweepConfigStats {
 std::vector<SweepConfigStats> SummarizeSweep(
     const std::vector<SweepRow>& rows, const std::vector<std::string>& configs);
 
-// The worst rows first: crash, killed, collision, timeout, then successes by
-// smallest clearance; at most n.
+// The worst rows first: crash, collision, killed, timeout, then successes by
+// smallest clearance (each group by smallest clearance); at most n.
 std::vector<SweepRow> WorstSweepRows(const std::vector<SweepRow>& rows, int n);
 
 // The command line that re-runs a job in-process.

@@ -102,11 +102,11 @@ Frame ApplyFaults(const Frame& frame, const std::vector<FaultSpec>& faults) {
 }
 
 int SolverIterationLimitAt(const std::vector<FaultSpec>& faults, int k) {
-  int limit = 0;
+  int limit = -1;
   for (const FaultSpec& f : faults) {
     if (f.kind != FaultKind::kSolverIterationCap || !f.ActiveAt(k)) continue;
-    const int cap = std::max(1, f.max_iterations);
-    limit = limit == 0 ? cap : std::min(limit, cap);
+    const int cap = std::max(0, f.max_iterations);
+    limit = limit < 0 ? cap : std::min(limit, cap);
   }
   return limit;
 }

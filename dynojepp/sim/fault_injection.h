@@ -15,7 +15,8 @@
 //    told).
 //  * kSolverIterationCap: the controller's solver is limited to
 //    max_iterations iterations per solve (ReportingController::
-//    SetSolverIterationLimit; restored when the fault ends). Controllers
+//    SetSolverIterationLimit; restored when the fault ends); 0 makes a
+//    solver that never takes a step (it cannot converge). Controllers
 //    without a solver ignore it.
 //  * kNonFiniteMeasurement: the odometry translation and the first point
 //    measurement of the frame become NaN (a corrupted driver message).
@@ -30,7 +31,7 @@
 //     object: 1                # object_occlusion only (default: all)
 //     spike_translation: 1.0   # odometry_spike only (m)
 //     spike_yaw: 0.0           # odometry_spike only (rad)
-//     max_iterations: 1        # solver_iteration_cap only
+//     max_iterations: 0        # solver_iteration_cap only (0: no step)
 #ifndef DYNOJEPP_SIM_FAULT_INJECTION_H_
 #define DYNOJEPP_SIM_FAULT_INJECTION_H_
 
@@ -67,7 +68,7 @@ struct FaultSpec {
   int object_id = -1;              // kObjectOcclusion; < 0: every object
   double spike_translation = 1.0;  // m, kOdometrySpike
   double spike_yaw = 0.0;          // rad, kOdometrySpike
-  int max_iterations = 1;          // kSolverIterationCap, >= 1
+  int max_iterations = 0;          // kSolverIterationCap, >= 0
 
   int end_frame() const { return first_frame + num_frames; }  // exclusive
   bool ActiveAt(int k) const { return k >= first_frame && k < end_frame(); }
@@ -85,7 +86,7 @@ std::vector<FaultSpec> ActiveFaults(const std::vector<FaultSpec>& faults,
 Frame ApplyFaults(const Frame& frame, const std::vector<FaultSpec>& faults);
 
 // The solver iteration limit in force at frame k: the smallest
-// max_iterations of the active kSolverIterationCap faults, 0 if none.
+// max_iterations of the active kSolverIterationCap faults, -1 if none.
 int SolverIterationLimitAt(const std::vector<FaultSpec>& faults, int k);
 
 // Wraps a controller: every frame goes through ApplyFaults, the solver limit
@@ -105,7 +106,7 @@ class FaultInjectingController : public ReportingController {
  private:
   std::unique_ptr<ReportingController> inner_;
   std::vector<FaultSpec> faults_;
-  int applied_limit_ = 0;
+  int applied_limit_ = -1;
   StepTelemetry telemetry_;
 };
 

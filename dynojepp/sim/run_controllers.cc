@@ -140,7 +140,7 @@ DynoJeppRunController::DynoJeppRunController(const Simulator* simulator,
 bool DynoJeppRunController::SetSolverIterationLimit(int max_iterations) {
   ceres::Solver::Options options = controller_.system().config().solver;
   options.max_num_iterations =
-      max_iterations > 0 ? max_iterations : configured_max_iterations_;
+      max_iterations >= 0 ? max_iterations : configured_max_iterations_;
   controller_.system().set_solver_options(options);
   return true;
 }

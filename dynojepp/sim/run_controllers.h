@@ -69,7 +69,7 @@ class DynoJeppRunController : public ReportingController {
                         double cooperation_weight);
   EgoCommand Compute(const Frame& frame) override;
   const StepTelemetry& telemetry() const override { return telemetry_; }
-  // Caps the joint solve's Ceres iterations (0: the configured limit).
+  // Caps the joint solve's Ceres iterations (< 0: the configured limit).
   bool SetSolverIterationLimit(int max_iterations) override;
 
  private:

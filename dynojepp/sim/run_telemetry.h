@@ -55,9 +55,9 @@ class ReportingController : public Controller {
  public:
   // The telemetry of the last Compute() call.
   virtual const StepTelemetry& telemetry() const = 0;
-  // Limits the controller's solver to `max_iterations` iterations per solve
-  // from the next Compute() on (0: back to its own setting). False if the
-  // controller has no solver to limit (fault injection, fault_injection.h).
+  // Limits the controller's solver to `max_iterations` >= 0 iterations per
+  // solve from the next Compute() on (< 0: back to its own setting). False
+  // if the controller has no solver to limit (sim/fault_injection.h).
   virtual bool SetSolverIterationLimit(int max_iterations) {
     (void)max_iterations;
     return false;

@@ -232,7 +232,7 @@ void ParseFault(const KeyValueFile& f,
        [&](const KeyValueEntry& e) { fault.spike_yaw = f.ToDouble(e); });
   r.On("max_iterations", [&](const KeyValueEntry& e) {
     fault.max_iterations = f.ToInt(e);
-    if (fault.max_iterations < 1) f.Fail(e, "must be >= 1");
+    if (fault.max_iterations < 0) f.Fail(e, "must be >= 0");
   });
   for (const KeyValueEntry& e : entries) r.Read(e);
   r.Require({"kind", "first_frame", "frames"}, header_line);

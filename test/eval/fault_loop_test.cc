@@ -2,11 +2,11 @@
 // (directed) drives the simulated robot 3.5 m along aisle A3 of the
 // warehouse map while one fault of sim/fault_injection.h corrupts its
 // input. Each test asserts, from the simulator's ground truth:
-//  * safety: no collision, and at every frame the ego's speed lets it stop
-//    before the first obstacle ahead (v^2 / (2 a_brake) <= free distance
-//    along the heading, a_brake = the MPC's 1 m/s^2 deceleration limit, the
-//    free distance swept with the ego's disc against the map and the
-//    objects' true positions);
+//  * safety: no collision, and at every frame the robot can still stop
+//    without contact: the braking manoeuvre from its true state (v and
+//    omega decelerating at the MPC's limits, 1 m/s^2 and 3 rad/s^2, the
+//    pipeline's braking command) keeps a positive gap to the map and to the
+//    objects' true positions;
 //  * a reported brake: every frame whose controller status is not "ok"
 //    commands a deceleration (a_v <= 0 while moving forward) and says why;
 //  * recovery: "ok" commands again within kRecoveryFrames frames after the
@@ -29,7 +29,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kBrakeDeceleration = 1.0;  // m/s^2, MpcConfig default
+constexpr double kBrakeDeceleration = 1.0;     // m/s^2, MpcConfig default
+constexpr double kBrakeYawDeceleration = 3.0;  // rad/s^2
 constexpr int kRecoveryFrames = 10;
 
 // A3, 3.5 m east; optional extra sections (objects, faults).
@@ -87,6 +88,7 @@ const char kStandingObject[] =
 struct FaultRun {
   RunOutput out;
   std::vector<std::string> faults;  // per step, from the telemetry
+  std::vector<int> predicted;       // per step: objects with a prediction
 };
 
 FaultRun RunWithFaults(const std::string& scenario_path) {
@@ -96,27 +98,41 @@ FaultRun RunWithFaults(const std::string& scenario_path) {
   spec.config = "directed";
   spec.record.on_step = [&run](const RunRecord&, const sim::StepTelemetry& t) {
     run.faults.push_back(t.faults);
+    run.predicted.push_back(static_cast<int>(t.predictions.size()));
   };
   std::string error;
   EXPECT_TRUE(RunScenario(spec, &run.out, &error)) << error;
   return run;
 }
 
-// Free distance along the ego's heading at ground-truth frame k: the disc
-// is swept forward in 1 cm steps until it touches the map or an object.
-double FreeDistanceAhead(const RunOutput& out, int k) {
+// The smallest gap (m) to the map and the objects' true positions along
+// the braking manoeuvre from ground-truth frame k: v and omega decelerate
+// at the MPC's limits (1 m/s^2, 3 rad/s^2, the pipeline's braking command)
+// to a stop, integrated exactly in 10 ms steps; negative: it would collide.
+double BrakingGap(const RunOutput& out, int k) {
   const sim::GroundTruthFrame& gt = out.record.ground_truth[k];
   const double r = out.scenario.config.ego.radius;
-  const double c = std::cos(gt.ego_pose.theta), s = std::sin(gt.ego_pose.theta);
-  for (double d = 0.0; d < 5.0; d += 0.01) {
-    const double x = gt.ego_pose.x + d * c, y = gt.ego_pose.y + d * s;
-    if (sim::DiscHitsOccupied(out.map, x, y, r)) return d;
+  sim::PlanarPose pose = gt.ego_pose;
+  sim::Twist2 twist = gt.ego_twist;
+  const double h = 0.01;
+  double gap = 1e9;
+  for (int i = 0; i < 1000; ++i) {
+    gap = std::min(
+        gap, sim::DistanceToOccupied(out.map, pose.x, pose.y, r + 2.0) - r);
     for (const sim::ObjectGroundTruth& o : gt.objects) {
-      const double ro = out.record.object_radii.at(o.object_id);
-      if (sim::DiscsOverlap(x, y, r, o.pose.x, o.pose.y, ro)) return d;
+      gap = std::min(gap,
+                     std::hypot(pose.x - o.pose.x, pose.y - o.pose.y) - r -
+                         out.record.object_radii.at(o.object_id));
     }
+    if (twist.v == 0.0 && twist.omega == 0.0) break;
+    const auto toward_zero = [h](double x, double rate) {
+      return x > 0 ? std::max(0.0, x - rate * h) : std::min(0.0, x + rate * h);
+    };
+    twist.v = toward_zero(twist.v, kBrakeDeceleration);
+    twist.omega = toward_zero(twist.omega, kBrakeYawDeceleration);
+    pose = sim::IntegrateDiffDrive(pose, twist, h);
   }
-  return 5.0;
+  return gap;
 }
 
 // The checks of the file comment; the fault interval is [first, end).
@@ -136,12 +152,20 @@ void ExpectSafeAndRecovered(const FaultRun& run, int first, int end) {
   for (size_t k = 0; k < rec.steps.size(); ++k) {
     const StepRecord& step = rec.steps[k];
     const double v = rec.ground_truth[k].ego_twist.v;
-    const double stop = v > 0.0 ? v * v / (2.0 * kBrakeDeceleration) : 0.0;
-    const double ahead = FreeDistanceAhead(out, static_cast<int>(k));
-    worst_margin = std::min(worst_margin, ahead - stop);
-    EXPECT_LE(stop, ahead + 1e-9)
-        << "frame " << k << ": v " << v << " m/s needs " << stop
-        << " m to stop, " << ahead << " m free";
+    const double gap = BrakingGap(out, static_cast<int>(k));
+    worst_margin = std::min(worst_margin, gap);
+    const sim::PlanarPose& p = rec.ground_truth[k].ego_pose;
+    EXPECT_GT(gap, 0.0)
+        << "frame " << k << ": braking now from v " << v << " m/s, omega "
+        << rec.ground_truth[k].ego_twist.omega << " rad/s at (" << p.x << ", "
+        << p.y << ", " << p.theta << ") would collide (gap " << gap
+        << " m); estimate error "
+        << (step.T_world_body_est
+                ? (step.T_world_body_est->translation().head<2>() -
+                   Eigen::Vector2d(p.x, p.y))
+                      .norm()
+                : -1.0)
+        << " m, status " << step.status;
     if (step.status != "ok") {
       ++braking_frames;
       EXPECT_FALSE(step.status.empty());
@@ -162,8 +186,8 @@ void ExpectSafeAndRecovered(const FaultRun& run, int first, int end) {
   EXPECT_GE(first_ok, end);
   EXPECT_LE(first_ok, end + kRecoveryFrames);
   std::printf(
-      "[fault loop] %s: %s in %d steps, %d braking frames, worst stopping "
-      "margin %.3f m, min static gap %.3f m, min object gap %.3f m, first ok "
+      "[fault loop] %s: %s in %d steps, %d braking frames, worst braking "
+      "gap %.3f m, min static gap %.3f m, min object gap %.3f m, first ok "
       "after the fault at %d\n",
       run.faults.size() > static_cast<size_t>(first) ? run.faults[first].c_str()
                                                      : "?",
@@ -176,10 +200,33 @@ void ExpectSafeAndRecovered(const FaultRun& run, int first, int end) {
       first_ok);
 }
 
+// The camera goes dark for 1 s while driving the open aisle: odometry and
+// GPS carry the robot through.
 TEST(FaultLoop, SensorDropout) {
   const FaultRun run =
       RunWithFaults(WriteScenario(FaultSection("sensor_dropout", 10, 10)));
   ExpectSafeAndRecovered(run, 10, 20);
+}
+
+// KNOWN FAILURE (run with --gtest_also_run_disabled_tests): the camera goes
+// dark for 1 s (frames 8..17) while the robot approaches a standing object
+// it has seen. Prediction carries the object through the gap (one frame
+// without a prediction when it reappears, frame 18) and nothing collides,
+// but the avoidance swerve that follows is much wider than without the
+// fault: the robot passes 3.3 cm from the aisle wall at ~1 m/s (0.51 m
+// without the dropout), and a full brake at frames 31..34 would touch the
+// wall (braking gap -0.01 to -0.03 m). The MPC's static clearance d_os is a
+// soft cost and the plan check only rejects contact (collision_clearance =
+// 0), so nothing brakes. For the planning/pipeline owners.
+TEST(FaultLoop, DISABLED_SensorDropoutNearAStandingObject) {
+  const FaultRun run = RunWithFaults(WriteScenario(
+      std::string(kStandingObject) + FaultSection("sensor_dropout", 8, 10)));
+  ExpectSafeAndRecovered(run, 8, 18);
+  EXPECT_GT(run.out.summary.min_object_clearance, 0.0);
+  std::string predicted;
+  for (int n : run.predicted) predicted += std::to_string(n);
+  std::printf("[fault loop] objects predicted per frame: %s\n",
+              predicted.c_str());
 }
 
 TEST(FaultLoop, GlobalPoseLoss) {
@@ -196,26 +243,63 @@ TEST(FaultLoop, ObjectOccludedThenReappearing) {
                     FaultSection("object_occlusion", 6, 15, "  object: 1\n")));
   ExpectSafeAndRecovered(run, 6, 21);
   EXPECT_GT(run.out.summary.min_object_clearance, 0.0);
+  std::string predicted;
+  for (int n : run.predicted) predicted += std::to_string(n);
+  std::printf("[fault loop] objects predicted per frame: %s\n",
+              predicted.c_str());
 }
 
+// A 1 m / 0.3 rad odometry spike while the GPS is out (frames 10..29), so
+// only the landmarks contradict it.
 TEST(FaultLoop, OdometrySpike) {
   const FaultRun run = RunWithFaults(WriteScenario(
+      FaultSection("global_pose_loss", 10, 20) +
       FaultSection("odometry_spike",
                    15,
                    1,
                    "  spike_translation: 1.0\n  spike_yaw: 0.3\n")));
-  ExpectSafeAndRecovered(run, 15, 16);
+  ExpectSafeAndRecovered(run, 10, 30);
+  // The spike frame's estimate is pulled off (0.29 m measured); from the
+  // next frame on the landmarks hold the online estimate.
+  std::string errors;
+  for (int k = 14; k < 30; ++k) {
+    const StepRecord& step = run.out.record.steps[k];
+    ASSERT_TRUE(step.T_world_body_est.has_value());
+    const double e =
+        std::hypot(step.T_world_body_est->translation().x() - step.gt_ego.x,
+                   step.T_world_body_est->translation().y() - step.gt_ego.y);
+    if (k != 15) {
+      EXPECT_LT(e, 0.05) << "frame " << k;
+    }
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), " %d:%.3f", k, e);
+    errors += buffer;
+  }
+  std::printf("[fault loop] odometry spike: online position error (m)%s\n",
+              errors.c_str());
 }
 
-TEST(FaultLoop, SolverIterationCap) {
+// The joint solve may take no step for 0.5 s (max_iterations 0: it cannot
+// converge): the step rejects every such solve and brakes, saying why.
+TEST(FaultLoop, SolverThatDoesNotConverge) {
   const FaultRun run = RunWithFaults(WriteScenario(
-      FaultSection("solver_iteration_cap", 10, 15, "  max_iterations: 1\n")));
-  ExpectSafeAndRecovered(run, 10, 25);
-  // The cap was in force: at most 1 iteration per Ceres round (Ceres also
-  // counts iteration 0; at most 5 rounds).
-  for (int k = 10; k < 25; ++k) {
-    EXPECT_LE(run.out.record.steps[k].iterations, 10) << k;
+      FaultSection("solver_iteration_cap", 15, 5, "  max_iterations: 0\n")));
+  ExpectSafeAndRecovered(run, 15, 20);
+  for (int k = 15; k < 20; ++k) {
+    EXPECT_THAT(run.out.record.steps[k].status,
+                HasSubstr("solver made no iteration"))
+        << k;
   }
+  EXPECT_EQ(run.out.record.steps[14].status, "ok");
+  std::printf("[fault loop] frame 15 status: %s; speed at frames 15..20:",
+              run.out.record.steps[15].status.c_str());
+  for (int k = 15; k <= 20; ++k) {
+    std::printf(" %.2f", run.out.record.ground_truth[k].ego_twist.v);
+  }
+  std::printf(" m/s\n");
+  // It decelerated over the fault.
+  EXPECT_LT(run.out.record.ground_truth[20].ego_twist.v,
+            run.out.record.ground_truth[15].ego_twist.v - 0.3);
 }
 
 TEST(FaultLoop, NonFiniteMeasurementBrakesWithAReason) {
@@ -225,6 +309,8 @@ TEST(FaultLoop, NonFiniteMeasurementBrakesWithAReason) {
   ASSERT_GT(run.out.record.steps.size(), 16u);
   EXPECT_NE(run.out.record.steps[15].status, "ok");
   EXPECT_THAT(run.out.record.steps[15].status, HasSubstr("finite"));
+  std::printf("[fault loop] frame 15 status: %s\n",
+              run.out.record.steps[15].status.c_str());
 }
 
 }  // namespace

@@ -107,7 +107,7 @@ TEST(SweepRows, CsvRoundTripsAndRejectsBadInput) {
   try {
     ParseSweepCsv(SweepCsvHeader() +
                       "directed,1,/m,success,x,ten,1,0,-,1,1,1,"
-                      "1,0,0,1\n",
+                      "1,0,0,0,1\n",
                   "s.csv");
     FAIL();
   } catch (const ParseError& e) {
@@ -116,7 +116,7 @@ TEST(SweepRows, CsvRoundTripsAndRejectsBadInput) {
   try {
     ParseSweepCsv(SweepCsvHeader() +
                       "directed,1,/m,flying,x,1,1,0,-,1,1,1,"
-                      "1,0,0,1\n",
+                      "1,0,0,0,1\n",
                   "s.csv");
     FAIL();
   } catch (const ParseError& e) {
@@ -147,14 +147,15 @@ TEST(SweepRows, SummaryWorstCasesAndMarkdown) {
   EXPECT_DOUBLE_EQ(s[0].mean_steps, (11 + 12 + 13 + 14) / 4.0);
   const std::vector<SweepRow> w = WorstSweepRows(rows, 4);
   ASSERT_EQ(w.size(), 4u);
-  EXPECT_EQ(w[0].outcome, SweepOutcome::kKilled);
-  EXPECT_EQ(w[1].outcome, SweepOutcome::kCollision);
+  EXPECT_EQ(w[0].outcome, SweepOutcome::kCollision);
+  EXPECT_EQ(w[1].outcome, SweepOutcome::kKilled);
   EXPECT_EQ(w[2].outcome, SweepOutcome::kTimeout);
   EXPECT_EQ(w[3].job.seed, 2u);  // the success with the smallest gap
   const std::string md = SweepMarkdown(
       rows, {"directed", "decoupled"}, "dynojepp_sweep --max_path=8", 3);
   EXPECT_THAT(md, HasSubstr("| directed | 4 | 2 (50.0% [15.0, 85.0])"));
   EXPECT_THAT(md, HasSubstr("1 job(s) had no scenario"));
+  EXPECT_THAT(md, HasSubstr("| directed | 4 | m/a.yaml | collision |"));
   EXPECT_THAT(md,
               HasSubstr("`dynojepp_sweep --max_path=8 --replay "
                         "--config=directed --seed=4 --map=/m/a.yaml`"));
@@ -164,7 +165,8 @@ TEST(SweepRows, SummaryWorstCasesAndMarkdown) {
 // status), a signal and a hang beyond the time limit, two at a time.
 TEST(SweepIsolated, ClassifiesChildOutcomes) {
   const std::string good_row =
-      "directed,1,/m/a.yaml,success,reached_goal,12,100,0,-,3,3,inf,0.5,0,0,1";
+      "directed,1,/m/"
+      "a.yaml,success,reached_goal,12,100,0,-,3,3,inf,0.5,0.2,0,0,1";
   // $1 = --job=<key>, $2 = --job_csv=<file>.
   const std::string script =
       "key=${1#--job=}; csv=${2#--job_csv=}; seed=$(echo $key | cut -d'|' "
@@ -190,6 +192,7 @@ TEST(SweepIsolated, ClassifiesChildOutcomes) {
   ASSERT_EQ(rows.size(), 4u);
   EXPECT_EQ(rows[0].outcome, SweepOutcome::kSuccess);
   EXPECT_EQ(rows[0].steps, 12);
+  EXPECT_DOUBLE_EQ(rows[0].final_ego_speed, 0.2);
   EXPECT_EQ(rows[1].outcome, SweepOutcome::kCrash);
   EXPECT_EQ(rows[1].detail, "exit status 3");
   EXPECT_EQ(rows[2].outcome, SweepOutcome::kCrash);

@@ -144,11 +144,14 @@ TEST(FaultInjection, SolverLimitIsTheSmallestActiveCap) {
   a.max_iterations = 3;
   FaultSpec b = Fault(FaultKind::kSolverIterationCap, 15, 10);
   b.max_iterations = 1;
-  EXPECT_EQ(SolverIterationLimitAt({a, b}, 9), 0);
+  EXPECT_EQ(SolverIterationLimitAt({a, b}, 9), -1);
   EXPECT_EQ(SolverIterationLimitAt({a, b}, 12), 3);
   EXPECT_EQ(SolverIterationLimitAt({a, b}, 17), 1);
   EXPECT_EQ(SolverIterationLimitAt({a, b}, 22), 1);
-  EXPECT_EQ(SolverIterationLimitAt({a, b}, 25), 0);
+  EXPECT_EQ(SolverIterationLimitAt({a, b}, 25), -1);
+  FaultSpec none = Fault(FaultKind::kSolverIterationCap, 30, 1);
+  EXPECT_EQ(none.max_iterations, 0);  // the default: no step at all
+  EXPECT_EQ(SolverIterationLimitAt({a, none}, 30), 0);
   // The cap does not change frames.
   const Frame f = ApplyFaults(MakeFrame(12), {a});
   EXPECT_EQ(f.static_points.size(), 3u);
@@ -194,7 +197,7 @@ TEST(FaultInjection, ControllerAppliesFaultsSetsLimitsAndReportsThem) {
   EXPECT_TRUE(s->frames[2].static_points.empty());
   EXPECT_EQ(s->frames[3].static_points.size(), 3u);
   // Set at frame 2, restored at frame 4, not repeated in between.
-  EXPECT_EQ(s->limits, (std::vector<int>{1, 0}));
+  EXPECT_EQ(s->limits, (std::vector<int>{1, -1}));
   EXPECT_EQ(reported[0], "");
   EXPECT_EQ(reported[1], "sensor_dropout@1+2");
   EXPECT_EQ(reported[2], "sensor_dropout@1+2,solver_iteration_cap@2+2");
