@@ -108,6 +108,35 @@ SweepRow FailedRow(const SweepJob& job,
   return row;
 }
 
+// Fills the scenario's fields of a row whose child left none (killed or
+// crashed): generated here, it is the same scenario (map, seed).
+void DescribeScenario(const SweepJob& job,
+                      const SweepOptions& options,
+                      SweepRow* row) {
+  std::string error;
+  const LoadedMap* map = GetMap(job.map_path, &error);
+  RandomScenario rs;
+  if (map == nullptr || !GenerateRandomScenario(map->grid,
+                                                *map->esdf,
+                                                job.map_path,
+                                                job.seed,
+                                                options.base,
+                                                options.generator,
+                                                &rs,
+                                                &error)) {
+    return;
+  }
+  row->max_steps = rs.scenario.config.max_steps;
+  row->num_objects = static_cast<int>(rs.scenario.config.objects.size());
+  row->global_path_length = rs.global_path_length;
+  row->object_kinds.clear();
+  for (RandomObjectKind k : rs.object_kinds) {
+    row->object_kinds +=
+        (row->object_kinds.empty() ? "" : "+") + RandomObjectKindName(k);
+  }
+  if (row->object_kinds.empty()) row->object_kinds = "-";
+}
+
 std::string Percent(int k, int n) {
   if (n == 0) return "-";
   const Interval ci = WilsonInterval(k, n);
@@ -524,6 +553,10 @@ bool RunSweepIsolated(const std::vector<SweepJob>& jobs,
         }
       }
       std::remove(c.csv.c_str());
+      if (row.outcome == SweepOutcome::kKilled ||
+          row.outcome == SweepOutcome::kCrash) {
+        DescribeScenario(jobs[c.index], options, &row);
+      }
       const size_t index = c.index;
       running.erase(running.begin() + static_cast<long>(i));
       finish(index, row);

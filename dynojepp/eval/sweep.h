@@ -111,7 +111,9 @@ SweepRow RunSweepJob(const SweepJob& job, const SweepOptions& options);
 
 // Runs the jobs in child processes (options.executable), at most
 // options.parallel at a time, killing children beyond the time limit, and
-// appends every row to csv_path (if not empty) as soon as it is known.
+// appends every row to csv_path (if not empty) as soon as it is known. A
+// killed or crashed child's row gets the scenario's description (objects,
+// step cap, path length) from generating it in this process.
 // Rows come back in job order. False only if the CSV cannot be written.
 bool RunSweepIsolated(const std::vector<SweepJob>& jobs,
                       const SweepOptions& options,

@@ -185,6 +185,10 @@ TEST(SweepIsolated, ClassifiesChildOutcomes) {
   options.timeout_seconds = 1.0;
   setenv("HEADER", SweepCsvHeader().c_str(), 1);
   std::vector<SweepJob> jobs = SweepJobs({"/m/a.yaml"}, 4, 1, {"directed"});
+  // The crashing job on a real map: the parent describes its scenario.
+  jobs[1].map_path = kSource + "/data/maps/warehouse.yaml";
+  options.base =
+      sim::ReadScenario(kSource + "/data/scenarios/exp03_head_on.yaml").config;
   std::vector<SweepRow> rows;
   std::string error;
   const std::string csv = ::testing::TempDir() + "/sweep_isolated.csv";
@@ -195,6 +199,9 @@ TEST(SweepIsolated, ClassifiesChildOutcomes) {
   EXPECT_DOUBLE_EQ(rows[0].final_ego_speed, 0.2);
   EXPECT_EQ(rows[1].outcome, SweepOutcome::kCrash);
   EXPECT_EQ(rows[1].detail, "exit status 3");
+  EXPECT_GT(rows[1].max_steps, 0);
+  EXPECT_GT(rows[1].global_path_length, 0.0);
+  EXPECT_EQ(rows[2].max_steps, 0);  // no such map: left undescribed
   EXPECT_EQ(rows[2].outcome, SweepOutcome::kCrash);
   EXPECT_EQ(rows[2].detail, "killed by signal 11");
   EXPECT_EQ(rows[3].outcome, SweepOutcome::kKilled);
