@@ -8,6 +8,7 @@ option(DYNOJEPP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DYNOJEPP_BUILD_APPS "Build the command-line applications" ON)
 option(DYNOJEPP_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(DYNOJEPP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(DYNOJEPP_FUZZ "Build the libFuzzer targets of test/fuzz (clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -37,6 +38,10 @@ add_subdirectory(dynojepp)
 if(DYNOJEPP_BUILD_APPS)
   find_package(gflags REQUIRED)
   add_subdirectory(apps)
+endif()
+
+if(DYNOJEPP_FUZZ)
+  add_subdirectory(test/fuzz)
 endif()
 
 if(DYNOJEPP_BUILD_TESTS)

@@ -15,3 +15,9 @@ target_link_libraries(dynojepp PUBLIC Ceres::ceres Eigen3::Eigen
                                       opencv_imgcodecs opencv_video)
 set_target_properties(dynojepp PROPERTIES POSITION_INDEPENDENT_CODE ON)
 dynojepp_set_warnings(dynojepp)
+
+# A sanitized static library needs the sanitizer runtimes at every link,
+# including a consumer's of the installed package (test/package_consumer).
+if(DYNOJEPP_SANITIZE)
+  target_link_options(dynojepp INTERFACE -fsanitize=address,undefined)
+endif()

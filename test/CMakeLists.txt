@@ -23,3 +23,9 @@ add_test(NAME package_consumer
                  -DWORK_DIR=${PROJECT_BINARY_DIR}/package_consumer_work
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/run_consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)
+
+# The fuzz targets' entry points also back the always-built replay test of
+# their seeds and regression inputs (test/fuzz/fuzz_regression_test.cc).
+if(TARGET dynojepp_fuzz_test)
+  target_sources(dynojepp_fuzz_test PRIVATE fuzz/fuzz_targets.cc)
+endif()

@@ -32,6 +32,25 @@ std::string PoseText(const SE3d& T) {
          " " + Num(q.y()) + " " + Num(q.z()) + " " + Num(q.w());
 }
 
+// "key: value" such that the header reader gives `value` back exactly: as
+// is, else in single or double quotes (a '#' would start a comment, outer
+// quotes would be stripped); std::invalid_argument if no form does.
+std::string HeaderLine(const std::string& key, const std::string& value) {
+  for (const std::string& form :
+       {value, "'" + value + "'", "\"" + value + "\""}) {
+    const std::string line = key + ": " + form + "\n";
+    try {
+      const KeyValueFile f = KeyValueFile::Parse(line, "dataset.yaml");
+      if (f.entries().size() == 1 && f.entries()[0].value == value) {
+        return line;
+      }
+    } catch (const ParseError&) {
+    }
+  }
+  throw std::invalid_argument("WriteMeasurementDataset: " + key + " '" +
+                              value + "' cannot be written in dataset.yaml");
+}
+
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error(path + ": cannot be opened for writing");
@@ -218,6 +237,11 @@ void ReadHeader(const std::string& dir, MeasurementDataset* d) {
       if (!std::isfinite(v) || v < 0 || v != std::floor(v)) {
         h.Fail(objects, "expected integer ids >= 0 or 'none'");
       }
+      // Read as doubles: beyond 2^53 an id is not exact (and past 2^63 not
+      // an int64_t at all).
+      if (v > 9007199254740992.0) {
+        h.Fail(objects, "object id too large (at most 2^53)");
+      }
       d->object_ids.push_back(static_cast<int64_t>(v));
     }
     std::vector<int64_t> sorted = d->object_ids;
@@ -299,6 +323,11 @@ MeasurementDataset Read(const std::string& dir) {
       f.CheckColumns(l, "frame time");
       DatasetFrame frame;
       frame.frame = f.Int(l, 0, "frame");
+      // Keeps frame +- 1 representable everywhere below.
+      constexpr int64_t kMaxFrame = int64_t{1} << 62;
+      if (frame.frame < -kMaxFrame || frame.frame > kMaxFrame) {
+        f.FailColumn(l, 0, "frame", "out of range (|frame| <= 2^62)");
+      }
       frame.time = f.Double(l, 1, "time");
       if (!d.frames.empty()) {
         const DatasetFrame& prev = d.frames.back();
@@ -520,7 +549,7 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
   h += "# dynojepp measurement dataset (README: \"Recorded datasets\")\n";
   h += "format: dynojepp_measurements\n";
   h += "version: 1\n";
-  if (!d.name.empty()) h += "name: " + d.name + "\n";
+  if (!d.name.empty()) h += HeaderLine("name", d.name);
   h += "dt: " + Num(d.dt) + "\n";
   h += "T_body_camera: " + PoseText(d.T_body_camera) + "\n";
   h += "initial_pose: " + PoseText(d.initial_pose) + "\n";
@@ -538,7 +567,7 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
   h += "objects: " + IdList(ids) + "\n";
   h += std::string("ground_truth: ") + (d.has_ground_truth ? "true" : "false") +
        "\n";
-  if (!d.map.empty()) h += "map: " + d.map + "\n";
+  if (!d.map.empty()) h += HeaderLine("map", d.map);
   auto planar = [](const Eigen::Vector3d& v) {
     return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
   };

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -402,7 +403,9 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
     const int frame =
         ParseIntegral(line.tokens[0], pose_path, line.number, 0, "frame id");
     if (d.poses_.empty()) d.first_frame_id_ = frame;
-    const int expected = d.first_frame_id_ + static_cast<int>(d.poses_.size());
+    // In 64 bits: first id + count may pass INT_MAX (then no int id fits).
+    const int64_t expected =
+        int64_t{d.first_frame_id_} + static_cast<int64_t>(d.poses_.size());
     if (frame != expected) {
       throw ParseError(Where(pose_path, line.number) + "frame id " +
                        std::to_string(frame) + ", expected " +
@@ -440,12 +443,12 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
           line.tokens[0], object_path, line.number, 0, "frame id");
       o.object_id = ParseIntegral(
           line.tokens[1], object_path, line.number, 1, "object id");
-      const int index = o.frame_id - d.first_frame_id_;
+      const int64_t index = int64_t{o.frame_id} - d.first_frame_id_;
       if (index < 0 || index >= n) {
         throw ParseError(Where(object_path, line.number) + "frame id " +
                          std::to_string(o.frame_id) + " outside [" +
                          std::to_string(d.first_frame_id_) + ", " +
-                         std::to_string(d.first_frame_id_ + n) +
+                         std::to_string(int64_t{d.first_frame_id_} + n) +
                          ") (the frames of pose_gt.txt)");
       }
       for (const VdoObjectPose& other : d.objects_[index]) {

@@ -93,6 +93,8 @@ T Esdf::Sample(const T& x, const T& y) const {
   // Continuous padded-grid coordinates; cell centres are at integers.
   const T r = (y - origin_y_) / resolution_ - 0.5 + static_cast<double>(pad_);
   const T c = (x - origin_x_) / resolution_ - 0.5 + static_cast<double>(pad_);
+  // NaN in, NaN out (the interpolator would cast NaN to an int: undefined).
+  if (!(r == r) || !(c == c)) return r + c;
   const double r_max = rows_ - 1;
   const double c_max = cols_ - 1;
   T excess_r(0.0);

@@ -34,8 +34,15 @@ struct OccupancyGrid {
   // Continuous cell coordinates of a world point (cell centres at .5).
   double ColOf(double x) const { return (x - origin_x) / resolution; }
   double RowOf(double y) const { return (y - origin_y) / resolution; }
-  int CellCol(double x) const { return static_cast<int>(std::floor(ColOf(x))); }
-  int CellRow(double y) const { return static_cast<int>(std::floor(RowOf(y))); }
+  // Saturating: a point far outside the map (|cell| > 1e9) or NaN maps to a
+  // cell far outside the grid instead of an undefined double -> int cast.
+  static int CellIndex(double c) {
+    if (!(c > -1e9)) return -1000000000;  // also NaN
+    if (c > 1e9) return 1000000000;
+    return static_cast<int>(std::floor(c));
+  }
+  int CellCol(double x) const { return CellIndex(ColOf(x)); }
+  int CellRow(double y) const { return CellIndex(RowOf(y)); }
   double CellCenterX(int col) const { return origin_x + (col + 0.5) * resolution; }
   double CellCenterY(int row) const { return origin_y + (row + 0.5) * resolution; }
   bool IsOccupiedAt(double x, double y) const {

@@ -88,6 +88,11 @@ Status DynoJeppSystem::SetGoal(const Eigen::Vector2d& start,
   has_goal_ = false;
   progress_ = 0.0;
   goal_ = goal;
+  if (!goal.allFinite()) {
+    // The planner checks x, y; the heading is only used near the goal.
+    goal_error_ = "goal: not finite";
+    return Status::Error(goal_error_);
+  }
   const GlobalPlanResult plan = global_planner_.Plan(start, goal.head<2>());
   if (!plan.ok) {
     goal_error_ = "no global path: " + plan.message;

@@ -35,6 +35,13 @@ bool DiscHitsOccupied(const OccupancyGrid& grid,
                       double x,
                       double y,
                       double radius) {
+  // A centre outside the map (however far, or NaN) lies in an out-of-map
+  // cell at distance 0. (Checked first: the saturated cell indices of a far
+  // centre are not its own cell.)
+  if (std::isnan(radius)) return true;
+  if (radius > 0.0 && !grid.InBounds(grid.CellRow(y), grid.CellCol(x))) {
+    return true;
+  }
   const int col0 = grid.CellCol(x - radius);
   const int col1 = grid.CellCol(x + radius);
   const int row0 = grid.CellRow(y - radius);

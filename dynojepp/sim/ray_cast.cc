@@ -25,8 +25,9 @@ bool SegmentBlockedByMap(const OccupancyGrid& grid,
   const double ra = grid.RowOf(a.y());
   const double dc = d.x() / grid.resolution;
   const double dr = d.y() / grid.resolution;
-  int col = static_cast<int>(std::floor(ca));
-  int row = static_cast<int>(std::floor(ra));
+  // Saturating (a start far outside the map or NaN is an out-of-map cell).
+  int col = grid.CellCol(a.x());
+  int row = grid.CellRow(a.y());
   if (grid.IsOccupied(row, col)) return true;
   if (t_end <= 0.0) return false;
   const double inf = std::numeric_limits<double>::infinity();

@@ -234,8 +234,11 @@ bool SegmentFree(const OccupancyGrid& map,
                  const Waypoint& b,
                  double radius) {
   const double len = std::hypot(b.x - a.x, b.y - a.y);
-  const int n =
-      std::max(1, static_cast<int>(std::ceil(len / (0.25 * map.resolution))));
+  const double steps = std::ceil(len / (0.25 * map.resolution));
+  // Callers check both ends inside the map first, so steps is bounded by the
+  // map's size; a segment longer than 1e8 quarter cells cannot be in a map.
+  if (!(steps <= 1e8)) return false;
+  const int n = std::max(1, static_cast<int>(steps));
   for (int q = 0; q <= n; ++q) {
     const double t = static_cast<double>(q) / n;
     if (DiscHitsOccupied(
@@ -395,6 +398,8 @@ void ValidateScenario(const Scenario& s, const OccupancyGrid& map) {
   CheckPoseFree(
       s, map, c.ego_start, c.ego.radius, s.ego_start_line, "ego_start");
   CheckPoseFree(s, map, c.ego_goal, c.ego.radius, s.ego_goal_line, "ego_goal");
+  // Every point first (a point far outside the map would make its segment
+  // check needlessly long), then the segments.
   for (size_t i = 0; i < s.ego_route.size(); ++i) {
     PlanarPose p;
     p.x = s.ego_route[i].x;
@@ -405,8 +410,9 @@ void ValidateScenario(const Scenario& s, const OccupancyGrid& map) {
                   c.ego.radius,
                   s.ego_route_line,
                   "ego_route point " + std::to_string(i));
-    if (i + 1 < s.ego_route.size() &&
-        !SegmentFree(map, s.ego_route[i], s.ego_route[i + 1], c.ego.radius)) {
+  }
+  for (size_t i = 0; i + 1 < s.ego_route.size(); ++i) {
+    if (!SegmentFree(map, s.ego_route[i], s.ego_route[i + 1], c.ego.radius)) {
       FailAt(s,
              s.ego_route_line,
              "ego_route",

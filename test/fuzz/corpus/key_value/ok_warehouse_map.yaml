@@ -1,0 +1,8 @@
+# dynojepp warehouse map (scripts/make_warehouse_map.py); layout in that script's header.
+image: warehouse.pgm
+mode: trinary
+resolution: 0.05
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.25
