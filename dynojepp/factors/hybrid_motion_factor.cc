@@ -1,10 +1,85 @@
 #include "dynojepp/factors/hybrid_motion_factor.h"
 
 #include "ceres/autodiff_cost_function.h"
+#include "ceres/sized_cost_function.h"
+#include "dynojepp/factors/jacobian_mode.h"
 
 namespace dynojepp {
+namespace {
+
+// The factor with the analytic Jacobians of the header comment.
+class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3> {
+ public:
+  HybridMotionCost(const Eigen::Vector3d& z_body,
+                   const Eigen::Matrix3d& sqrt_info,
+                   const SE3d& L_e)
+      : z_body_(z_body),
+        sqrt_info_(sqrt_info),
+        R_world_e_(L_e.rotation().toRotationMatrix()),
+        t_world_e_(L_e.translation()) {}
+
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
+                double** jacobians) const override {
+    const double* pose = parameters[0];
+    const double* motion = parameters[1];
+    const Eigen::Map<const Eigen::Vector3d> t_X(pose);
+    const Eigen::Map<const Eigen::Vector3d> t_H(motion);
+    const Eigen::Matrix3d R_X =
+        Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5])
+            .toRotationMatrix();
+    const Eigen::Matrix3d R_H =
+        Eigen::Quaterniond(motion[6], motion[3], motion[4], motion[5])
+            .toRotationMatrix();
+    const Eigen::Map<const Eigen::Vector3d> m_object(parameters[2]);
+    const Eigen::Vector3d p = R_world_e_ * m_object + t_world_e_;
+    const Eigen::Vector3d m_world = R_H * p + t_H;
+    const Eigen::Vector3d m_body = R_X.transpose() * (m_world - t_X);
+    Eigen::Map<Eigen::Vector3d> r(residuals);
+    r = sqrt_info_ * (m_body - z_body_);
+    if (jacobians == nullptr) return true;
+    const Eigen::Matrix3d S_RXt = sqrt_info_ * R_X.transpose();
+    if (jacobians[0] != nullptr) {
+      internal::PoseTangentToAmbient<3>(
+          pose,
+          Eigen::Matrix3d(-S_RXt),
+          Eigen::Matrix3d(sqrt_info_ * internal::Hat(m_body)),
+          jacobians[0]);
+    }
+    const Eigen::Matrix3d S_RXt_RH = S_RXt * R_H;
+    if (jacobians[1] != nullptr) {
+      // d/drho = S R_X^T R_H, mapped to the ambient translation: times R_H^T.
+      internal::PoseTangentToAmbient<3>(
+          motion,
+          S_RXt,
+          Eigen::Matrix3d(-S_RXt_RH * internal::Hat(p)),
+          jacobians[1]);
+    }
+    if (jacobians[2] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jacobians[2]);
+      J = S_RXt_RH * R_world_e_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d z_body_;
+  Eigen::Matrix3d sqrt_info_;
+  Eigen::Matrix3d R_world_e_;
+  Eigen::Vector3d t_world_e_;
+};
+
+}  // namespace
 
 ceres::CostFunction* HybridMotionFactor::Create(
+    const Eigen::Vector3d& z_body,
+    const Eigen::Matrix3d& sqrt_info,
+    const SE3d& L_e) {
+  if (!UseAnalyticJacobians()) return CreateAutoDiff(z_body, sqrt_info, L_e);
+  return new HybridMotionCost(z_body, sqrt_info, L_e);
+}
+
+ceres::CostFunction* HybridMotionFactor::CreateAutoDiff(
     const Eigen::Vector3d& z_body,
     const Eigen::Matrix3d& sqrt_info,
     const SE3d& L_e) {

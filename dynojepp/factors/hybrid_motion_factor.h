@@ -7,6 +7,15 @@
 // L_e = T_world_e is the object's embedded frame, fixed when the object (or
 // its keyframe) is first seen and stored in the factor (not optimised); the
 // object pose is L_k = H_k * L_e. z is the measured point in the body frame.
+//
+// Create() returns analytic Jacobians (issue #8). With p = L_e m_object,
+// m_world = H_k p, m_body = X_k^{-1} m_world, S = sqrt_info and both poses
+// perturbed on the right (X Exp([rho; phi])):
+//   dr/dX_k = S [-I, [m_body]x],
+//   dr/dH_k = S R_X^T R_H [I, -[p]x],
+//   dr/dm_object = S R_X^T R_H R_Le;
+// CreateAutoDiff() the autodiff reference of the functor below (compared in
+// test/factors/analytic_jacobian_test.cc).
 #ifndef DYNOJEPP_FACTORS_HYBRID_MOTION_FACTOR_H_
 #define DYNOJEPP_FACTORS_HYBRID_MOTION_FACTOR_H_
 
@@ -40,10 +49,15 @@ struct HybridMotionFactor {
     return true;
   }
 
-  // An AutoDiffCostFunction<HybridMotionFactor, 3, 7, 7, 3>.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h).
   static ceres::CostFunction* Create(const Eigen::Vector3d& z_body,
                                      const Eigen::Matrix3d& sqrt_info,
                                      const SE3d& L_e);
+  // An AutoDiffCostFunction<HybridMotionFactor, 3, 7, 7, 3>.
+  static ceres::CostFunction* CreateAutoDiff(const Eigen::Vector3d& z_body,
+                                             const Eigen::Matrix3d& sqrt_info,
+                                             const SE3d& L_e);
 
  private:
   Eigen::Vector3d z_body_;

@@ -31,9 +31,13 @@ struct StaticPointFactor {
     return true;
   }
 
-  // An AutoDiffCostFunction<StaticPointFactor, 3, 7, 3>.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h).
   static ceres::CostFunction* Create(const Eigen::Vector3d& z_body,
                                      const Eigen::Matrix3d& sqrt_info);
+  // An AutoDiffCostFunction<StaticPointFactor, 3, 7, 3>.
+  static ceres::CostFunction* CreateAutoDiff(const Eigen::Vector3d& z_body,
+                                             const Eigen::Matrix3d& sqrt_info);
 
  private:
   Eigen::Vector3d z_body_;

@@ -1,0 +1,473 @@
+// The step benchmark of issue #8 (eval/step_benchmark.h): per-config step
+// times on the reference scene (window 20, N = 30, three objects, ~300
+// tracked points), then scaling sweeps of the directed step against N, the
+// number of objects, the window length and the tracked points, with fitted
+// slopes. Each run is a forked child (peak memory per run). Writes a
+// markdown table to stdout (and --md) and one CSV row per run (--csv).
+// Not a test: run it on a quiet machine and read the numbers.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ceres/types.h"
+#include "dynojepp/eval/step_benchmark.h"
+#include "dynojepp/factors/jacobian_mode.h"
+#include "gflags/gflags.h"
+
+DEFINE_string(configs,
+              "undirected,directed,decoupled,cooperative",
+              "flow configs on the reference scene");
+DEFINE_int32(timed_steps, 20, "timed steps per reference run");
+DEFINE_int32(sweep_steps, 8, "timed steps per sweep run");
+DEFINE_int32(window, 20, "reference window length");
+DEFINE_int32(horizon, 30, "reference MPC horizon N");
+DEFINE_int32(objects, 3, "reference number of objects");
+DEFINE_double(spacing, 0.16, "reference static landmark spacing (m)");
+DEFINE_string(sweeps, "N,objects,window,points", "sweeps to run");
+DEFINE_bool(full, false, "the full sweep lists (slow)");
+DEFINE_string(sweep_flow, "directed", "flow config of the sweeps");
+DEFINE_int32(cpu, 1, "pin to this CPU (-1: no pinning)");
+DEFINE_bool(child, true, "run each configuration in a forked child");
+DEFINE_string(csv, "", "write the per-run CSV here");
+DEFINE_string(md, "", "write the markdown report here too");
+DEFINE_int32(seed, 1, "scene seed");
+// Ablation knobs (applied to every run).
+DEFINE_int32(max_iterations, -1, "LM iterations per solve (-1: default)");
+DEFINE_int32(max_rounds, -1, "DirectedSolver rounds (-1: default)");
+DEFINE_string(marginalization,
+              "",
+              "point marginalisation: blanket, tracks, drop (empty: default)");
+DEFINE_string(linear_solver, "", "Ceres linear solver type (empty: default)");
+DEFINE_string(
+    sparse_library,
+    "",
+    "Ceres sparse linear algebra library: SUITE_SPARSE, EIGEN_SPARSE, "
+    "CX_SPARSE (empty: default)");
+DEFINE_double(function_tolerance, -1, "LM function tolerance (-1: default)");
+DEFINE_string(ablations,
+              "",
+              "variants of the reference directed/decoupled runs, comma "
+              "separated, each a '+'-joined list of: base, autodiff (autodiff "
+              "Jacobians for the point factors), blanket, tracks, drop "
+              "(point marginalisation), roundsK (DirectedSolver max_rounds), "
+              "itersK (LM iterations per solve)");
+DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
+
+namespace {
+
+using dynojepp::BenchRunOptions;
+using dynojepp::BenchRunResult;
+using dynojepp::BenchScene;
+using dynojepp::BenchSceneOptions;
+
+std::vector<std::string> Split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+void Tweak(dynojepp::DynoJeppConfig* c) {
+  if (FLAGS_max_iterations >= 0)
+    c->solver.max_num_iterations = FLAGS_max_iterations;
+  if (FLAGS_max_rounds > 0) c->max_rounds = FLAGS_max_rounds;
+  if (FLAGS_marginalization == "blanket")
+    c->estimator.point_marginalization =
+        dynojepp::PointMarginalization::kMarkovBlanket;
+  else if (FLAGS_marginalization == "tracks")
+    c->estimator.point_marginalization =
+        dynojepp::PointMarginalization::kMarginalizeTracks;
+  else if (FLAGS_marginalization == "drop")
+    c->estimator.point_marginalization =
+        dynojepp::PointMarginalization::kDropObservations;
+  if (!FLAGS_sparse_library.empty()) {
+    ceres::StringToSparseLinearAlgebraLibraryType(
+        FLAGS_sparse_library, &c->solver.sparse_linear_algebra_library_type);
+  }
+  if (FLAGS_function_tolerance > 0)
+    c->solver.function_tolerance = FLAGS_function_tolerance;
+  if (!FLAGS_linear_solver.empty()) {
+    ceres::StringToLinearSolverType(FLAGS_linear_solver,
+                                    &c->solver.linear_solver_type);
+  }
+}
+
+// Applies one ablation variant ("tracks+rounds2") on top of Tweak().
+bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
+  std::stringstream ss(variant);
+  std::string part;
+  while (std::getline(ss, part, '+')) {
+    if (part == "base") continue;
+    if (part == "autodiff") {
+      dynojepp::SetUseAnalyticJacobians(false);
+    } else if (part == "blanket") {
+      c->estimator.point_marginalization =
+          dynojepp::PointMarginalization::kMarkovBlanket;
+    } else if (part == "tracks") {
+      c->estimator.point_marginalization =
+          dynojepp::PointMarginalization::kMarginalizeTracks;
+    } else if (part == "drop") {
+      c->estimator.point_marginalization =
+          dynojepp::PointMarginalization::kDropObservations;
+    } else if (part.rfind("rounds", 0) == 0) {
+      c->max_rounds = std::stoi(part.substr(6));
+    } else if (part.rfind("iters", 0) == 0) {
+      c->solver.max_num_iterations = std::stoi(part.substr(5));
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
+struct Row {
+  std::string group, label, flow;
+  int window = 0, horizon = 0, objects = 0;
+  double spacing = 0.0, static_pts = 0.0, object_pts = 0.0;
+  BenchRunResult r;
+};
+
+double Mean(const std::vector<int>& v) {
+  double s = 0.0;
+  for (int x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+Row RunRow(const std::string& group,
+           const std::string& label,
+           const std::string& flow,
+           int window,
+           int horizon,
+           int objects,
+           double spacing,
+           int timed_steps,
+           const std::string& variant = "") {
+  BenchSceneOptions so;
+  so.frames = window + timed_steps;
+  so.num_objects = objects;
+  so.landmark_spacing = spacing;
+  so.seed = static_cast<uint32_t>(FLAGS_seed);
+  const BenchScene scene = dynojepp::MakeBenchScene(so);
+  BenchRunOptions ro;
+  ro.flow = *dynojepp::ParseFlowConfig(flow);
+  ro.window = window;
+  ro.horizon = horizon;
+  ro.tweak = [variant](dynojepp::DynoJeppConfig* c) {
+    Tweak(c);
+    ApplyVariant(variant, c);
+  };
+  Row row;
+  row.group = group;
+  row.label = label;
+  row.flow = flow;
+  row.window = window;
+  row.horizon = horizon;
+  row.objects = objects;
+  row.spacing = spacing;
+  row.static_pts = scene.mean_static_points;
+  row.object_pts = scene.mean_object_points;
+  row.r = FLAGS_child ? dynojepp::RunBenchInChild(scene, ro)
+                      : dynojepp::RunBench(scene, ro);
+  if (!FLAGS_child) row.r.peak_rss_mb = dynojepp::PeakRssMb();
+  dynojepp::SetUseAnalyticJacobians(true);
+  const auto s = dynojepp::Summarize(row.r.step_ms);
+  std::fprintf(stderr,
+               "  %-8s %-12s %-11s median %8.2f ms p99 %8.2f ms (%d steps, %d "
+               "failed)%s\n",
+               group.c_str(),
+               label.c_str(),
+               flow.c_str(),
+               s.median,
+               s.p99,
+               row.r.steps,
+               row.r.failed_steps,
+               row.r.first_failure.empty()
+                   ? ""
+                   : (" first failure: " + row.r.first_failure).c_str());
+  return row;
+}
+
+std::string TableHeader() {
+  return "| run | flow | W | N | obj | pts/frame (static+obj) | median ms | "
+         "p95 ms | p99 ms | max ms | CPU med ms | CPU p99 ms | solve med ms | "
+         "marg med ms | iters | "
+         "rejected | rounds | failed | peak RSS MB |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+         "---|---|---|\n";
+}
+
+std::string TableRow(const Row& row) {
+  const auto s = dynojepp::Summarize(row.r.step_ms);
+  const auto c = dynojepp::Summarize(row.r.cpu_ms);
+  char buf[512];
+  std::snprintf(
+      buf,
+      sizeof(buf),
+      "| %s | %s | %d | %d | %d | %.0f (%.0f+%.0f) | %.2f | %.2f | "
+      "%.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f | %.1f | %.1f | %d/%d | "
+      "%.0f |\n",
+      row.label.c_str(),
+      row.flow.c_str(),
+      row.window,
+      row.horizon,
+      row.objects,
+      row.static_pts + row.object_pts,
+      row.static_pts,
+      row.object_pts,
+      s.median,
+      s.p95,
+      s.p99,
+      s.max,
+      c.median,
+      c.p99,
+      dynojepp::Percentile(row.r.solve_ms, 0.5),
+      dynojepp::Percentile(row.r.marginalize_ms, 0.5),
+      Mean(row.r.iterations),
+      Mean(row.r.rejected),
+      Mean(row.r.rounds),
+      row.r.failed_steps,
+      row.r.steps,
+      row.r.peak_rss_mb);
+  return buf;
+}
+
+std::string CsvHeader() {
+  return "group,label,flow,window,horizon,objects,spacing,static_points,"
+         "object_points,steps,failed,median_ms,p95_ms,p99_ms,max_ms,mean_ms,"
+         "cpu_median_ms,cpu_p99_ms,"
+         "solve_median_ms,marginalize_median_ms,mean_iterations,mean_rejected,"
+         "mean_rounds,peak_rss_mb,start_rss_mb,in_child\n";
+}
+
+std::string CsvRow(const Row& row) {
+  const auto s = dynojepp::Summarize(row.r.step_ms);
+  char buf[512];
+  std::snprintf(buf,
+                sizeof(buf),
+                "%s,%s,%s,%d,%d,%d,%.3f,%.1f,%.1f,%d,%d,%.3f,%.3f,%.3f,%.3f,"
+                "%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.1f,%.1f,%d\n",
+                row.group.c_str(),
+                row.label.c_str(),
+                row.flow.c_str(),
+                row.window,
+                row.horizon,
+                row.objects,
+                row.spacing,
+                row.static_pts,
+                row.object_pts,
+                row.r.steps,
+                row.r.failed_steps,
+                s.median,
+                s.p95,
+                s.p99,
+                s.max,
+                s.mean,
+                dynojepp::Summarize(row.r.cpu_ms).median,
+                dynojepp::Summarize(row.r.cpu_ms).p99,
+                dynojepp::Percentile(row.r.solve_ms, 0.5),
+                dynojepp::Percentile(row.r.marginalize_ms, 0.5),
+                Mean(row.r.iterations),
+                Mean(row.r.rejected),
+                Mean(row.r.rounds),
+                row.r.peak_rss_mb,
+                row.r.start_rss_mb,
+                row.r.in_child ? 1 : 0);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  // One core: no OpenMP worker threads in the sparse linear algebra.
+  setenv("OMP_NUM_THREADS", "1", 0);
+  std::ostringstream md;
+  const bool pinned = FLAGS_cpu >= 0 && dynojepp::PinToCpu(FLAGS_cpu);
+  md << "# dynojepp_bench\n\nCPU: " << dynojepp::CpuModel() << "; "
+     << (pinned ? "pinned to CPU " + std::to_string(FLAGS_cpu)
+                : std::string("not pinned"))
+     << "; one solver thread. Times: wall clock of DynoJeppSystem::Step, "
+        "open loop on identical simulator frames, after the window is full. "
+        "Peak RSS: "
+     << (FLAGS_child ? "VmHWM of the run's forked child (reset at the fork; "
+                       "includes the parent pages it touched)"
+                     : "VmHWM of the whole process so far")
+     << ".\n";
+  {
+    std::ifstream la("/proc/loadavg");
+    std::string l;
+    std::getline(la, l);
+    md << "Load average at start: " << l << "\n\n";
+  }
+  std::vector<Row> rows;
+
+  // Reference scene, every config.
+  std::fprintf(stderr, "reference scene\n");
+  for (const std::string& flow : Split(FLAGS_configs)) {
+    if (!dynojepp::ParseFlowConfig(flow)) {
+      std::fprintf(stderr, "unknown config %s\n", flow.c_str());
+      return 1;
+    }
+    rows.push_back(RunRow("reference",
+                          "reference",
+                          flow,
+                          FLAGS_window,
+                          FLAGS_horizon,
+                          FLAGS_objects,
+                          FLAGS_spacing,
+                          FLAGS_timed_steps));
+  }
+  md << "## Reference scene\n\n" << TableHeader();
+  for (const Row& r : rows) md << TableRow(r);
+  {
+    double directed = 0, decoupled = 0;
+    for (const Row& r : rows) {
+      if (r.flow == "directed")
+        directed = dynojepp::Percentile(r.r.step_ms, 0.5);
+      if (r.flow == "decoupled")
+        decoupled = dynojepp::Percentile(r.r.step_ms, 0.5);
+    }
+    if (directed > 0 && decoupled > 0) {
+      char buf[200];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "\nDirected / decoupled median step time: %.2f "
+                    "(target <= 1).\n",
+                    directed / decoupled);
+      md << buf;
+    }
+  }
+
+  // Ablations: variants of the reference runs, in this one run.
+  if (!FLAGS_ablations.empty()) {
+    std::fprintf(stderr, "ablations\n");
+    std::vector<Row> arows;
+    for (const std::string& v : Split(FLAGS_ablations)) {
+      dynojepp::DynoJeppConfig probe;
+      if (!ApplyVariant(v, &probe)) {
+        std::fprintf(stderr, "unknown ablation %s\n", v.c_str());
+        return 1;
+      }
+      dynojepp::SetUseAnalyticJacobians(true);
+      for (const std::string& flow : Split(FLAGS_ablation_flows)) {
+        Row row = RunRow("ablation",
+                         v,
+                         flow,
+                         FLAGS_window,
+                         FLAGS_horizon,
+                         FLAGS_objects,
+                         FLAGS_spacing,
+                         FLAGS_timed_steps,
+                         v);
+        arows.push_back(row);
+        rows.push_back(row);
+      }
+    }
+    md << "\n## Ablations (reference scene; run = variant)\n\n"
+       << TableHeader();
+    for (const Row& r : arows) md << TableRow(r);
+  }
+
+  // Sweeps.
+  const std::string sflow = FLAGS_sweep_flow;
+  struct Sweep {
+    std::string name;
+    std::vector<double> values;
+  };
+  std::vector<Sweep> sweeps;
+  for (const std::string& s : Split(FLAGS_sweeps)) {
+    if (s == "N")
+      sweeps.push_back({s,
+                        FLAGS_full ? std::vector<double>{10, 20, 30, 40, 50, 60}
+                                   : std::vector<double>{10, 30, 60}});
+    else if (s == "objects")
+      sweeps.push_back({s,
+                        FLAGS_full
+                            ? std::vector<double>{0, 1, 2, 3, 4, 5, 6, 7, 8}
+                            : std::vector<double>{0, 3, 8}});
+    else if (s == "window")
+      sweeps.push_back({s,
+                        FLAGS_full ? std::vector<double>{5, 10, 20, 30, 40}
+                                   : std::vector<double>{5, 10, 20}});
+    else if (s == "points")
+      sweeps.push_back(
+          {s,
+           FLAGS_full ? std::vector<double>{1.0, 0.5, 0.32, 0.16, 0.11, 0.08}
+                      : std::vector<double>{0.5, 0.16, 0.08}});
+    else {
+      std::fprintf(stderr, "unknown sweep %s\n", s.c_str());
+      return 1;
+    }
+  }
+  for (const Sweep& sw : sweeps) {
+    std::fprintf(stderr, "sweep %s\n", sw.name.c_str());
+    std::vector<Row> srows;
+    std::vector<double> xs, ys, ycpu;
+    for (double v : sw.values) {
+      int w = FLAGS_window, n = FLAGS_horizon, o = FLAGS_objects;
+      double sp = FLAGS_spacing;
+      if (sw.name == "N") n = static_cast<int>(v);
+      if (sw.name == "objects") o = static_cast<int>(v);
+      if (sw.name == "window") w = static_cast<int>(v);
+      if (sw.name == "points") sp = v;
+      char label[64];
+      std::snprintf(label, sizeof(label), "%s=%g", sw.name.c_str(), v);
+      // The reference point of a sweep is the reference run (same scene
+      // and config, more timed steps) when that was run.
+      const Row* ref = nullptr;
+      for (const Row& r : rows) {
+        if (r.group == "reference" && r.flow == sflow && r.window == w &&
+            r.horizon == n && r.objects == o && r.spacing == sp)
+          ref = &r;
+      }
+      Row row = ref != nullptr ? *ref
+                               : RunRow("sweep_" + sw.name,
+                                        label,
+                                        sflow,
+                                        w,
+                                        n,
+                                        o,
+                                        sp,
+                                        FLAGS_sweep_steps);
+      if (ref != nullptr) {
+        row.group = "sweep_" + sw.name;
+        row.label = std::string(label) + " (reference run)";
+      }
+      xs.push_back(sw.name == "points" ? row.static_pts + row.object_pts : v);
+      ys.push_back(dynojepp::Percentile(row.r.step_ms, 0.5));
+      ycpu.push_back(dynojepp::Percentile(row.r.cpu_ms, 0.5));
+      srows.push_back(row);
+      rows.push_back(row);
+    }
+    md << "\n## Sweep: " << sw.name << " (" << sflow << ")\n\n"
+       << TableHeader();
+    for (const Row& r : srows) md << TableRow(r);
+    const dynojepp::LineFit fit = dynojepp::FitLine(xs, ys);
+    char buf[300];
+    std::snprintf(
+        buf,
+        sizeof(buf),
+        "\nFit of the median step time against %s: %.3f ms + %.3f "
+        "ms per unit; log-log exponent %.2f (1 = linear growth).\n",
+        sw.name == "points" ? "tracked points per frame" : sw.name.c_str(),
+        fit.intercept,
+        fit.slope,
+        fit.exponent);
+    md << buf;
+  }
+
+  std::printf("%s", md.str().c_str());
+  if (!FLAGS_md.empty()) std::ofstream(FLAGS_md) << md.str();
+  if (!FLAGS_csv.empty()) {
+    std::ofstream csv(FLAGS_csv);
+    csv << CsvHeader();
+    for (const Row& r : rows) csv << CsvRow(r);
+  }
+  return 0;
+}

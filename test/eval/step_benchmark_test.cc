@@ -1,0 +1,148 @@
+// The step benchmark's tooling (eval/step_benchmark.h): statistics and fits
+// against hand-computed values, the bench scene against its specification,
+// and the forked-child runner against the in-process one. No timing is
+// asserted (the machine is shared).
+#include "dynojepp/eval/step_benchmark.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+TEST(StepBenchmark, NearestRankPercentiles) {
+  // 1..100 shuffled: the p-th percentile is ceil(100 p).
+  std::vector<double> v;
+  for (int i = 100; i >= 1; --i) v.push_back(i);
+  EXPECT_EQ(Percentile(v, 0.5), 50.0);
+  EXPECT_EQ(Percentile(v, 0.95), 95.0);
+  EXPECT_EQ(Percentile(v, 0.99), 99.0);
+  EXPECT_EQ(Percentile(v, 1.0), 100.0);
+  EXPECT_EQ(Percentile(v, 0.0), 1.0);
+  EXPECT_EQ(Percentile({}, 0.5), 0.0);
+  const TimeSummary s = Summarize({3.0, 1.0, 2.0, 10.0});
+  EXPECT_EQ(s.median, 2.0);
+  EXPECT_EQ(s.p99, 10.0);
+  EXPECT_EQ(s.max, 10.0);
+  EXPECT_DOUBLE_EQ(s.mean, 4.0);
+}
+
+TEST(StepBenchmark, FitLineRecoversSlopeAndExponent) {
+  std::vector<double> x = {10, 20, 30, 40, 60}, lin, quad;
+  for (double xi : x) {
+    lin.push_back(2.0 + 3.0 * xi);
+    quad.push_back(5.0 * xi * xi);
+  }
+  const LineFit a = FitLine(x, lin);
+  EXPECT_NEAR(a.intercept, 2.0, 1e-9);
+  EXPECT_NEAR(a.slope, 3.0, 1e-12);
+  EXPECT_LT(a.exponent, 1.0);  // an offset makes growth sub-linear in log-log
+  const LineFit b = FitLine(x, quad);
+  EXPECT_NEAR(b.exponent, 2.0, 1e-12);
+  // x = 0 is left out of the log-log fit only.
+  const LineFit c = FitLine({0, 1, 2}, {1, 2, 4});
+  EXPECT_NEAR(c.slope, 1.5, 1e-12);
+  EXPECT_NEAR(c.exponent, 1.0, 1e-12);
+  EXPECT_TRUE(std::isnan(FitLine({1}, {1}).slope));
+}
+
+TEST(StepBenchmark, SceneKeepsEveryObjectInView) {
+  for (int n : {0, 3, 8}) {
+    BenchSceneOptions o;
+    o.frames = 30;
+    o.num_objects = n;
+    const BenchScene scene = MakeBenchScene(o);
+    ASSERT_EQ(scene.frames.size(), 30u) << scene.end_status;
+    EXPECT_EQ(scene.sim_config.objects.size(), static_cast<size_t>(n));
+    // Every object is seen in every frame (its points face the camera).
+    EXPECT_NEAR(scene.mean_objects_in_view, n, 1e-12) << n;
+    EXPECT_GT(scene.mean_static_points, 100.0);
+    if (n == 0) {
+      EXPECT_EQ(scene.mean_object_points, 0.0);
+    } else {
+      EXPECT_GT(scene.mean_object_points, 5.0 * n);
+    }
+  }
+}
+
+TEST(StepBenchmark, LandmarkSpacingSetsTrackedPoints) {
+  BenchSceneOptions o;
+  o.frames = 10;
+  o.num_objects = 0;
+  o.landmark_spacing = 0.5;
+  const double sparse = MakeBenchScene(o).mean_static_points;
+  o.landmark_spacing = 0.25;
+  const double dense = MakeBenchScene(o).mean_static_points;
+  // Half the spacing, about twice the points.
+  EXPECT_NEAR(dense / sparse, 2.0, 0.2);
+}
+
+TEST(StepBenchmark, RejectsBadSceneOptions) {
+  BenchSceneOptions o;
+  o.num_objects = 9;
+  EXPECT_THROW(MakeBenchScene(o), std::invalid_argument);
+  o.num_objects = 1;
+  o.frames = 0;
+  EXPECT_THROW(MakeBenchScene(o), std::invalid_argument);
+  o.frames = 5;
+  o.landmark_spacing = 0.0;
+  EXPECT_THROW(MakeBenchScene(o), std::invalid_argument);
+}
+
+// The child process runs the same deterministic computation: the same
+// steps, iterations and rejected steps as in-process, and reports its peak
+// memory.
+TEST(StepBenchmark, ChildRunMatchesInProcessRun) {
+  BenchSceneOptions so;
+  so.frames = 7;
+  so.num_objects = 1;
+  so.landmark_spacing = 1.0;
+  const BenchScene scene = MakeBenchScene(so);
+  BenchRunOptions ro;
+  ro.window = 3;
+  ro.horizon = 5;
+  ro.tweak = [](DynoJeppConfig* c) {
+    c->estimator.point_marginalization =
+        PointMarginalization::kDropObservations;
+  };
+  const BenchRunResult here = RunBench(scene, ro);
+  const BenchRunResult child = RunBenchInChild(scene, ro);
+  EXPECT_EQ(here.steps, 4);
+  EXPECT_FALSE(here.in_child);
+  EXPECT_TRUE(child.in_child) << child.first_failure;
+  EXPECT_EQ(child.steps, here.steps);
+  EXPECT_EQ(child.failed_steps, here.failed_steps);
+  EXPECT_EQ(child.iterations, here.iterations);
+  EXPECT_EQ(child.rejected, here.rejected);
+  EXPECT_EQ(child.rounds, here.rounds);
+  ASSERT_EQ(child.step_ms.size(), 4u);
+  ASSERT_EQ(child.cpu_ms.size(), 4u);
+  for (double ms : child.step_ms) EXPECT_GT(ms, 0.0);
+  EXPECT_GT(child.peak_rss_mb, 1.0);
+  EXPECT_GE(child.peak_rss_mb, child.start_rss_mb);
+}
+
+TEST(StepBenchmark, ConfigFollowsRunOptions) {
+  BenchSceneOptions so;
+  so.frames = 2;
+  const BenchScene scene = MakeBenchScene(so);
+  BenchRunOptions ro;
+  ro.flow = FlowConfig::kDecoupled;
+  ro.window = 7;
+  ro.horizon = 12;
+  const DynoJeppConfig c = BenchConfig(scene, ro);
+  EXPECT_EQ(c.flow, FlowConfig::kDecoupled);
+  EXPECT_EQ(c.estimator.window_size, 7);
+  EXPECT_EQ(c.mpc.horizon, 12);
+}
+
+TEST(StepBenchmark, CpuModelAndMemory) {
+  EXPECT_GT(CurrentRssMb(), 0.0);
+  EXPECT_GE(PeakRssMb(), CurrentRssMb());
+}
+
+}  // namespace
+}  // namespace dynojepp
