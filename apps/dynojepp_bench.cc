@@ -5,6 +5,8 @@
 // slopes. Each run is a forked child (peak memory per run). Writes a
 // markdown table to stdout (and --md) and one CSV row per run (--csv).
 // Not a test: run it on a quiet machine and read the numbers.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -54,7 +56,8 @@ DEFINE_string(ablations,
               "separated, each a '+'-joined list of: base, autodiff (autodiff "
               "Jacobians for the point factors), blanket, tracks, drop "
               "(point marginalisation), roundsK (DirectedSolver max_rounds), "
-              "itersK (LM iterations per solve)");
+              "itersK (LM iterations per solve), ftolX (LM function "
+              "tolerance)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 
 namespace {
@@ -117,6 +120,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
           dynojepp::PointMarginalization::kDropObservations;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
+    } else if (part.rfind("ftol", 0) == 0) {
+      c->solver.function_tolerance = std::stod(part.substr(4));
     } else if (part.rfind("iters", 0) == 0) {
       c->solver.max_num_iterations = std::stoi(part.substr(5));
     } else {
@@ -178,13 +183,17 @@ Row RunRow(const std::string& group,
   dynojepp::SetUseAnalyticJacobians(true);
   const auto s = dynojepp::Summarize(row.r.step_ms);
   std::fprintf(stderr,
-               "  %-8s %-12s %-11s median %8.2f ms p99 %8.2f ms (%d steps, %d "
+               "  %-8s %-12s %-11s median %8.2f ms p99 %8.2f ms, CPU median "
+               "%8.2f ms, %.1f iterations, %.1f rounds (%d steps, %d "
                "failed)%s\n",
                group.c_str(),
                label.c_str(),
                flow.c_str(),
                s.median,
                s.p99,
+               dynojepp::Percentile(row.r.cpu_ms, 0.5),
+               Mean(row.r.iterations),
+               Mean(row.r.rounds),
                row.r.steps,
                row.r.failed_steps,
                row.r.first_failure.empty()
@@ -284,15 +293,22 @@ std::string CsvRow(const Row& row) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One core: no OpenMP worker threads in the sparse linear algebra
+  // (SuiteSparse). libgomp reads OMP_NUM_THREADS when it is loaded, before
+  // main, so set it and re-execute once.
+  if (std::getenv("OMP_NUM_THREADS") == nullptr) {
+    setenv("OMP_NUM_THREADS", "1", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: carry on
+  }
   gflags::ParseCommandLineFlags(&argc, &argv, true);
-  // One core: no OpenMP worker threads in the sparse linear algebra.
-  setenv("OMP_NUM_THREADS", "1", 0);
   std::ostringstream md;
   const bool pinned = FLAGS_cpu >= 0 && dynojepp::PinToCpu(FLAGS_cpu);
   md << "# dynojepp_bench\n\nCPU: " << dynojepp::CpuModel() << "; "
      << (pinned ? "pinned to CPU " + std::to_string(FLAGS_cpu)
                 : std::string("not pinned"))
-     << "; one solver thread. Times: wall clock of DynoJeppSystem::Step, "
+     << "; one solver thread, OMP_NUM_THREADS="
+     << std::getenv("OMP_NUM_THREADS")
+     << ". Times: wall clock of DynoJeppSystem::Step, "
         "open loop on identical simulator frames, after the window is full. "
         "Peak RSS: "
      << (FLAGS_child ? "VmHWM of the run's forked child (reset at the fork; "
