@@ -37,6 +37,9 @@ DEFINE_bool(child, true, "run each configuration in a forked child");
 DEFINE_string(csv, "", "write the per-run CSV here");
 DEFINE_string(md, "", "write the markdown report here too");
 DEFINE_int32(seed, 1, "scene seed");
+DEFINE_int32(factor_reps,
+             200000,
+             "Evaluate calls per point-factor timing (0: skip)");
 // Ablation knobs (applied to every run).
 DEFINE_int32(max_iterations, -1, "LM iterations per solve (-1: default)");
 DEFINE_int32(max_rounds, -1, "DirectedSolver rounds (-1: default)");
@@ -323,6 +326,27 @@ int main(int argc, char** argv) {
   }
   std::vector<Row> rows;
 
+  if (FLAGS_factor_reps > 0) {
+    const dynojepp::FactorEvaluationTimes t =
+        dynojepp::TimeFactorEvaluations(FLAGS_factor_reps);
+    char buf[600];
+    std::snprintf(
+        buf,
+        sizeof(buf),
+        "## Point factors: one Evaluate with all Jacobians (CPU ns)\n\n"
+        "| factor | analytic | autodiff | autodiff / analytic |\n"
+        "|---|---|---|---|\n"
+        "| static point | %.0f | %.0f | %.2f |\n"
+        "| hybrid motion | %.0f | %.0f | %.2f |\n\n",
+        t.static_point_analytic_ns,
+        t.static_point_autodiff_ns,
+        t.static_point_autodiff_ns / t.static_point_analytic_ns,
+        t.hybrid_motion_analytic_ns,
+        t.hybrid_motion_autodiff_ns,
+        t.hybrid_motion_autodiff_ns / t.hybrid_motion_analytic_ns);
+    md << buf;
+  }
+
   // Reference scene, every config.
   std::fprintf(stderr, "reference scene\n");
   for (const std::string& flow : Split(FLAGS_configs)) {
@@ -339,7 +363,7 @@ int main(int argc, char** argv) {
                           FLAGS_spacing,
                           FLAGS_timed_steps));
   }
-  md << "## Reference scene\n\n" << TableHeader();
+  if (!rows.empty()) md << "## Reference scene\n\n" << TableHeader();
   for (const Row& r : rows) md << TableRow(r);
   {
     double directed = 0, decoupled = 0;

@@ -12,9 +12,13 @@
 #include <ctime>
 #include <fstream>
 #include <limits>
+#include <memory>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
+#include "dynojepp/factors/hybrid_motion_factor.h"
+#include "dynojepp/factors/static_point_factor.h"
 #include "dynojepp/map/synthetic_maps.h"
 #include "dynojepp/pipeline/sim_controller.h"
 #include "dynojepp/sim/route_controller.h"
@@ -82,7 +86,72 @@ bool Deserialize(const std::string& text, BenchRunResult* r) {
   return true;
 }
 
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// ns per Evaluate of `cost` at `blocks`.
+double EvaluateNs(const ceres::CostFunction& cost,
+                  std::vector<std::vector<double>> blocks,
+                  int reps) {
+  std::vector<const double*> params;
+  std::vector<std::vector<double>> jac;
+  std::vector<double*> jac_ptrs;
+  for (const auto& b : blocks) {
+    params.push_back(b.data());
+    jac.emplace_back(cost.num_residuals() * b.size());
+  }
+  for (auto& j : jac) jac_ptrs.push_back(j.data());
+  std::vector<double> r(cost.num_residuals());
+  double sink = 0.0;
+  for (int i = 0; i < reps / 10; ++i) {
+    cost.Evaluate(params.data(), r.data(), jac_ptrs.data());
+    sink += r[0];
+  }
+  const double t0 = ThreadCpuSeconds();
+  for (int i = 0; i < reps; ++i) {
+    cost.Evaluate(params.data(), r.data(), jac_ptrs.data());
+    sink += r[0] + jac[0][i % jac[0].size()];
+  }
+  const double t1 = ThreadCpuSeconds();
+  volatile double keep = sink;
+  (void)keep;
+  return 1e9 * (t1 - t0) / reps;
+}
+
 }  // namespace
+
+FactorEvaluationTimes TimeFactorEvaluations(int reps) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto pose = [&]() {
+    Vector6d xi;
+    for (int i = 0; i < 6; ++i) xi[i] = n(rng);
+    std::vector<double> a(7);
+    SE3d::Exp(xi).ToArray(a.data());
+    return a;
+  };
+  const std::vector<double> X = pose(), H = pose();
+  const std::vector<double> m = {n(rng), n(rng), n(rng)};
+  const Eigen::Vector3d z(n(rng), n(rng), 3.0 + n(rng));
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+  S(0, 1) = 0.3;
+  S(1, 2) = -0.2;
+  const SE3d L_e = SE3d::Exp(Vector6d::Constant(0.3));
+  FactorEvaluationTimes t;
+  std::unique_ptr<ceres::CostFunction> c;
+  c.reset(StaticPointFactor::Create(z, S));
+  t.static_point_analytic_ns = EvaluateNs(*c, {X, m}, reps);
+  c.reset(StaticPointFactor::CreateAutoDiff(z, S));
+  t.static_point_autodiff_ns = EvaluateNs(*c, {X, m}, reps);
+  c.reset(HybridMotionFactor::Create(z, S, L_e));
+  t.hybrid_motion_analytic_ns = EvaluateNs(*c, {X, H, m}, reps);
+  c.reset(HybridMotionFactor::CreateAutoDiff(z, S, L_e));
+  t.hybrid_motion_autodiff_ns = EvaluateNs(*c, {X, H, m}, reps);
+  return t;
+}
 
 BenchScene MakeBenchScene(const BenchSceneOptions& o) {
   if (o.frames < 1 || o.num_objects < 0 || o.num_objects > 8 ||

@@ -9,9 +9,10 @@
 // simulator's RouteController (sim/route_controller.h), and `num_objects`
 // objects walking ahead of it in the same direction at the same speed,
 // started on distinct bearings (+-14, +-30, +-5, +-42 deg at 3.3-7 m), so
-// all of them stay in view, unoccluded, for the whole run. The camera sees the static landmarks the
-// simulator puts on the walls (StaticLandmarkOptions::spacing sets their
-// density) and the objects' surface points (sim/dynamic_object.h).
+// all of them stay in view, unoccluded, for the whole run. The camera sees the
+// static landmarks the simulator puts on the walls
+// (StaticLandmarkOptions::spacing sets their density) and the objects' surface
+// points (sim/dynamic_object.h).
 //
 // The frames are recorded once and fed open loop, identically, to every
 // config (the plans are computed but not executed): the configs differ only
@@ -75,7 +76,7 @@ struct BenchRunResult {
   int failed_steps = 0;
   std::string first_failure;
   std::vector<double> step_ms;         // timed steps, in order
-  std::vector<double> cpu_ms;  // the same steps' thread CPU time
+  std::vector<double> cpu_ms;          // the same steps' thread CPU time
   std::vector<double> solve_ms;        // the solve(s) within the step
   std::vector<double> marginalize_ms;  // the estimator's marginalisation
   std::vector<int> iterations;  // LM iterations (both stages, all rounds)
@@ -119,6 +120,17 @@ struct LineFit {
   double exponent = 0.0;
 };
 LineFit FitLine(const std::vector<double>& x, const std::vector<double>& y);
+
+// Nanoseconds per CostFunction::Evaluate with residuals and all Jacobians
+// (thread CPU time over `reps` calls after a warm-up) of the point factors,
+// analytic (Create) and autodiff (CreateAutoDiff), at a random state.
+struct FactorEvaluationTimes {
+  double static_point_analytic_ns = 0.0;
+  double static_point_autodiff_ns = 0.0;
+  double hybrid_motion_analytic_ns = 0.0;
+  double hybrid_motion_autodiff_ns = 0.0;
+};
+FactorEvaluationTimes TimeFactorEvaluations(int reps = 200000);
 
 // Pins the calling process to one CPU (sched_setaffinity). False if it
 // cannot.

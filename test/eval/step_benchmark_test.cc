@@ -139,6 +139,17 @@ TEST(StepBenchmark, ConfigFollowsRunOptions) {
   EXPECT_EQ(c.mpc.horizon, 12);
 }
 
+TEST(StepBenchmark, FactorTimingsArePositive) {
+  const FactorEvaluationTimes t = TimeFactorEvaluations(1000);
+  for (double ns : {t.static_point_analytic_ns,
+                    t.static_point_autodiff_ns,
+                    t.hybrid_motion_analytic_ns,
+                    t.hybrid_motion_autodiff_ns}) {
+    EXPECT_GT(ns, 0.0);
+    EXPECT_LT(ns, 1e8);
+  }
+}
+
 TEST(StepBenchmark, CpuModelAndMemory) {
   EXPECT_GT(CurrentRssMb(), 0.0);
   EXPECT_GE(PeakRssMb(), CurrentRssMb());
