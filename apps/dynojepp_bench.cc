@@ -23,8 +23,8 @@
 DEFINE_string(configs,
               "undirected,directed,decoupled,cooperative",
               "flow configs on the reference scene");
-DEFINE_int32(timed_steps, 20, "timed steps per reference run");
-DEFINE_int32(sweep_steps, 8, "timed steps per sweep run");
+DEFINE_int32(timed_steps, 10, "timed steps per reference run");
+DEFINE_int32(sweep_steps, 5, "timed steps per sweep run");
 DEFINE_int32(window, 20, "reference window length");
 DEFINE_int32(horizon, 30, "reference MPC horizon N");
 DEFINE_int32(objects, 3, "reference number of objects");
@@ -430,7 +430,7 @@ int main(int argc, char** argv) {
       sweeps.push_back({s,
                         FLAGS_full
                             ? std::vector<double>{0, 1, 2, 3, 4, 5, 6, 7, 8}
-                            : std::vector<double>{0, 3, 8}});
+                            : std::vector<double>{0, 1, 3}});
     else if (s == "window")
       sweeps.push_back({s,
                         FLAGS_full ? std::vector<double>{5, 10, 20, 30, 40}
