@@ -101,6 +101,10 @@ Status Estimator::ValidateOptions(const EstimatorOptions& o) {
   if (!(o.huber_threshold > 0.0) || !std::isfinite(o.huber_threshold)) {
     return Status::Error("options.huber_threshold: must be finite and > 0");
   }
+  if (o.max_anchor_tracks_per_object < -1) {
+    return Status::Error(
+        "options.max_anchor_tracks_per_object: must be >= -1 (-1: all)");
+  }
   if (o.min_object_points < 1) {
     return Status::Error("options.min_object_points: must be >= 1");
   }
@@ -458,9 +462,43 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
         observations.push_back({key, id});
     }
   }
-  if (options_.point_marginalization ==
-      PointMarginalization::kMarginalizeTracks) {
+  const PointMarginalization policy = options_.point_marginalization;
+  // Dynamic tracks kept in the Markov blanket (kMarginalizeTracks): the
+  // anchors already in the prior, then, per object up to
+  // max_anchor_tracks_per_object, the most recently observed (the likeliest
+  // to live on), ties by key.
+  std::set<Key> anchors;
+  if (policy == PointMarginalization::kMarginalizeTracks) {
+    const int cap = options_.max_anchor_tracks_per_object;
+    std::map<int64_t, int> count;  // anchors per object
+    for (const Key& key : anchors_) {
+      if (window_.Has(key) && marg_points.count(key) == 0) {
+        anchors.insert(key);
+        ++count[track_object_.at(key.i)];
+      }
+    }
+    std::vector<std::pair<int64_t, Key>> candidates;  // (-last frame, key)
     for (const auto& obs : observations) {
+      const Key& key = obs.first;
+      if (key.symbol != 'm' || marg_points.count(key) || anchors.count(key))
+        continue;
+      candidates.push_back({-point_last_frame_.at(key), key});
+    }
+    std::sort(candidates.begin(), candidates.end());
+    for (const auto& c : candidates) {
+      int& n = count[track_object_.at(c.second.i)];
+      if (cap < 0 || n < cap) {
+        anchors.insert(c.second);
+        ++n;
+      }
+    }
+  }
+  if (policy == PointMarginalization::kMarginalizeTracks ||
+      policy == PointMarginalization::kMarginalizeAllTracks) {
+    for (const auto& obs : observations) {
+      // Anchors stay (Markov blanket): they are what links the object's
+      // motions across frames (estimator.h).
+      if (anchors.count(obs.first)) continue;
       if (marg_points.insert(obs.first).second) {
         marg.push_back(obs.first);
         point_last_frame_.erase(obs.first);
@@ -480,6 +518,7 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
                          ": " + error);
   }
   window_frames_.pop_front();
+  anchors_ = std::move(anchors);
   sum->marginalized = true;
   sum->prior_rank = report.prior_rank;
   sum->marginalize_seconds =
@@ -542,13 +581,48 @@ Result<Matrix6d> Estimator::Covariance(const Key& key) const {
   const double* d = window_.Data(key);
   if (d == nullptr)
     return Status::Error(KeyToString(key) + ": not in the window");
+  // The estimation problem alone, over the same storage, costs and losses
+  // (not owned): the window may hold prediction and planning blocks that
+  // only directed factors constrain, which would make the full problem
+  // rank-deficient, and undirected cross-module factors must not count.
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem estimation(problem_options);
+  const ceres::Problem& full = window_.problem();
+  std::set<const double*> added;
+  for (ceres::ResidualBlockId id :
+       window_.FactorsOfModule(Module::kEstimation)) {
+    const FactorInfo* f = window_.Factor(id);
+    if (f == nullptr || f->directed) continue;
+    std::vector<double*> blocks;
+    for (const Key& k : f->keys) {
+      const BlockInfo* b = window_.Find(k);
+      blocks.push_back(b->data);
+      if (!added.insert(b->data).second) continue;
+      estimation.AddParameterBlock(
+          b->data, b->size, const_cast<ceres::Manifold*>(b->manifold));
+      if (b->module != Module::kEstimation || window_.IsConstant(k))
+        estimation.SetParameterBlockConstant(b->data);
+    }
+    estimation.AddResidualBlock(const_cast<ceres::CostFunction*>(
+                                    full.GetCostFunctionForResidualBlock(id)),
+                                const_cast<ceres::LossFunction*>(
+                                    full.GetLossFunctionForResidualBlock(id)),
+                                blocks);
+  }
+  if (added.count(d) == 0 || estimation.IsParameterBlockConstant(d)) {
+    return Status::Error(KeyToString(key) +
+                         ": no estimation factor constrains it");
+  }
   ceres::Covariance::Options options;
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> pairs = {{d, d}};
-  if (!covariance.Compute(pairs,
-                          const_cast<ceres::Problem*>(&window_.problem()))) {
+  if (!covariance.Compute(pairs, &estimation)) {
     return Status::Error(KeyToString(key) +
-                         ": covariance failed (rank-deficient window)");
+                         ": covariance failed (rank-deficient estimation "
+                         "problem)");
   }
   Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
   covariance.GetCovarianceBlockInTangentSpace(d, d, c.data());

@@ -84,14 +84,29 @@ enum class PointMarginalization {
   // The exact Markov blanket: such points are kept and enter the prior, which
   // becomes dense in them (exact, but slow with many tracked points).
   kMarkovBlanket,
-  // Such points are marginalised too, with all their observations in the
-  // window (as VINS-Mono does with the features anchored in the oldest
-  // frame): the prior stays over poses and motions, no information is lost,
-  // but a track seen again later becomes a new, unlinked variable.
+  // The default. Static tracks are marginalised too, with all their
+  // observations in the window (as VINS-Mono does with the features anchored
+  // in the oldest frame): their information stays (linearised) in a prior
+  // over poses and motions, but a static track seen again later becomes a
+  // new, unlinked variable (the robot poses stay linked by odometry). Up to
+  // EstimatorOptions::max_anchor_tracks_per_object dynamic tracks per object
+  // ("anchors") are kept in the Markov blanket as in kMarkovBlanket, the
+  // others are marginalised like static tracks: an object's points are the
+  // only strong link between its motions H_k at consecutive frames, and the
+  // anchors keep that link across the restart of the other tracks. The prior
+  // is dense only in the anchors.
   kMarginalizeTracks,
   // Their observations in the marginalised frame are dropped first, so they
-  // never enter the prior (discards information).
+  // never enter the prior (discards information; object estimates drift).
   kDropObservations,
+  // NOT for dynamic scenes; kept to measure what kMarginalizeTracks avoids.
+  // Every track, static or dynamic, is marginalised with all its window
+  // observations. An object's tracks then all restart together every
+  // window_size + 1 frames, and the new points fix the object's motions only
+  // up to a 6-DoF re-anchoring that nothing but the (weak) smoothing factors
+  // holds: the object estimate random-walks (measured: a head-on object's
+  // position off by metres ~25 frames after its first observation).
+  kMarginalizeAllTracks,
 };
 
 // The RGB-D optical frame (z forward, x right, y down) at the origin of a body
@@ -123,6 +138,9 @@ struct EstimatorOptions {
   int min_object_points = 3;
   PointMarginalization point_marginalization =
       PointMarginalization::kMarginalizeTracks;
+  // kMarginalizeTracks: dynamic tracks per object kept in the Markov blanket
+  // (-1: all, exact for the objects).
+  int max_anchor_tracks_per_object = -1;
   Marginalizer::Options marginalizer;
   // Solver settings used at each frame (the defaults are set by the
   // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
@@ -179,7 +197,11 @@ class Estimator {
   // k-1 the previous frame fed; the object must be seen in both.
   Result<SE3d> FrameToFrameMotion(int64_t object, int64_t frame) const;
   Result<Eigen::Vector3d> StaticPoint(int64_t track) const;  // in the window
-  // Marginal covariances (right-perturbation tangent), frames in the window.
+  // Marginal covariances (right-perturbation tangent), frames in the window,
+  // of the estimation problem alone: computed over the estimation factors
+  // (and the marginalisation prior) with every block of another module held
+  // constant, so prediction/planning blocks and directed factors sharing the
+  // window change nothing (they carry no information about the estimate).
   Result<Matrix6d> PoseCovariance(int64_t frame) const;
   Result<Matrix6d> MotionCovariance(int64_t object, int64_t frame) const;
 
@@ -225,6 +247,8 @@ class Estimator {
   std::map<int64_t, ObjectState> objects_;
   // Last frame observing each point variable still in the window.
   std::map<Key, int64_t> point_last_frame_;
+  // Dynamic tracks kept in the Markov blanket (kMarginalizeTracks).
+  std::set<Key> anchors_;
   std::map<int64_t, SE3d> poses_;
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
 };

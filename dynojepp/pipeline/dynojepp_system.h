@@ -11,8 +11,10 @@
 //  3. prediction: for every object with two consecutive motion estimates
 //     H_{f-1}, H_f (f = k in view, f < k for up to max_unseen_seconds after
 //     it left the view), predicted H_{f+1..k+N}
-//     (prediction/object_predictor.h), warm-started from the previous step's
-//     prediction;
+//     (prediction/object_predictor.h); with a single joint solve
+//     warm-started from the previous step's prediction, with a separate
+//     estimation stage (kModuleSweep, decoupled) re-initialised after it to
+//     the constant-velocity roll-out of the solved H_{f-1}, H_f;
 //  4. planning: the MPC horizon (planning/mpc_planner.h) on the estimated
 //     SE(3) pose block X_k, with the known v_k and a_{k-1} as constant
 //     blocks, warm-started from the previous plan shifted one step, and a
@@ -22,10 +24,14 @@
 //  5. every factor enters through MakeFlowAddFactorFn(config.flow, ...):
 //     identical factors and covariances in every config (cooperative adds
 //     its C-factors), directedness chosen when a factor is added;
-//  6. solve with the DirectedSolver (kFrozenPerSolve by default):
-//     undirected / directed / cooperative in one solve; decoupled in two
-//     (estimation alone with prediction + planning blocks constant, then
-//     prediction + planning with the estimation blocks constant);
+//  6. solve (SolveStrategy below; the DirectedSolver, kFrozenPerSolve):
+//     undirected in one solve; decoupled in two (estimation alone with
+//     prediction + planning blocks constant, then prediction + planning
+//     with the estimation blocks constant); directed and cooperative, by
+//     default (kModuleSweep), module by module in the flow graph's
+//     topological order (directed: estimation, prediction, planning;
+//     cooperative: estimation, then the prediction <-> planning game), or
+//     (kJointLM) in one solve over all modules;
 //  7. the results are read, the prediction and planning blocks and factors
 //     are removed (they never enter the marginalisation prior), and the
 //     Estimator reads back its estimates and marginalises
@@ -56,6 +62,33 @@
 
 namespace dynojepp {
 
+// How the joint problem of one step is solved (all in the same
+// ceres::Problem, the Estimator's Window; README "The joint step" says what
+// "one problem" means per config). Measured (dynojepp_bench_joint: exp03,
+// 100 steps, reduced landmarks, window 10, tolerances 1e-15/1e-14/1e-13,
+// 2 shared cores at load 8-10; per step):
+//   directed     sweep  35 iterations (9 rejected), solve median 142 ms,
+//                       estimate 1.1e-7 from estimation-only
+//                joint  72 iterations (15 rejected), median 504 ms, 1.1e-7
+//   cooperative  sweep  55 (10), 199 ms, 8.7e-8;  joint 80 (17), 469 ms, 1.1e-7
+// (same median final cost, 247.185, in all four). The test's closed loop
+// driven by kJointLM ends 2.8e-6 away; before predictions were re-initialised
+// after the estimation stage, kJointLM ended 0.28 away. kModuleSweep is exact
+// by construction and about 3x faster: the default.
+enum class SolveStrategy {
+  // One Ceres solve per module, in the topological order of the flow graph,
+  // each with the other modules' blocks constant: directed = estimation,
+  // then prediction, then planning; cooperative = estimation, then the
+  // prediction <-> planning game (kFrozenPerSolve rounds); decoupled =
+  // estimation, then prediction + planning; undirected = one solve.
+  kModuleSweep,
+  // One DirectedSolver solve over all modules at once (one damping, one
+  // accept/reject test, one set of termination tests for everything);
+  // decoupled keeps its two stages.
+  kJointLM,
+};
+const char* SolveStrategyName(SolveStrategy strategy);
+
 struct DynoJeppConfig {
   FlowConfig flow = FlowConfig::kDirected;
   // C-DynoJEPP: the cooperative factors' weight is cooperation_weight *
@@ -64,8 +97,8 @@ struct DynoJeppConfig {
   // every step.
   double cooperation_weight = 0.1;
 
-  // Defaults as EstimatorOptions, except point_marginalization =
-  // kMarkovBlanket (see the constructor).
+  // Defaults as EstimatorOptions (point_marginalization = kMarginalizeTracks,
+  // see the constructor).
   EstimatorOptions estimator;
   MpcConfig mpc;
   PredictionConfig prediction;  // smoothing_covariance: see estimator below
@@ -87,8 +120,9 @@ struct DynoJeppConfig {
   // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
   // 30 iterations, one thread, silent).
   ceres::Solver::Options solver;
+  SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
-  int max_rounds = 5;  // kFrozenPerSolve re-solves
+  int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)
 
   DynoJeppConfig();
 };
@@ -144,10 +178,13 @@ struct StepResult {
   Eigen::Vector3d local_goal = Eigen::Vector3d::Zero();
   bool goal_is_final = false;
 
-  // Solver statistics. `solve` is the joint solve (decoupled: the estimation
-  // stage), `downstream_solve` decoupled's prediction + planning stage.
+  // Solver statistics. `solve` is the first stage (the joint solve, or the
+  // estimation stage), `downstream_solve` the later stages summed (absent
+  // for a single joint solve).
   SolveReport solve;
   std::optional<SolveReport> downstream_solve;
+  // Every stage's own report, in order (one for a single joint solve).
+  std::vector<SolveReport> stages;
   int iterations = 0;      // over both stages
   int rejected_steps = 0;  // over both stages
   double solve_seconds = 0.0;
@@ -191,7 +228,12 @@ class DynoJeppSystem {
   std::vector<PredictionAnchor> FindAnchors(int64_t k, const StepInput& input);
   void WarmStartHorizon(const Eigen::Vector3d& pose,
                         const Eigen::Vector2d& velocity);
-  SolveReport SolveStage(const std::vector<Module>& variable_modules);
+  // One Ceres solve with only `variable_modules`' blocks variable;
+  // max_rounds < 1: config_.max_rounds.
+  // Whether the estimation blocks are solved alone first.
+  bool StagedEstimation() const;
+  SolveReport SolveStage(const std::vector<Module>& variable_modules,
+                         int max_rounds = 0);
 
   DynoJeppConfig config_;
   const Esdf* esdf_;
