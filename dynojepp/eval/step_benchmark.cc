@@ -47,8 +47,9 @@ double ReadStatusMb(const char* key) {
   return 0.0;
 }
 
-// Writes/reads a BenchRunResult through a pipe as text.
-std::string Serialize(const BenchRunResult& r) {
+}  // namespace
+
+std::string SerializeBenchRunResult(const BenchRunResult& r) {
   std::ostringstream os;
   os.precision(17);
   os << r.steps << ' ' << r.failed_steps << ' ' << r.peak_rss_mb << ' '
@@ -62,7 +63,7 @@ std::string Serialize(const BenchRunResult& r) {
   return os.str();
 }
 
-bool Deserialize(const std::string& text, BenchRunResult* r) {
+bool ParseBenchRunResult(const std::string& text, BenchRunResult* r) {
   std::istringstream is(text);
   size_t n = 0;
   if (!(is >> r->steps >> r->failed_steps >> r->peak_rss_mb >>
@@ -85,6 +86,8 @@ bool Deserialize(const std::string& text, BenchRunResult* r) {
   std::getline(is, r->first_failure, '\0');
   return true;
 }
+
+namespace {
 
 double ThreadCpuSeconds() {
   timespec t;
@@ -307,7 +310,7 @@ BenchRunResult RunBenchInChild(const BenchScene& scene,
     BenchRunResult r = RunBench(scene, options);
     r.start_rss_mb = start;
     r.peak_rss_mb = PeakRssMb();
-    const std::string text = Serialize(r);
+    const std::string text = SerializeBenchRunResult(r);
     size_t off = 0;
     while (off < text.size()) {
       const ssize_t w = write(fds[1], text.data() + off, text.size() - off);
@@ -328,7 +331,7 @@ BenchRunResult RunBenchInChild(const BenchScene& scene,
   waitpid(pid, &status, 0);
   BenchRunResult r;
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
-      !Deserialize(text, &r)) {
+      !ParseBenchRunResult(text, &r)) {
     r = BenchRunResult();
     r.first_failure = "benchmark child process failed";
     return r;

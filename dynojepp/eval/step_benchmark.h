@@ -104,6 +104,11 @@ BenchRunResult RunBench(const BenchScene& scene,
 BenchRunResult RunBenchInChild(const BenchScene& scene,
                                const BenchRunOptions& options);
 
+// The text a child sends its parent (every field but in_child; doubles with
+// 17 digits, so the round trip is exact) and its parser (false if malformed).
+std::string SerializeBenchRunResult(const BenchRunResult& result);
+bool ParseBenchRunResult(const std::string& text, BenchRunResult* result);
+
 struct TimeSummary {
   double median = 0.0, p95 = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
 };
