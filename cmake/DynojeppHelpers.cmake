@@ -19,8 +19,11 @@ function(dynojepp_add_test)
   set_target_properties(${ARG_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                                ${PROJECT_BINARY_DIR}/test)
   dynojepp_set_warnings(${ARG_NAME})
+  # A hang becomes a failure, not a stuck CI job (the slowest test takes
+  # ~4 min on a loaded 2-core machine).
   gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+                       WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+                       PROPERTIES TIMEOUT 1200)
 endfunction()
 
 # dynojepp_add_app(name source.cc [LIBS ...]): a thin command-line tool in bin/.

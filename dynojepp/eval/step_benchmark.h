@@ -101,6 +101,10 @@ BenchRunResult RunBench(const BenchScene& scene,
 // parent (scene, libraries) it touched (start_rss_mb is its resident set at
 // the reset). Falls back to RunBench in-process (in_child = false,
 // peak from getrusage) if fork fails.
+// GNU OpenMP is not fork-safe: call it before anything in this process has
+// run a solve with more than one OpenMP thread (SuiteSparse's CHOLMOD starts
+// a team), or the child deadlocks in libgomp. dynojepp_bench re-executes
+// itself with OMP_NUM_THREADS=1 for that reason.
 BenchRunResult RunBenchInChild(const BenchScene& scene,
                                const BenchRunOptions& options);
 

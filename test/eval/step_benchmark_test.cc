@@ -104,8 +104,11 @@ TEST(StepBenchmark, ChildRunMatchesInProcessRun) {
   BenchRunOptions ro;
   ro.window = 3;
   ro.horizon = 5;
-  const BenchRunResult here = RunBench(scene, ro);
+  // The child first: GNU OpenMP is not fork-safe, and a fork after this
+  // process's solves started CHOLMOD's OpenMP team deadlocks the child in
+  // libgomp (seen in CI). ctest runs every test in its own process.
   const BenchRunResult child = RunBenchInChild(scene, ro);
+  const BenchRunResult here = RunBench(scene, ro);
   EXPECT_EQ(here.steps, 4);
   EXPECT_FALSE(here.in_child);
   EXPECT_TRUE(child.in_child) << child.first_failure;
