@@ -472,6 +472,54 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       }
       break;
   }
+  // The plan check against the predictions (DynoJeppConfig): a plan that
+  // drives into a predicted object is solved once more, planning blocks
+  // only, with extra (stiffer) dynamic obstacle factors added through the
+  // same flow policy; the final check is with the static one below.
+  auto object_gap = [&]() {
+    std::vector<PredictedDisc> discs;
+    for (size_t j = 0; j < predicted.size(); ++j) {
+      PredictedDisc disc;
+      disc.radius = predicted_anchors[j].radius;
+      for (int i = 1; i <= n; ++i) {
+        const double* H = predicted[j].Motion(k + i);
+        if (H == nullptr) break;
+        disc.centres.push_back(
+            (SE3d::FromArray(H) * predicted[j].L_e).translation().head<2>());
+      }
+      discs.push_back(std::move(disc));
+    }
+    std::vector<Eigen::Vector3d> plan;
+    for (int i = 0; i < n; ++i) {
+      const auto& p = horizon_.poses[i];
+      plan.emplace_back(p[0], p[1], p[2]);
+    }
+    return MinObjectGap(
+        plan, discs, config_.robot_radius, config_.dynamic_check_steps);
+  };
+  const bool stages_usable =
+      std::all_of(stages.begin(), stages.end(), [](const SolveReport& r) {
+        return r.usable();
+      });
+  if (config_.dynamic_collision_check && !predicted.empty() && stages_usable) {
+    result.object_gap = object_gap();
+    if (result.object_gap.gap < config_.dynamic_collision_margin &&
+        config_.dynamic_retry_weight > 0.0) {
+      for (const PredictedObstacleBlocks& o : task.obstacles) {
+        for (int i = 0; i < n && i < static_cast<int>(o.motions.size()); ++i) {
+          if (o.motions[i] == nullptr) continue;
+          add(Module::kPlanning,
+              DynamicObstacleFactor::Create(
+                  o.L_e, o.d_ros, config_.dynamic_retry_weight),
+              nullptr,
+              {horizon_.poses[i].data(), o.motions[i]});
+        }
+      }
+      result.dynamic_retry = true;
+      if (stage({Module::kPlanning}, 1)) result.object_gap = object_gap();
+    }
+  }
+
   result.solve = stages.front();
   if (stages.size() > 1) {
     // The downstream stages as one report.
@@ -595,6 +643,17 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     std::ostringstream s;
     s << "plan collides: clearance " << result.min_plan_clearance << " m < "
       << mpc.collision_clearance << " m";
+    previous_predictions_.clear();
+    return fail(result.ego_planar, s.str());
+  }
+  if (config_.dynamic_collision_check &&
+      result.object_gap.gap < config_.dynamic_collision_margin) {
+    const PlanObjectGap& g = result.object_gap;
+    std::ostringstream s;
+    s << "plan meets predicted object " << predicted[g.object].object
+      << " at frame " << k + 1 + g.step << ": gap " << g.gap << " m < "
+      << config_.dynamic_collision_margin << " m"
+      << (result.dynamic_retry ? " (after the retry)" : "");
     previous_predictions_.clear();
     return fail(result.ego_planar, s.str());
   }

@@ -38,8 +38,10 @@
 //     (Estimator::FinishFrame).
 // The command is a_k (and v_{k+1} = v_k + a_k dt), clamped to the limits as
 // MpcPlanner does. Any failure (bad input, estimator error, no global path,
-// failed or empty solve, non-finite plan, plan entering an obstacle) returns
-// the braking command a = clamp(-v_k / dt) with ok = false and a reason.
+// failed or empty solve, non-finite plan, plan entering an obstacle, plan
+// meeting a predicted object after the retry, see dynamic_collision_check)
+// returns the braking command a = clamp(-v_k / dt) with ok = false and a
+// reason.
 #ifndef DYNOJEPP_PIPELINE_DYNOJEPP_SYSTEM_H_
 #define DYNOJEPP_PIPELINE_DYNOJEPP_SYSTEM_H_
 
@@ -113,6 +115,18 @@ struct DynoJeppConfig {
   double dynamic_safety = 0.15;
   // Object radius when the caller gives none for an object.
   double default_object_radius = 0.3;
+  // The plan check against the predictions (MinObjectGap over the first
+  // dynamic_check_steps planned poses): a plan whose surface gap to a
+  // predicted object is below dynamic_collision_margin is solved once more
+  // (planning blocks only) with extra dynamic obstacle factors of weight
+  // dynamic_retry_weight (0: no retry); if it still fails the check, the
+  // step brakes (ok = false). The dynamic obstacle factors are soft hinges
+  // (Eq. 11): their optimum may sit inside d_ros, and without this check a
+  // plan through a predicted object was executed (exp07_turn_into_aisle).
+  bool dynamic_collision_check = true;
+  double dynamic_collision_margin = 0.05;  // m
+  int dynamic_check_steps = 30;
+  double dynamic_retry_weight = 300.0;
   // Copy estimator.smoothing_covariance into prediction (the same covariance
   // in both modules).
   bool prediction_uses_estimator_smoothing = true;
@@ -175,6 +189,11 @@ struct StepResult {
   std::vector<Eigen::Vector2d> plan_velocities;
   std::vector<Eigen::Vector2d> plan_accelerations;
   double min_plan_clearance = 0.0;
+  // The plan check against the predictions (DynoJeppConfig): the smallest
+  // surface gap of the executed plan (+inf without predictions), and
+  // whether the plan was solved again with the retry weight.
+  PlanObjectGap object_gap;
+  bool dynamic_retry = false;
   Eigen::Vector3d local_goal = Eigen::Vector3d::Zero();
   bool goal_is_final = false;
 

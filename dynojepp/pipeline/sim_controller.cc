@@ -132,7 +132,10 @@ DynoJeppConfig SimDynoJeppConfig(const sim::SimulatorConfig& config,
   c.mpc.dt = config.dt;
   c.mpc.velocity_max =
       Eigen::Vector2d(config.ego.max_speed, config.ego.max_yaw_rate);
-  c.mpc.velocity_min = Eigen::Vector2d(-0.3, -config.ego.max_yaw_rate);
+  // Forward only (MpcConfig::velocity_min): the camera looks forward. A
+  // caller may allow a small reverse speed r afterwards with
+  // c.mpc.velocity_min[0] = -r.
+  c.mpc.velocity_min = Eigen::Vector2d(0.0, -config.ego.max_yaw_rate);
   c.robot_radius = config.ego.radius;
   c.mpc.d_os = config.ego.radius + 0.05 + 0.5 * map_resolution;
   c.global_planner.robot_radius = config.ego.radius;

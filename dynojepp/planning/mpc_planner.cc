@@ -204,6 +204,40 @@ double MinClearanceAlong(const Esdf& esdf,
   return best;
 }
 
+PlanObjectGap MinObjectGap(const std::vector<Eigen::Vector3d>& plan,
+                           const std::vector<PredictedDisc>& objects,
+                           double robot_radius,
+                           int max_steps) {
+  PlanObjectGap best;
+  for (size_t j = 0; j < objects.size(); ++j) {
+    const PredictedDisc& o = objects[j];
+    const size_t m = std::min<size_t>(
+        {plan.size(), o.centres.size(), static_cast<size_t>(max_steps)});
+    const double reach = robot_radius + o.radius;
+    auto consider =
+        [&](const Eigen::Vector2d& p, const Eigen::Vector2d& c, int step) {
+          const double gap = (p - c).norm() - reach;
+          // A non-finite plan or prediction counts as a collision.
+          if (!std::isfinite(gap)) {
+            best = {-std::numeric_limits<double>::infinity(),
+                    step,
+                    static_cast<int>(j)};
+          } else if (gap < best.gap) {
+            best = {gap, step, static_cast<int>(j)};
+          }
+        };
+    for (size_t i = 0; i < m; ++i) {
+      consider(plan[i].head<2>(), o.centres[i], static_cast<int>(i));
+      if (i + 1 < m) {
+        consider(0.5 * (plan[i].head<2>() + plan[i + 1].head<2>()),
+                 0.5 * (o.centres[i] + o.centres[i + 1]),
+                 static_cast<int>(i));
+      }
+    }
+  }
+  return best;
+}
+
 MpcPlanner::MpcPlanner(const MpcConfig& config, const Esdf* esdf)
     : config_(config), esdf_(esdf), previous_(config.horizon) {
   if (config_.horizon < 1 || !(config_.dt > 0.0)) {

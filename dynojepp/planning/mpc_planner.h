@@ -29,6 +29,7 @@
 #define DYNOJEPP_PLANNING_MPC_PLANNER_H_
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,8 +49,15 @@ struct MpcConfig {
   int horizon = 30;  // N (paper Sec. VII)
   double dt = 0.1;   // s (paper Sec. VII)
 
-  // Limits (limit factors, and the clamp of the final command).
-  Eigen::Vector2d velocity_min{-0.3, -1.5};  // v (m/s), w (rad/s)
+  // Limits (limit factors, and the clamp of the final command). Forward
+  // only by default (v >= 0; turning in place, v = 0, is allowed): the
+  // robot's camera looks forward, and a plan that reverses drives blind.
+  // With a reverse allowance (velocity_min[0] < 0) a 3 s horizon prefers
+  // reversing over turning around: measured on exp01_static_boxes with
+  // velocity_min[0] = -0.3, the robot reversed at 0.3 m/s for all 500
+  // steps and timed out. A small allowance is still possible (e.g. -0.1 to
+  // back out of a dead end); the command is clamped to it.
+  Eigen::Vector2d velocity_min{0.0, -1.5};  // v (m/s), w (rad/s)
   Eigen::Vector2d velocity_max{1.0, 1.5};
   Eigen::Vector2d acceleration_min{-1.0, -3.0};  // m/s^2, rad/s^2
   Eigen::Vector2d acceleration_max{1.0, 3.0};
@@ -239,6 +247,30 @@ double MinClearanceAlong(const Esdf& esdf,
                          const Eigen::Vector3d& start,
                          const std::vector<Eigen::Vector3d>& poses,
                          double step);
+
+// A predicted object for the plan check: its centre (x, y) at the plan's
+// times k+1, k+2, ... and its radius.
+struct PredictedDisc {
+  std::vector<Eigen::Vector2d> centres;
+  double radius = 0.0;
+};
+
+struct PlanObjectGap {
+  // Surface-to-surface distance (m): |p_robot - c| - robot_radius - radius.
+  double gap = std::numeric_limits<double>::infinity();
+  int step = -1;    // i of x_{k+1+i} (the earlier end of a halfway sample)
+  int object = -1;  // index into the objects
+};
+
+// The smallest gap between the planned poses and the predicted objects,
+// over the plan times k+1+i, i < max_steps (and < both sequences' lengths),
+// and halfway between consecutive times (robot and object positions
+// linearly interpolated). A gap below zero means the plan drives into the
+// predicted object.
+PlanObjectGap MinObjectGap(const std::vector<Eigen::Vector3d>& plan,
+                           const std::vector<PredictedDisc>& objects,
+                           double robot_radius,
+                           int max_steps = std::numeric_limits<int>::max());
 
 }  // namespace dynojepp
 
