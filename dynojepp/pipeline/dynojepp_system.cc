@@ -74,7 +74,8 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
       estimator_(config.estimator),
       global_planner_(esdf, config.global_planner),
       horizon_(config.mpc.horizon),
-      previous_plan_(config.mpc.horizon) {
+      previous_plan_(config.mpc.horizon),
+      track_gate_(config.track_gate) {
   if (esdf == nullptr) {
     throw std::invalid_argument("DynoJeppSystem: the Esdf must not be null");
   }
@@ -287,6 +288,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   Window& window = estimator_.window();
   const Status added = estimator_.AddMeasurements(input.frame);
   if (!added.ok()) return fail(last_pose, "estimation: " + added.message());
+  track_gate_.Observe(input.frame);
   double* X_k = window.Data(PoseKey(k));
   const Eigen::Vector3d pose_init = ToPlanar(SE3d::FromArray(X_k));
 
@@ -323,7 +325,12 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   std::vector<ObjectPredictionBlocks> predicted;
   std::vector<PredictionAnchor> predicted_anchors;
   std::vector<double> d_ros;
-  for (const PredictionAnchor& anchor : FindAnchors(k, input)) {
+  for (PredictionAnchor anchor : FindAnchors(k, input)) {
+    // A fresh or degenerate track is predicted conservatively.
+    if (!track_gate_.Trusted(anchor.object, anchor.last_frame) &&
+        !MakeConservativeAnchor(config_.prediction, &window, &anchor)) {
+      continue;
+    }
     // Staged solves re-initialise the predictions after the estimation
     // stage (below); a warm start would only add a large constant to the
     // estimation stage's cost, loosening its relative function tolerance.
@@ -430,6 +437,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     if (!stage({Module::kEstimation}, 1)) return false;
     for (size_t j = 0; j < predicted.size(); ++j) {
       const PredictionAnchor& a = predicted_anchors[j];
+      RefreshConservativeAnchor(config_.prediction, a);
       const std::vector<SE3d> roll =
           RollOutMotion(SE3d::FromArray(a.H_prev),
                         SE3d::FromArray(a.H_last),
@@ -538,6 +546,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       out.last_estimate_frame = p.first_frame - 1;
       out.L_e = p.L_e;
       out.d_ros = d_ros[j];
+      out.trusted_motion = !predicted_anchors[j].conservative;
       PredictionState& state = predictions[p.object];
       state.L_e = p.L_e;
       for (size_t i = 0; i < p.motions.size(); ++i) {

@@ -59,6 +59,7 @@
 #include "dynojepp/planning/global_planner.h"
 #include "dynojepp/planning/mpc_planner.h"
 #include "dynojepp/prediction/object_predictor.h"
+#include "dynojepp/prediction/track_gate.h"
 
 namespace dynojepp {
 
@@ -102,6 +103,8 @@ struct DynoJeppConfig {
   EstimatorOptions estimator;
   MpcConfig mpc;
   PredictionConfig prediction;  // smoothing_covariance: see estimator below
+  // Which objects' motions may be rolled forward (prediction/track_gate.h).
+  TrackGateConfig track_gate;
   GlobalPlannerOptions global_planner;
 
   // Carrot distance along the global path (m); default 0.8 v_max N dt as the
@@ -149,6 +152,9 @@ struct ObjectPrediction {
   int64_t last_estimate_frame = 0;  // f
   SE3d L_e;
   double d_ros = 0.0;
+  // False when the object's motion was not trusted (prediction/track_gate.h)
+  // and it was predicted by the conservative centroid roll-out.
+  bool trusted_motion = true;
   // Frames k+1..k+N: predicted motions and object poses L = H L_e.
   std::vector<int64_t> frames;
   std::vector<SE3d> motions;
@@ -258,6 +264,7 @@ class DynoJeppSystem {
   double current_velocity_[2] = {0.0, 0.0};
   double current_acceleration_[2] = {0.0, 0.0};
   std::map<int64_t, PredictionState> previous_predictions_;
+  TrackGate track_gate_;
 };
 
 }  // namespace dynojepp

@@ -1,5 +1,7 @@
 #include "dynojepp/prediction/object_predictor.h"
 
+#include <algorithm>
+
 #include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/factors/sqrt_information.h"
 #include "dynojepp/factors/static_obstacle_factor.h"
@@ -17,6 +19,62 @@ std::vector<SE3d> RollOutMotion(const SE3d& H_prev, const SE3d& H_last, int n) {
     out.push_back(H);
   }
   return out;
+}
+
+SE3d ConservativePreviousMotion(const PredictionConfig& config,
+                                const SE3d& L_e,
+                                const SE3d& H_prev,
+                                const SE3d& H_last) {
+  Eigen::Vector3d d =
+      (H_last * L_e).translation() - (H_prev * L_e).translation();
+  const double cap = std::max(0.0, config.max_untrusted_step);
+  if (!d.allFinite()) d.setZero();
+  if (d.norm() > cap) d *= cap / d.norm();
+  const SE3d D(Eigen::Quaterniond::Identity(), d);
+  return D.inverse() * H_last;
+}
+
+bool MakeConservativeAnchor(const PredictionConfig& config,
+                            Window* window,
+                            PredictionAnchor* anchor) {
+  if (anchor->H_prev == nullptr || anchor->H_last == nullptr ||
+      anchor->conservative) {
+    return false;
+  }
+  const Key key = ConservativeAnchorKey(anchor->object, anchor->last_frame);
+  if (window->Has(key)) return false;
+  double buffer[kPoseSize];
+  ConservativePreviousMotion(config,
+                             anchor->L_e,
+                             SE3d::FromArray(anchor->H_prev),
+                             SE3d::FromArray(anchor->H_last))
+      .ToArray(buffer);
+  double* block = window->AddBlock(key,
+                                   Module::kPrediction,
+                                   anchor->last_frame - 1,
+                                   kPoseSize,
+                                   buffer,
+                                   SharedSE3Manifold());
+  if (block == nullptr) return false;
+  window->SetConstant(key);
+  anchor->H_prev_estimate = anchor->H_prev;
+  anchor->H_prev = block;
+  anchor->conservative = true;
+  anchor->radius += std::max(0.0, config.untrusted_radius_inflation);
+  return true;
+}
+
+void RefreshConservativeAnchor(const PredictionConfig& config,
+                               const PredictionAnchor& anchor) {
+  if (!anchor.conservative || anchor.H_prev_estimate == nullptr ||
+      anchor.H_prev == nullptr || anchor.H_last == nullptr) {
+    return;
+  }
+  ConservativePreviousMotion(config,
+                             anchor.L_e,
+                             SE3d::FromArray(anchor.H_prev_estimate),
+                             SE3d::FromArray(anchor.H_last))
+      .ToArray(anchor.H_prev);
 }
 
 ObjectPredictionBlocks AddObjectPrediction(

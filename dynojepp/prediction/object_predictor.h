@@ -23,6 +23,16 @@
 // frames and the same L_e) where available, else the last frame-to-frame
 // motion W = H_f H_{f-1}^{-1} rolled forward, H_{t+1} = W H_t (that is the
 // smoothing factors' optimum: L_{t+1} = L_t (L_{t-1}^{-1} L_t)).
+//
+// Conservative anchors (issue #6): an object whose motion estimate is not
+// trusted yet (a fresh or degenerate track, prediction/track_gate.h) is
+// predicted by a constant-velocity translation of its centroid, without
+// rotation, and with an inflated radius: MakeConservativeAnchor replaces
+// H_{f-1} by a constant prediction-owned block H'_{f-1} = D^{-1} H_f with
+// D = (I, d), d = t(L_f) - t(L_{f-1}) (its length capped at
+// max_untrusted_step), so that the same smoothing factors roll forward
+// W' = H_f H'_{f-1}^{-1} = D: L_{f+i} = (R_f, t(L_f) + i d). The factor on
+// H_f itself is unchanged (directed from the estimate as before).
 #ifndef DYNOJEPP_PREDICTION_OBJECT_PREDICTOR_H_
 #define DYNOJEPP_PREDICTION_OBJECT_PREDICTOR_H_
 
@@ -45,6 +55,10 @@ inline Key PredictedMotionKey(int64_t object, int64_t frame) {
 inline Key AnchorMotionKey(int64_t object, int64_t frame) {
   return Key{'r', object, frame};
 }
+// The constant H'_{f-1} of a conservative anchor (see the file comment).
+inline Key ConservativeAnchorKey(int64_t object, int64_t frame) {
+  return Key{'c', object, frame};
+}
 
 struct PredictionConfig {
   // Tangent covariance of the change of body-frame velocity per frame (Eq.
@@ -60,6 +74,13 @@ struct PredictionConfig {
   double static_obstacle_weight = 30.0;
   // An object out of view is predicted from its last estimate for this long.
   double max_unseen_seconds = 2.0;
+  // Conservative anchors (file comment): the centroid step d per frame is
+  // capped at this length (m; 0.2 m per 0.1 s frame = 2 m/s, twice the
+  // fastest object of the scenarios), and the object radius is inflated by
+  // untrusted_radius_inflation (m) in the static and dynamic obstacle
+  // factors, for the unmodelled error of a motion from two or three frames.
+  double max_untrusted_step = 0.2;
+  double untrusted_radius_inflation = 0.15;
 };
 
 // The two last estimated motions of an object (blocks already in the
@@ -71,6 +92,10 @@ struct PredictionAnchor {
   double* H_prev = nullptr;  // H_{f-1} [7]
   double* H_last = nullptr;  // H_f [7]
   double radius = 0.3;       // object radius (m)
+  // Set by MakeConservativeAnchor: H_prev is then the constant H'_{f-1} and
+  // H_prev_estimate the estimated H_{f-1} it is made from.
+  bool conservative = false;
+  double* H_prev_estimate = nullptr;
 };
 
 // What AddObjectPrediction added.
@@ -102,6 +127,28 @@ ObjectPredictionBlocks AddObjectPrediction(
     const std::map<int64_t, SE3d>& warm_start,
     Window* window,
     const AddFactorFn& add);
+
+// Makes `anchor` conservative (see the file comment): adds the constant
+// block ConservativeAnchorKey(object, f) (module prediction) holding
+// H'_{f-1} computed from the current values of H_prev and H_last, points
+// H_prev at it, keeps the estimated H_{f-1} in H_prev_estimate, and adds
+// untrusted_radius_inflation to the radius. False (anchor unchanged) if the
+// anchor has no motions or the block exists.
+bool MakeConservativeAnchor(const PredictionConfig& config,
+                            Window* window,
+                            PredictionAnchor* anchor);
+
+// H'_{f-1} = D^{-1} H_f from H_{f-1}, H_f and L_e (the file comment).
+SE3d ConservativePreviousMotion(const PredictionConfig& config,
+                                const SE3d& L_e,
+                                const SE3d& H_prev,
+                                const SE3d& H_last);
+
+// Recomputes a conservative anchor's H'_{f-1} from the current values of
+// H_prev_estimate and H_last (after an estimation stage has solved them).
+// No-op for an anchor that is not conservative.
+void RefreshConservativeAnchor(const PredictionConfig& config,
+                               const PredictionAnchor& anchor);
 
 // The constant-velocity roll-out of the initialisation: H_{f+i} = W^i H_f,
 // W = H_f H_{f-1}^{-1}, i = 1..n.
