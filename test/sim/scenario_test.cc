@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "dynojepp/sim/collision.h"
 #include "dynojepp/map/map_io.h"
+#include "dynojepp/sim/collision.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -76,7 +76,10 @@ TEST(ScenarioTest, EveryScenarioFileParsesAndIsFree) {
   }
 }
 
-TEST(ScenarioTest, ReactiveVariantDiffersOnlyInBehaviour) {
+// exp03_reactive is a head-on encounter like exp03_head_on, with a reactive
+// object, but in the narrower aisle A1 (see its file comment: in
+// exp03_head_on's aisle cooperation has nothing to gain).
+TEST(ScenarioTest, ReactiveVariantIsAHeadOnWithAReactiveObject) {
   OccupancyGrid map;
   const Scenario a =
       LoadScenario(testing::ScenarioDir() + "/exp03_head_on.yaml", &map);
@@ -87,8 +90,13 @@ TEST(ScenarioTest, ReactiveVariantDiffersOnlyInBehaviour) {
   EXPECT_EQ(a.config.objects[0].behaviour, ObjectBehaviour::kPath);
   EXPECT_EQ(b.config.objects[0].behaviour, ObjectBehaviour::kReactive);
   EXPECT_EQ(a.config.seed, b.config.seed);
-  EXPECT_EQ(a.config.objects[0].waypoints.size(),
-            b.config.objects[0].waypoints.size());
+  const ObjectSpec& o = b.config.objects[0];
+  ASSERT_EQ(o.waypoints.size(), 2u);
+  // Head-on: along the ego's line, in the opposite direction.
+  EXPECT_NEAR(o.waypoints[0].y, b.config.ego_start.y, 1e-9);
+  EXPECT_NEAR(o.waypoints[1].y, b.config.ego_start.y, 1e-9);
+  EXPECT_GT(o.waypoints[0].x, b.config.ego_goal.x);
+  EXPECT_LT(o.waypoints[1].x, b.config.ego_start.x);
 }
 
 const char* kValid = R"(name: t
