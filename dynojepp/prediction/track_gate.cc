@@ -49,7 +49,9 @@ void TrackGate::Observe(const FrameInput& frame) {
     const bool continues = it != objects_.end() && has_frame_ &&
                            it->second.last_frame == last_frame_fed_;
     State& s = objects_[object];
-    s.run = good ? (continues ? s.run + 1 : 1) : 0;
+    if (!continues) s.good_frames = 0;
+    if (good) ++s.good_frames;
+    s.last_good = good;
     s.last_frame = frame.frame;
   }
   has_frame_ = true;
@@ -59,12 +61,17 @@ void TrackGate::Observe(const FrameInput& frame) {
 bool TrackGate::Trusted(int64_t object, int64_t f) const {
   auto it = objects_.find(object);
   return it != objects_.end() && it->second.last_frame == f &&
-         it->second.run >= config_.min_trusted_frames;
+         it->second.good_frames >= config_.min_trusted_frames;
 }
 
-int TrackGate::WellObservedRun(int64_t object) const {
+int TrackGate::WellObservedFrames(int64_t object) const {
   auto it = objects_.find(object);
-  return it == objects_.end() ? 0 : it->second.run;
+  return it == objects_.end() ? 0 : it->second.good_frames;
+}
+
+bool TrackGate::LastFrameWellObserved(int64_t object) const {
+  auto it = objects_.find(object);
+  return it != objects_.end() && it->second.last_good;
 }
 
 int64_t TrackGate::LastObservedFrame(int64_t object) const {

@@ -14,11 +14,16 @@
 // of the object whose second principal standard deviation (of the point
 // cloud in the camera frame) is at least min_point_spread, i.e. the points
 // do not lie on a line (a rotation about a line through collinear points is
-// unobservable). An object's motion is trusted at frame f when it was well
-// observed in the last min_trusted_frames frames fed, f included (three
-// frames: the first at which an estimation smoothing factor links the
-// motions, so the rotation rate is constrained twice). An untrusted object
-// is predicted conservatively: MakeConservativeAnchor (object_predictor.h).
+// unobservable). An object's motion is trusted at frame f when its current
+// track (the frames it was seen in without a gap, f the last) has at least
+// min_trusted_frames well-observed frames (three: the first at which an
+// estimation smoothing factor links the motions). Once trusted, a track
+// stays trusted while it continues, also through poorly observed frames
+// (an object passing the ego leaves the field of view by a sliver): its
+// motion is then held by the earlier frames and the smoothing factors. A gap
+// starts a new track (the estimator starts a new keyframe too). An untrusted
+// object is predicted conservatively: MakeConservativeAnchor
+// (object_predictor.h).
 #ifndef DYNOJEPP_PREDICTION_TRACK_GATE_H_
 #define DYNOJEPP_PREDICTION_TRACK_GATE_H_
 
@@ -63,18 +68,19 @@ class TrackGate {
       : config_(config) {}
 
   // Records the frame's object observations (call once per frame fed, in
-  // frame order). Objects not in the frame end their run of well-observed
-  // frames; what they had when last seen is kept for Trusted().
+  // frame order). Objects not in the frame end their track; what they had
+  // when last seen is kept for Trusted().
   void Observe(const FrameInput& frame);
 
   // Whether the object's motion at frame f (its last observed frame) may be
-  // rolled forward: well observed in the min_trusted_frames consecutive
-  // frames fed up to f. False for an unknown object or frame.
+  // rolled forward: its track up to f has min_trusted_frames well-observed
+  // frames. False for an unknown object or frame.
   bool Trusted(int64_t object, int64_t f) const;
 
-  // The run of consecutive well-observed frames ending at the object's last
-  // observed frame (0 if that frame was not well observed), and that frame.
-  int WellObservedRun(int64_t object) const;
+  // The well-observed frames of the object's current track, whether its last
+  // observed frame was well observed, and that frame (-1 if unknown).
+  int WellObservedFrames(int64_t object) const;
+  bool LastFrameWellObserved(int64_t object) const;
   int64_t LastObservedFrame(int64_t object) const;
 
   const TrackGateConfig& config() const { return config_; }
@@ -82,7 +88,8 @@ class TrackGate {
  private:
   struct State {
     int64_t last_frame = 0;
-    int run = 0;
+    int good_frames = 0;  // in the current track
+    bool last_good = false;
   };
   TrackGateConfig config_;
   bool has_frame_ = false;

@@ -315,10 +315,19 @@ TEST(DynoJeppSystemTest, ConstantVelocityPredictionMatchesTheTrueFuture) {
   std::vector<Eigen::Vector2d> position_error;
   std::vector<double> e1, e3;
   double rollout = 0.0;
+  int conservative = 0;
   for (const StepResult& r : rec.results) {
     for (const ObjectPrediction& p : r.predictions) {
       if (p.last_estimate_frame != r.frame) continue;
       first_seen.emplace(p.object, r.frame);
+      // A fresh track is predicted by the conservative centroid roll-out
+      // until TrackGate trusts its motion (prediction/track_gate.h; tested
+      // in test/prediction/track_gate_test.cc): here its first frames.
+      if (!p.trusted_motion) {
+        ++conservative;
+        EXPECT_LT(r.frame - first_seen[p.object], 10) << r.frame;
+        continue;
+      }
       const ObjectEstimate* est = nullptr;
       for (const ObjectEstimate& o : r.objects)
         if (o.object == p.object) est = &o;
@@ -351,6 +360,7 @@ TEST(DynoJeppSystemTest, ConstantVelocityPredictionMatchesTheTrueFuture) {
   std::cout << "prediction vs the roll-out of the last two estimates: max "
             << rollout << "\n";
   EXPECT_LT(rollout, 1e-6);
+  EXPECT_GE(conservative, 1);
 
   // The noise level: the scatter of the estimated position about its mean
   // offset from the true centre (the depth noise is 0.1 m per point).

@@ -75,7 +75,7 @@ TEST(TrackGateTest, SpreadOfTheSimulatorsObjectViews) {
   EXPECT_TRUE(WellObserved(config, three));
 }
 
-TEST(TrackGateTest, NeedsThreeConsecutiveWellObservedFrames) {
+TEST(TrackGateTest, NeedsThreeWellObservedFramesInTheTrack) {
   TrackGate gate;
   const auto good = VisibleArc(M_PI / 2);
   const auto sliver = VisibleArc(1e-3);
@@ -83,28 +83,33 @@ TEST(TrackGateTest, NeedsThreeConsecutiveWellObservedFrames) {
   gate.Observe(Frame(1, 7, sliver));
   // A two-frame collinear track: not trusted.
   EXPECT_FALSE(gate.Trusted(7, 1));
+  EXPECT_EQ(gate.WellObservedFrames(7), 0);
   gate.Observe(Frame(2, 7, good));
   gate.Observe(Frame(3, 7, good));
   EXPECT_FALSE(gate.Trusted(7, 3)) << "two good frames only";
   gate.Observe(Frame(4, 7, good));
   EXPECT_TRUE(gate.Trusted(7, 4));
+  EXPECT_TRUE(gate.LastFrameWellObserved(7));
   EXPECT_FALSE(gate.Trusted(7, 3)) << "not its last observed frame";
   EXPECT_FALSE(gate.Trusted(8, 4)) << "unknown object";
+  // A trusted track stays trusted through a sliver of a view.
+  gate.Observe(Frame(5, 7, sliver));
+  EXPECT_TRUE(gate.Trusted(7, 5));
+  EXPECT_FALSE(gate.LastFrameWellObserved(7));
   // Out of view: the status at its last frame is kept.
-  gate.Observe(Frame(5, 9, good));
-  EXPECT_TRUE(gate.Trusted(7, 4));
-  EXPECT_EQ(gate.LastObservedFrame(7), 4);
-  // Back in view after a gap: the run restarts.
-  gate.Observe(Frame(6, 7, good));
-  EXPECT_FALSE(gate.Trusted(7, 6));
-  EXPECT_EQ(gate.WellObservedRun(7), 1);
-  // A degenerate frame resets the run.
+  gate.Observe(Frame(6, 9, good));
+  EXPECT_TRUE(gate.Trusted(7, 5));
+  EXPECT_EQ(gate.LastObservedFrame(7), 5);
+  // Back in view after a gap: a new track.
   gate.Observe(Frame(7, 7, good));
-  gate.Observe(Frame(8, 7, good));
-  EXPECT_TRUE(gate.Trusted(7, 8));
-  gate.Observe(Frame(9, 7, sliver));
+  EXPECT_FALSE(gate.Trusted(7, 7));
+  EXPECT_EQ(gate.WellObservedFrames(7), 1);
+  // Poor frames do not count, but do not break the track either.
+  gate.Observe(Frame(8, 7, sliver));
+  gate.Observe(Frame(9, 7, good));
   EXPECT_FALSE(gate.Trusted(7, 9));
-  EXPECT_EQ(gate.WellObservedRun(7), 0);
+  gate.Observe(Frame(10, 7, good));
+  EXPECT_TRUE(gate.Trusted(7, 10));
 }
 
 TEST(TrackGateTest, NonFinitePointsDoNotCount) {

@@ -64,7 +64,7 @@ CrossingRun RunBlind(const std::string& path) {
           std::atan2(o.y - e.y, o.x - e.x) - e.theta, 2.0 * M_PI);
       const double distance = std::hypot(o.x - e.x, o.y - e.y);
       const bool trusted = gate.Trusted(1, f.k);
-      if (gate.WellObservedRun(1) > 0 && gate.LastObservedFrame(1) == f.k) {
+      if (gate.LastFrameWellObserved(1) && gate.LastObservedFrame(1) == f.k) {
         ++run.well_observed_frames;
         run.max_bearing_seen =
             std::max(run.max_bearing_seen, std::abs(bearing));
@@ -86,7 +86,7 @@ CrossingRun RunBlind(const std::string& path) {
             bearing * 180.0 / M_PI,
             distance,
             f.object_points.size(),
-            gate.WellObservedRun(1));
+            gate.WellObservedFrames(1));
       }
     }
     sim.Step(controller.Compute(f));
