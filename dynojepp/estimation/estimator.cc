@@ -108,6 +108,14 @@ Status Estimator::ValidateOptions(const EstimatorOptions& o) {
   if (o.min_object_points < 1) {
     return Status::Error("options.min_object_points: must be >= 1");
   }
+  {
+    // EstimateObjectCentre validates its options before looking at points.
+    const Result<ObjectCentreEstimate> probe = EstimateObjectCentre(
+        {Eigen::Vector2d(0, 1)}, {Eigen::Vector2d(0, 0)}, o.object_centre);
+    if (!probe.ok()) {
+      return Status::Error("options.object_centre: " + probe.message());
+    }
+  }
   std::string why;
   if (!o.solver.IsValid(&why)) return Status::Error("options.solver: " + why);
   return Status::Ok();
@@ -405,6 +413,7 @@ Status Estimator::FinishFrame(FrameSummary* summary) {
   FrameSummary& sum = summary ? *summary : local;
   if (!frames_.empty()) sum.frame = frames_.back();
   UpdateFromWindow();
+  UpdateSurfaces();
   if (static_cast<int>(window_frames_.size()) > options_.window_size) {
     Status m = MarginalizeOldest(&sum);
     if (!m.ok()) return m;
@@ -432,6 +441,36 @@ void Estimator::UpdateFromWindow() {
     if (const double* d = window_.Data(MotionKey(id.first, id.second))) {
       record.H = SE3d::FromArray(d);
     }
+  }
+}
+
+void Estimator::UpdateSurfaces() {
+  for (const auto& [object, o] : objects_) {
+    Surface& surface = surfaces_[object];
+    if (surface.keyframe != o.keyframe) {
+      surface = Surface();  // a new keyframe: a new embedded frame
+      surface.keyframe = o.keyframe;
+    }
+  }
+  const Eigen::Vector3d t_bc = options_.T_body_camera.translation();
+  for (const auto& [key, last] : point_last_frame_) {
+    if (key.symbol != 'm') continue;
+    const int64_t object = track_object_.at(key.i);
+    const ObjectState& o = objects_.at(object);
+    if (key.j != o.keyframe) continue;
+    const double* d = window_.Data(key);
+    auto motion = motions_.find({object, last});
+    auto pose = poses_.find(last);
+    if (d == nullptr || motion == motions_.end() || pose == poses_.end() ||
+        motion->second.keyframe != o.keyframe) {
+      continue;
+    }
+    SurfacePoint p;
+    p.m_L = Eigen::Vector3d(d[0], d[1], d[2]);
+    p.view_L = o.L_e.inverse() *
+               (motion->second.H.inverse() * (pose->second * t_bc));
+    if (p.m_L.allFinite() && p.view_L.allFinite())
+      surfaces_[object].points[key.i] = p;
   }
 }
 
@@ -575,6 +614,67 @@ Result<Eigen::Vector3d> Estimator::StaticPoint(int64_t track) const {
     return Status::Error(
         Str("track ", track, ": no static point in the window"));
   return Eigen::Vector3d(d[0], d[1], d[2]);
+}
+
+Result<ObjectCentreInBody> Estimator::ObjectCentre(
+    int64_t object, std::optional<double> radius) const {
+  auto o = objects_.find(object);
+  if (o == objects_.end())
+    return Status::Error(Str("object ", object, ": unknown"));
+  auto s = surfaces_.find(object);
+  if (s == surfaces_.end() || s->second.keyframe != o->second.keyframe ||
+      s->second.points.empty()) {
+    return Status::Error(Str("object ",
+                             object,
+                             ": no points of its keyframe ",
+                             o->second.keyframe,
+                             " yet (they are stored at FinishFrame)"));
+  }
+  std::vector<Eigen::Vector2d> points, views;
+  double z = 0.0;
+  for (const auto& [track, p] : s->second.points) {
+    points.push_back(p.m_L.head<2>());
+    views.push_back(p.view_L.head<2>());
+    z += p.m_L.z();
+  }
+  ObjectCentreOptions options = options_.object_centre;
+  if (radius) options.radius = *radius;
+  const Result<ObjectCentreEstimate> fit =
+      EstimateObjectCentre(points, views, options);
+  if (!fit.ok()) {
+    return Status::Error(
+        Str("object ", object, ": centre fit: ", fit.message()));
+  }
+  ObjectCentreInBody out;
+  out.keyframe = o->second.keyframe;
+  out.L_e = o->second.L_e;
+  out.c_body = Eigen::Vector3d(
+      fit->centre.x(), fit->centre.y(), z / static_cast<double>(points.size()));
+  out.L_c = out.L_e * SE3d(Eigen::Quaterniond::Identity(), out.c_body);
+  out.fit = *fit;
+  return out;
+}
+
+Result<Eigen::Vector3d> Estimator::ObjectCentreInWorld(
+    int64_t object, int64_t frame, std::optional<double> radius) const {
+  const Result<ObjectCentreInBody> c = ObjectCentre(object, radius);
+  if (!c.ok()) return c.status();
+  auto it = motions_.find({object, frame});
+  if (it == motions_.end()) {
+    return Status::Error(
+        Str("object ", object, ": no motion at frame ", frame));
+  }
+  if (it->second.keyframe != c->keyframe) {
+    return Status::Error(Str("object ",
+                             object,
+                             ": frame ",
+                             frame,
+                             " belongs to keyframe ",
+                             it->second.keyframe,
+                             ", the centre to the current keyframe ",
+                             c->keyframe));
+  }
+  return Eigen::Vector3d(it->second.H * c->L_c.translation());
 }
 
 Result<Matrix6d> Estimator::Covariance(const Key& key) const {

@@ -38,6 +38,7 @@
 
 #include "Eigen/Core"
 #include "ceres/solver.h"
+#include "dynojepp/estimation/object_centre.h"
 #include "dynojepp/estimation/status.h"
 #include "dynojepp/geometry/se3.h"
 #include "dynojepp/graph/marginalizer.h"
@@ -142,6 +143,9 @@ struct EstimatorOptions {
   // (-1: all, exact for the objects).
   int max_anchor_tracks_per_object = -1;
   Marginalizer::Options marginalizer;
+  // The object-centre fit (ObjectCentre below); its radius is the default
+  // when a query gives none (unset: the radius is fitted too, bounded).
+  ObjectCentreOptions object_centre;
   // Solver settings used at each frame (the defaults are set by the
   // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
   ceres::Solver::Options solver;
@@ -160,6 +164,20 @@ struct FrameSummary {
   int num_parameter_blocks = 0;
   int num_residual_blocks = 0;
   int prior_rank = 0;
+};
+
+// The centre of an object in its current keyframe (Estimator::ObjectCentre).
+struct ObjectCentreInBody {
+  int64_t keyframe = -1;  // frame e of the keyframe
+  SE3d L_e;               // that keyframe's embedded frame
+  // The centre in L_e coordinates: the ground-plane (x, y) circle fit, z the
+  // mean height of the points.
+  Eigen::Vector3d c_body = Eigen::Vector3d::Zero();
+  // L_e moved to the centre, L_c = L_e (I, c_body) = (I, t(L_e) + c_body):
+  // the object frame at its centre at the keyframe; H_k L_c is the
+  // centre-anchored object pose at frame k (H_k as for L_e).
+  SE3d L_c;
+  ObjectCentreEstimate fit;  // model, number of points, RMS, ...
 };
 
 class Estimator {
@@ -197,6 +215,30 @@ class Estimator {
   // k-1 the previous frame fed; the object must be seen in both.
   Result<SE3d> FrameToFrameMotion(int64_t object, int64_t frame) const;
   Result<Eigen::Vector3d> StaticPoint(int64_t track) const;  // in the window
+
+  // ---- Object centre (a derived quantity: no factor uses it) ----------
+  // L_e sits at the centroid of the first observed points, i.e. on the near
+  // side of the object, about a radius short of its centre. The centre is
+  // fitted (object_centre.h, EstimateObjectCentre) to every point of the
+  // object's current keyframe: the m^L (which are fixed in L_e) as estimated
+  // at the last FinishFrame, kept after the point leaves the window, so the
+  // surface grows as the object turns, seen from the camera position (in
+  // L_e) of the point's last observation. The stored points are refreshed
+  // at every FinishFrame and cleared when the object starts a new keyframe;
+  // the fit runs on each query. `radius`: the object's known radius
+  // (default options().object_centre.radius; none: fitted).
+  // Errors: unknown object, no points of its current keyframe yet (between
+  // the AddMeasurements that starts a keyframe and its FinishFrame), a
+  // failed fit.
+  Result<ObjectCentreInBody> ObjectCentre(
+      int64_t object, std::optional<double> radius = std::nullopt) const;
+  // The centre in the world at `frame`: H_frame L_e c_body. The frame's
+  // motion must belong to the current keyframe.
+  Result<Eigen::Vector3d> ObjectCentreInWorld(
+      int64_t object,
+      int64_t frame,
+      std::optional<double> radius = std::nullopt) const;
+
   // Marginal covariances (right-perturbation tangent), frames in the window,
   // of the estimation problem alone: computed over the estimation factors
   // (and the marginalisation prior) with every block of another module held
@@ -235,6 +277,9 @@ class Estimator {
   // Copies the window's solved pose and motion blocks into the query state.
   void UpdateFromWindow();
   Status MarginalizeOldest(FrameSummary* summary);
+  // Copies the window's dynamic points of every object's current keyframe
+  // (and where they were last seen from) into surfaces_.
+  void UpdateSurfaces();
   Result<Matrix6d> Covariance(const Key& key) const;
 
   EstimatorOptions options_;
@@ -251,6 +296,16 @@ class Estimator {
   std::set<Key> anchors_;
   std::map<int64_t, SE3d> poses_;
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
+  // Per object, the points of its current keyframe in L_e (ObjectCentre).
+  struct SurfacePoint {
+    Eigen::Vector3d m_L;
+    Eigen::Vector3d view_L;  // camera position in L_e at the last sighting
+  };
+  struct Surface {
+    int64_t keyframe = -1;
+    std::map<int64_t, SurfacePoint> points;  // by track
+  };
+  std::map<int64_t, Surface> surfaces_;
 };
 
 }  // namespace dynojepp

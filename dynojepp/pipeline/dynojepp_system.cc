@@ -179,12 +179,23 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
 
     PredictionAnchor anchor;
     anchor.object = object;
-    anchor.L_e = SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
     anchor.last_frame = f;
     auto radius = input.object_radii.find(object);
     anchor.radius = radius != input.object_radii.end()
                         ? radius->second
                         : config_.default_object_radius;
+    // Prediction and planning work at the object's centre: the embedded
+    // frame moved to the estimator's centre fit (L_e itself is on the near
+    // surface, ~ a radius short). H_t L_c is then the centre-anchored pose
+    // for the estimated and the predicted motions alike. If the fit is not
+    // available (or of another keyframe), L_e.
+    const Result<ObjectCentreInBody> centre =
+        estimator_.ObjectCentre(object, anchor.radius);
+    anchor.L_e =
+        centre.ok() &&
+                (centre->L_e.translation() - L_e.translation()).norm() <= 1e-6
+            ? SE3d(Eigen::Quaterniond::Identity(), centre->L_c.translation())
+            : SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
     if (window.Has(MotionKey(object, f)) &&
         window.Has(MotionKey(object, prev))) {
       anchor.H_prev = window.Data(MotionKey(object, prev));
