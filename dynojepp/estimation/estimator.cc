@@ -467,8 +467,8 @@ void Estimator::UpdateSurfaces() {
     }
     SurfacePoint p;
     p.m_L = Eigen::Vector3d(d[0], d[1], d[2]);
-    p.view_L = o.L_e.inverse() *
-               (motion->second.H.inverse() * (pose->second * t_bc));
+    p.view_L =
+        o.L_e.inverse() * (motion->second.H.inverse() * (pose->second * t_bc));
     if (p.m_L.allFinite() && p.view_L.allFinite())
       surfaces_[object].points[key.i] = p;
   }

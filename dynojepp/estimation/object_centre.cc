@@ -178,6 +178,10 @@ Result<ObjectCentreEstimate> EstimateObjectCentre(
   // A blob (coincident points, or noise larger than the extent) has no line
   // whose normal means anything: go away from the sensors.
   if (!(s_max > 3.0 * s_min)) normal = away;
+  // A "face" seen edge-on (its normal more than 60 deg off the viewing
+  // direction) is more likely a few points spread along the ray by depth
+  // noise: its normal's sign is then a guess. Go away from the sensors.
+  if (normal.dot(away) < 0.5) normal = away;
 
   const auto clamp_radius = [&](double r) {
     return std::clamp(r, options.min_radius, options.max_radius);

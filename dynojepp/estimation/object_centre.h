@@ -28,7 +28,9 @@
 //    away from the sensors, at distance r along its normal: centroid + r n.
 //    n is the normal of the points' line when the points are elongated
 //    (principal standard deviations differing by > 3x), else the direction
-//    away from the sensors (a noise blob has no line). For a short noisy arc
+//    away from the sensors (a noise blob has no line); also when n is more
+//    than 60 deg off that direction (a few points spread along the ray by
+//    depth noise look like a face seen edge-on). For a short noisy arc
 //    (sagitta within the noise) this is also the better estimate: the
 //    circle's position along the arc is then unobservable.
 //  * kFewPoints: fewer than 3 points: centroid + r * (direction away from
