@@ -304,8 +304,8 @@ const sim::ObjectGroundTruth* TrueObject(const Recording& rec,
 // are inactive in the aisle and nothing downstream pulls on it), and that
 // roll-out matches the object's true future within a bound derived from the
 // estimation noise. The object drives at a constant 0.8 m/s; displacements
-// are compared from frame k (L_e sits at the centroid of the first visible
-// points, not at the object's centre).
+// are compared from frame k, both at the prediction's anchor (p.L_e, the
+// estimator's object-centre frame L_c; the estimated pose at k is H_k L_c).
 TEST(DynoJeppSystemTest, ConstantVelocityPredictionMatchesTheTrueFuture) {
   const Recording& rec = DirectedRun();
   // Frames of each object's track: the first predictions rest on the very
@@ -340,7 +340,8 @@ TEST(DynoJeppSystemTest, ConstantVelocityPredictionMatchesTheTrueFuture) {
             TrueObject(rec, r.frame + i, p.object);
         if (later == nullptr) continue;
         const Eigen::Vector2d pred =
-            (p.poses[i - 1].translation() - est->L.translation()).head<2>();
+            (p.poses[i - 1].translation() - (est->H * p.L_e).translation())
+                .head<2>();
         const Eigen::Vector2d truth = (later->T_world_object.translation() -
                                        now->T_world_object.translation())
                                           .head<2>();
@@ -429,8 +430,9 @@ TEST(DynoJeppSystemTest, UnseenObjectsArePredictedForAWhileAndRejoin) {
         EXPECT_EQ(p.frames.front(), k + 1);
         EXPECT_EQ(r.num_planning_factors > 0, true);
         // The extrapolation from the last estimate still tracks the truth.
+        // At the prediction's anchor (the object-centre frame p.L_e).
         const SE3d L_last =
-            system.estimator().ObjectPose(p.object, gap_begin - 1).value();
+            system.estimator().Motion(p.object, gap_begin - 1).value() * p.L_e;
         const Eigen::Vector2d pred =
             (p.poses[0].translation() - L_last.translation()).head<2>();
         const Eigen::Vector2d truth =
