@@ -7,6 +7,7 @@
 // Not a test: run it on a quiet machine and read the numbers.
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -60,7 +61,11 @@ DEFINE_string(ablations,
               "Jacobians for the point factors), blanket, tracks, drop "
               "(point marginalisation), roundsK (DirectedSolver max_rounds), "
               "itersK (LM iterations per solve), ftolX (LM function "
-              "tolerance)");
+              "tolerance), dense / sparse (one prior / one per object), "
+              "estitersK, preditersK, planitersK (stage iteration caps), "
+              "estftolX, {est,pred,plan}ls_TYPE (stage linear solver, e.g. "
+              "planls_dense_qr), nocaps (no stage overrides), old (dense + "
+              "nocaps: the defaults before session 3)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 
 namespace {
@@ -121,6 +126,40 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
     } else if (part == "drop") {
       c->estimator.point_marginalization =
           dynojepp::PointMarginalization::kDropObservations;
+    } else if (part == "dense") {
+      c->estimator.object_priors = dynojepp::ObjectPriors::kJoint;
+    } else if (part == "sparse") {
+      c->estimator.object_priors = dynojepp::ObjectPriors::kShared;
+    } else if (part == "conditioned") {
+      c->estimator.object_priors = dynojepp::ObjectPriors::kConditioned;
+    } else if (part == "nocaps") {
+      c->estimation_stage = {};
+      c->prediction_stage = {};
+      c->planning_stage = {};
+    } else if (part == "old") {  // the defaults before issue 8's session 3
+      c->estimator.object_priors = dynojepp::ObjectPriors::kJoint;
+      c->estimation_stage = {};
+      c->prediction_stage = {};
+      c->planning_stage = {};
+    } else if (part.rfind("estiters", 0) == 0) {
+      c->estimation_stage.max_num_iterations = std::stoi(part.substr(8));
+    } else if (part.rfind("prediters", 0) == 0) {
+      c->prediction_stage.max_num_iterations = std::stoi(part.substr(9));
+    } else if (part.rfind("planiters", 0) == 0) {
+      c->planning_stage.max_num_iterations = std::stoi(part.substr(9));
+    } else if (part.rfind("estftol", 0) == 0) {
+      c->estimation_stage.function_tolerance = std::stod(part.substr(7));
+    } else if (part.rfind("planls_", 0) == 0 || part.rfind("predls_", 0) == 0 ||
+               part.rfind("estls_", 0) == 0) {
+      const size_t u = part.find('_');
+      std::string name = part.substr(u + 1);
+      for (char& ch : name) ch = static_cast<char>(std::toupper(ch));
+      ceres::LinearSolverType type;
+      if (!ceres::StringToLinearSolverType(name, &type)) return false;
+      (part[0] == 'e'   ? c->estimation_stage
+       : part[1] == 'l' ? c->planning_stage
+                        : c->prediction_stage)
+          .linear_solver = type;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {
@@ -249,6 +288,48 @@ std::string TableRow(const Row& row) {
   return buf;
 }
 
+std::string ProfileHeader() {
+  return "| run | flow | step ms | estimation ms (iters) | prediction ms "
+         "(iters) | planning ms (iters) | Ceres preprocess ms | evaluate ms | "
+         "linear solver ms | marginalise ms | rest of step ms |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+}
+
+// Medians per step of the profile (wall clock).
+std::string ProfileRow(const Row& row) {
+  const auto& pr = row.r.profile;
+  auto med = [&](auto get) {
+    std::vector<double> v;
+    for (const auto& p : pr) v.push_back(get(p));
+    return dynojepp::Percentile(v, 0.5);
+  };
+  using P = dynojepp::StepProfile;
+  std::vector<double> rest;
+  for (size_t i = 0; i < pr.size() && i < row.r.step_ms.size(); ++i)
+    rest.push_back(row.r.step_ms[i] - row.r.solve_ms[i] -
+                   row.r.marginalize_ms[i]);
+  char buf[512];
+  std::snprintf(buf,
+                sizeof(buf),
+                "| %s | %s | %.2f | %.2f (%.0f) | %.2f (%.0f) | %.2f (%.0f) | "
+                "%.2f | %.2f | %.2f | %.2f | %.2f |\n",
+                row.label.c_str(),
+                row.flow.c_str(),
+                dynojepp::Percentile(row.r.step_ms, 0.5),
+                med([](const P& p) { return p.stage_ms[0]; }),
+                med([](const P& p) { return double(p.stage_iterations[0]); }),
+                med([](const P& p) { return p.stage_ms[1]; }),
+                med([](const P& p) { return double(p.stage_iterations[1]); }),
+                med([](const P& p) { return p.stage_ms[2]; }),
+                med([](const P& p) { return double(p.stage_iterations[2]); }),
+                med([](const P& p) { return p.preprocessor_ms; }),
+                med([](const P& p) { return p.evaluation_ms; }),
+                med([](const P& p) { return p.linear_solver_ms; }),
+                dynojepp::Percentile(row.r.marginalize_ms, 0.5),
+                dynojepp::Percentile(rest, 0.5));
+  return buf;
+}
+
 std::string CsvHeader() {
   return "group,label,flow,window,horizon,objects,spacing,static_points,"
          "object_points,steps,failed,median_ms,p95_ms,p99_ms,max_ms,mean_ms,"
@@ -365,6 +446,12 @@ int main(int argc, char** argv) {
   }
   if (!rows.empty()) md << "## Reference scene\n\n" << TableHeader();
   for (const Row& r : rows) md << TableRow(r);
+  if (!rows.empty()) {
+    md << "\nWhere the time goes (medians per step, wall clock ms; stage "
+          "times include Ceres' own overhead):\n\n"
+       << ProfileHeader();
+    for (const Row& r : rows) md << ProfileRow(r);
+  }
   {
     double directed = 0, decoupled = 0;
     for (const Row& r : rows) {
@@ -412,6 +499,8 @@ int main(int argc, char** argv) {
     md << "\n## Ablations (reference scene; run = variant)\n\n"
        << TableHeader();
     for (const Row& r : arows) md << TableRow(r);
+    md << "\n" << ProfileHeader();
+    for (const Row& r : arows) md << ProfileRow(r);
   }
 
   // Sweeps.

@@ -8,6 +8,7 @@
 
 #include "Eigen/Geometry"
 #include "ceres/covariance.h"
+#include "ceres/jet.h"
 #include "ceres/loss_function.h"
 #include "dynojepp/estimation/keys.h"
 #include "dynojepp/factors/global_pose_factor.h"
@@ -513,7 +514,25 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
   }
   Marginalizer::Report report;
   std::string error;
-  if (!marginalizer_.Marginalize(marg, &window_, &report, &error)) {
+  std::vector<Marginalizer::Group> groups;
+  Marginalizer::Common common;
+  if (policy == PointMarginalization::kMarginalizeTracks &&
+      options_.object_priors != ObjectPriors::kJoint &&
+      ObjectGroups(marg, f, &groups, &common)) {
+    std::vector<Marginalizer::Report> reports;
+    if (!marginalizer_.MarginalizeGroups(
+            groups,
+            &window_,
+            &reports,
+            &error,
+            options_.object_priors == ObjectPriors::kShared ? &common
+                                                            : nullptr)) {
+      return Status::Error("marginalisation of frame " + std::to_string(f) +
+                           ": " + error);
+    }
+    for (const Marginalizer::Report& r : reports)
+      report.prior_rank += r.prior_rank;
+  } else if (!marginalizer_.Marginalize(marg, &window_, &report, &error)) {
     return Status::Error("marginalisation of frame " + std::to_string(f) +
                          ": " + error);
   }
@@ -525,6 +544,89 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
   return Status::Ok();
+}
+
+bool Estimator::ObjectGroups(const std::vector<Key>& marg,
+                             int64_t f,
+                             std::vector<Marginalizer::Group>* out,
+                             Marginalizer::Common* common) const {
+  std::vector<Marginalizer::Group>& groups = *out;
+  groups.clear();
+  // The object of a block (-1: ego / static).
+  auto object_of = [&](const Key& key) -> int64_t {
+    if (key.symbol == 'h') return key.i;
+    if (key.symbol == 'm') {
+      auto it = track_object_.find(key.i);
+      return it == track_object_.end() ? -1 : it->second;
+    }
+    return -1;
+  };
+  const Key X_f = PoseKey(f);
+  if (window_frames_.size() < 2) return false;
+  const Key X_next = PoseKey(window_frames_[1]);
+  if (!window_.Has(X_next) || window_.IsConstant(X_next)) return false;
+  std::map<int64_t, Marginalizer::Group> by_object;  // -1: ego
+  for (const Key& key : marg) by_object[object_of(key)].keys.push_back(key);
+  std::set<ceres::ResidualBlockId> touching;
+  for (const Key& key : marg) {
+    for (ceres::ResidualBlockId id : window_.FactorsOf(key)) {
+      const FactorInfo* info = window_.Factor(id);
+      if (info != nullptr && info->owner == Module::kEstimation &&
+          !info->directed)
+        touching.insert(id);
+    }
+  }
+  for (ceres::ResidualBlockId id : touching) {
+    std::set<int64_t> objects;
+    for (const Key& key : window_.Factor(id)->keys) {
+      const int64_t o = object_of(key);
+      if (o >= 0) objects.insert(o);
+    }
+    // A factor over two objects (a dense prior made before): exact.
+    if (objects.size() > 1) return false;
+    by_object[objects.empty() ? -1 : *objects.begin()].factors.push_back(id);
+  }
+  if (by_object.size() < 2) return false;  // no object: exact anyway
+  if (options_.object_priors == ObjectPriors::kShared) {
+    // The ego factors and static points: the common part, shared equally by
+    // the object groups, each of which eliminates X_f.
+    Marginalizer::Group& ego = by_object[-1];
+    common->factors = ego.factors;
+    common->keys.clear();
+    for (const Key& key : ego.keys)
+      if (key != X_f) common->keys.push_back(key);
+    const double w = 1.0 / static_cast<double>(by_object.size() - 1);
+    for (auto& [object, group] : by_object) {
+      if (object < 0) continue;
+      group.keys.push_back(X_f);
+      group.common_weight = w;
+      groups.push_back(std::move(group));
+    }
+    return true;
+  }
+  // kConditioned: X_f moves rigidly with X_next in the object groups:
+  // X_f Exp(d_f) = X_next Exp(d) Z^{-1} with Z = X_f^{-1} X_next, i.e.
+  // d_f = Ad_Z d.
+  const SE3d Z = SE3d::FromArray(window_.Data(X_f)).inverse() *
+                 SE3d::FromArray(window_.Data(X_next));
+  Eigen::MatrixXd A(6, 6);
+  {
+    using Jet = ceres::Jet<double, 6>;
+    Eigen::Matrix<Jet, 6, 1> d;
+    for (int i = 0; i < 6; ++i) d[i] = Jet(0.0, i);
+    const SE3<Jet> Zj = Z.cast<Jet>();
+    const Eigen::Matrix<Jet, 6, 1> e =
+        (Zj * SE3<Jet>::Exp(d) * Zj.inverse()).Log();
+    for (int r = 0; r < 6; ++r) A.row(r) = e[r].v.transpose();
+  }
+  // The ego group first (X_f must be in it even if no factor is left).
+  groups.push_back(by_object[-1]);
+  for (auto& [object, group] : by_object) {
+    if (object < 0) continue;
+    group.substitutions.push_back({X_f, X_next, A});
+    groups.push_back(std::move(group));
+  }
+  return true;
 }
 
 Result<SE3d> Estimator::Pose(int64_t frame) const {

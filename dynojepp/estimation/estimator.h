@@ -109,6 +109,32 @@ enum class PointMarginalization {
   kMarginalizeAllTracks,
 };
 
+// How kMarginalizeTracks lays out the marginalisation prior when the oldest
+// frame f leaves. Every object's factors touch the ego pose X_f, so the
+// exact prior (kJoint) is one dense block over the ego poses and every
+// object's kept motions and anchor tracks: the linear system Ceres solves
+// then couples all objects and its cost grows superlinearly in their number.
+// The other two keep one prior per object plus one for the ego poses and
+// static tracks, so the objects are coupled only through the kept poses
+// (graph/marginalizer.h, MarginalizeGroups; README "Performance").
+enum class ObjectPriors {
+  kJoint,
+  // The default. The ego factors of the blanket (odometry, static points,
+  // global pose, the ego prior), with the static tracks eliminated, are
+  // shared in equal parts by the object groups; each object group
+  // eliminates X_f from its own factors and its share, its prior is over the
+  // kept poses and the object's blocks. Exact with one object; with more,
+  // conservative: the sum of the priors is never more informative than
+  // kJoint's (the Schur complement is concave in the information).
+  kShared,
+  // The object factors' dependence on X_f is carried over to X_f+1 as if
+  // X_f moved rigidly with it (conditioned on it); the ego prior is the
+  // exact marginal of the ego factors. Sharper than kShared but
+  // overconfident (measured: marginal covariances up to 3 % below the
+  // batch's in test/estimation/marginalization_policy_test.cc).
+  kConditioned,
+};
+
 // The RGB-D optical frame (z forward, x right, y down) at the origin of a body
 // with x forward, z up.
 SE3d DefaultTBodyCamera();
@@ -141,6 +167,10 @@ struct EstimatorOptions {
   // kMarginalizeTracks: dynamic tracks per object kept in the Markov blanket
   // (-1: all, exact for the objects).
   int max_anchor_tracks_per_object = -1;
+  // kMarginalizeTracks: how the prior is split across objects
+  // (ObjectPriors above; the default keeps the cost of a solve linear in
+  // the number of objects).
+  ObjectPriors object_priors = ObjectPriors::kShared;
   Marginalizer::Options marginalizer;
   // Solver settings used at each frame (the defaults are set by the
   // constructor: SPARSE_SCHUR, 10 iterations, silent, one thread).
@@ -235,6 +265,12 @@ class Estimator {
   // Copies the window's solved pose and motion blocks into the query state.
   void UpdateFromWindow();
   Status MarginalizeOldest(FrameSummary* summary);
+  // object_priors: the groups (and common part) of marginalising `marg`
+  // (frame f); false when they do not apply (then one exact prior).
+  bool ObjectGroups(const std::vector<Key>& marg,
+                    int64_t f,
+                    std::vector<Marginalizer::Group>* groups,
+                    Marginalizer::Common* common) const;
   Result<Matrix6d> Covariance(const Key& key) const;
 
   EstimatorOptions options_;

@@ -59,6 +59,13 @@ std::string SerializeBenchRunResult(const BenchRunResult& r) {
        << r.marginalize_ms[i] << ' ' << r.iterations[i] << ' ' << r.rejected[i]
        << ' ' << r.rounds[i] << '\n';
   }
+  os << r.profile.size() << '\n';
+  for (const StepProfile& p : r.profile) {
+    for (int s = 0; s < StepProfile::kStages; ++s)
+      os << p.stage_ms[s] << ' ' << p.stage_iterations[s] << ' ';
+    os << p.preprocessor_ms << ' ' << p.evaluation_ms << ' '
+       << p.linear_solver_ms << '\n';
+  }
   os << r.first_failure;
   return os.str();
 }
@@ -81,6 +88,17 @@ bool ParseBenchRunResult(const std::string& text, BenchRunResult* r) {
     r->iterations.push_back(it);
     r->rejected.push_back(rej);
     r->rounds.push_back(rounds);
+  }
+  size_t np = 0;
+  if (!(is >> np)) return false;
+  for (size_t i = 0; i < np; ++i) {
+    StepProfile p;
+    for (int s = 0; s < StepProfile::kStages; ++s) {
+      if (!(is >> p.stage_ms[s] >> p.stage_iterations[s])) return false;
+    }
+    if (!(is >> p.preprocessor_ms >> p.evaluation_ms >> p.linear_solver_ms))
+      return false;
+    r->profile.push_back(p);
   }
   is.get();
   std::getline(is, r->first_failure, '\0');
@@ -278,6 +296,24 @@ BenchRunResult RunBench(const BenchScene& scene,
     result.rejected.push_back(r.rejected_steps);
     result.rounds.push_back(
         r.solve.rounds + (r.downstream_solve ? r.downstream_solve->rounds : 0));
+    StepProfile p;
+    // Stage slots: a module sweep without a prediction stage (no predicted
+    // objects) leaves slot 1 empty.
+    const bool skip_prediction = options.flow != FlowConfig::kUndirected &&
+                                 options.flow != FlowConfig::kDecoupled &&
+                                 r.stages.size() == 2 &&
+                                 r.num_prediction_factors == 0;
+    for (size_t s = 0; s < r.stages.size(); ++s) {
+      const SolveReport& st = r.stages[s];
+      const size_t slot = std::min<size_t>(
+          skip_prediction && s >= 1 ? s + 1 : s, StepProfile::kStages - 1);
+      p.stage_ms[slot] += 1e3 * st.time_seconds;
+      p.stage_iterations[slot] += st.iterations;
+      p.preprocessor_ms += 1e3 * st.preprocessor_seconds;
+      p.evaluation_ms += 1e3 * (st.residual_seconds + st.jacobian_seconds);
+      p.linear_solver_ms += 1e3 * st.linear_solver_seconds;
+    }
+    result.profile.push_back(p);
   }
   return result;
 }

@@ -71,6 +71,20 @@ struct BenchRunOptions {
   std::function<void(DynoJeppConfig*)> tweak;
 };
 
+// Where one step's time went (wall clock, ms; from the StepResult's stage
+// reports and Ceres' Solver::Summary timings). Stages in solve order: for a
+// module sweep estimation, prediction (absent without predicted objects:
+// zeros), planning; decoupled estimation, prediction + planning; undirected
+// one stage.
+struct StepProfile {
+  static constexpr int kStages = 3;
+  double stage_ms[kStages] = {0, 0, 0};
+  int stage_iterations[kStages] = {0, 0, 0};
+  double preprocessor_ms = 0.0;  // summed over the stages
+  double evaluation_ms = 0.0;    // residuals + Jacobians
+  double linear_solver_ms = 0.0;
+};
+
 struct BenchRunResult {
   int steps = 0;  // timed steps
   int failed_steps = 0;
@@ -79,10 +93,11 @@ struct BenchRunResult {
   std::vector<double> cpu_ms;          // the same steps' thread CPU time
   std::vector<double> solve_ms;        // the solve(s) within the step
   std::vector<double> marginalize_ms;  // the estimator's marginalisation
-  std::vector<int> iterations;  // LM iterations (both stages, all rounds)
-  std::vector<int> rejected;    // rejected LM steps
-  std::vector<int> rounds;      // ceres::Solve calls
-  double peak_rss_mb = 0.0;     // see RunInChild
+  std::vector<int> iterations;       // LM iterations (both stages, all rounds)
+  std::vector<int> rejected;         // rejected LM steps
+  std::vector<int> rounds;           // ceres::Solve calls
+  std::vector<StepProfile> profile;  // the same steps
+  double peak_rss_mb = 0.0;          // see RunInChild
   double start_rss_mb = 0.0;
   bool in_child = false;
 };

@@ -198,6 +198,10 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     report.unsuccessful_steps += std::max(0, summary.num_unsuccessful_steps);
     report.termination = summary.termination_type;
     report.message = summary.message;
+    report.preprocessor_seconds += summary.preprocessor_time_in_seconds;
+    report.residual_seconds += summary.residual_evaluation_time_in_seconds;
+    report.jacobian_seconds += summary.jacobian_evaluation_time_in_seconds;
+    report.linear_solver_seconds += summary.linear_solver_time_in_seconds;
     if (!summary.iterations.empty()) {
       radius = std::clamp(summary.iterations.back().trust_region_radius,
                           solver_options.min_trust_region_radius * 1e3,

@@ -111,6 +111,14 @@ struct SolveReport {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double time_seconds = 0.0;
+  // Ceres' own time breakdown, summed over the rounds (Solver::Summary):
+  // preprocessing (program reduction, ordering, symbolic analysis), residual
+  // and Jacobian evaluation, and the linear solver (Schur complement and
+  // factorisation).
+  double preprocessor_seconds = 0.0;
+  double residual_seconds = 0.0;
+  double jacobian_seconds = 0.0;
+  double linear_solver_seconds = 0.0;
 
   // CONVERGENCE or NO_CONVERGENCE (iteration limit): the parameter blocks hold
   // the solver's last accepted iterate.

@@ -1,6 +1,7 @@
 #include "dynojepp/graph/marginalizer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 #include <utility>
@@ -114,36 +115,43 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
   return true;
 }
 
-bool Marginalizer::Marginalize(const std::vector<Key>& keys,
-                               Window* window,
-                               Report* report,
-                               std::string* error) const {
-  Report local_report;
-  Report& rep = report ? *report : local_report;
-  rep = Report();
-  const std::set<Key> marg(keys.begin(), keys.end());
-  for (const Key& key : marg) {
-    if (!window->Has(key)) {
-      if (error) *error = "marginalize: unknown block " + KeyToString(key);
-      return false;
-    }
-  }
+struct Marginalizer::Prior {
+  std::vector<Key> kept;  // the prior's blocks, in order
+  std::vector<MarginalPriorFactor::BlockSpec> specs;
+  Eigen::MatrixXd J;
+  Eigen::VectorXd r0;
+};
 
-  // The factors touching M: the estimation blanket and the dropped rest.
-  // In insertion order, so that the prior does not depend on heap addresses.
-  std::vector<ceres::ResidualBlockId> touching;
-  for (const Key& key : marg) {
-    for (ceres::ResidualBlockId id : window->FactorsOf(key))
-      touching.push_back(id);
-  }
-  window->SortByInsertion(&touching);
-  std::vector<ceres::ResidualBlockId> blanket;
-  for (ceres::ResidualBlockId id : touching) {
-    const FactorInfo* f = window->Factor(id);
-    if (f != nullptr && f->owner == Module::kEstimation && !f->directed) {
-      blanket.push_back(id);
-    } else {
-      ++rep.num_dropped_factors;
+bool Marginalizer::ComputePrior(
+    const std::set<Key>& marg,
+    const std::vector<ceres::ResidualBlockId>& blanket,
+    const std::map<ceres::ResidualBlockId, double>& weights,
+    const std::vector<Substitution>& substitutions,
+    const Window& window,
+    Prior* prior,
+    Report* report,
+    std::string* error,
+    const Dense* extra,
+    double weight,
+    Dense* reduced) const {
+  Report& rep = *report;
+  if (extra != nullptr && !(weight > 0.0)) extra = nullptr;
+  const std::set<Key> extra_keys =
+      extra ? std::set<Key>(extra->keys.begin(), extra->keys.end())
+            : std::set<Key>();
+  std::map<Key, const Substitution*> substituted;
+  for (const Substitution& s : substitutions) substituted[s.from] = &s;
+  // The blocks a factor's linearisation is over: its keys with the
+  // substituted ones replaced, constant blocks left out, without repeats.
+  std::map<ceres::ResidualBlockId, std::vector<Key>> effective;
+  for (ceres::ResidualBlockId id : blanket) {
+    std::vector<Key>& keys = effective[id];
+    for (const Key& key : window.Factor(id)->keys) {
+      auto it = substituted.find(key);
+      const Key k = it == substituted.end() ? key : it->second->to;
+      if (window.IsConstant(k) || window.IsConstant(key)) continue;
+      if (std::find(keys.begin(), keys.end(), k) == keys.end())
+        keys.push_back(k);
     }
   }
 
@@ -155,18 +163,23 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   std::set<Key> kept, independent;
   std::map<Key, std::vector<ceres::ResidualBlockId>> factors_of;
   for (ceres::ResidualBlockId id : blanket) {
-    for (const Key& key : window->Factor(id)->keys)
-      factors_of[key].push_back(id);
+    for (const Key& key : effective.at(id)) factors_of[key].push_back(id);
   }
   {
     // Greedy independent set, smallest blocks first.
     std::vector<Key> candidates;
     for (const Key& key : marg) {
-      if (!window->IsConstant(key)) candidates.push_back(key);
+      if (window.IsConstant(key)) continue;
+      // A block of the dense extra term is coupled to all of its others.
+      if (extra_keys.count(key)) {
+        order_m.push_back(key);
+        continue;
+      }
+      candidates.push_back(key);
     }
     std::stable_sort(
         candidates.begin(), candidates.end(), [&](const Key& x, const Key& y) {
-          return window->Find(x)->tangent_size < window->Find(y)->tangent_size;
+          return window.Find(x)->tangent_size < window.Find(y)->tangent_size;
         });
     std::set<Key> blocked;
     for (const Key& key : candidates) {
@@ -176,19 +189,21 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
       }
       independent.insert(key);
       for (ceres::ResidualBlockId id : factors_of[key]) {
-        for (const Key& other : window->Factor(id)->keys) {
+        for (const Key& other : effective.at(id)) {
           if (other != key && marg.count(other)) blocked.insert(other);
         }
       }
     }
   }
   for (ceres::ResidualBlockId id : blanket) {
-    for (const Key& key : window->Factor(id)->keys) {
-      if (marg.count(key) == 0 && !window->IsConstant(key) &&
-          kept.insert(key).second) {
+    for (const Key& key : effective.at(id)) {
+      if (marg.count(key) == 0 && kept.insert(key).second) {
         order_k.push_back(key);
       }
     }
+  }
+  for (const Key& key : extra_keys) {
+    if (marg.count(key) == 0 && kept.insert(key).second) order_k.push_back(key);
   }
   std::sort(order_m.begin(), order_m.end());
   std::sort(order_k.begin(), order_k.end());
@@ -196,39 +211,66 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   int dim = 0;
   for (const Key& key : order_m) {
     offset[key] = dim;
-    dim += window->Find(key)->tangent_size;
+    dim += window.Find(key)->tangent_size;
   }
   const int dim_m = dim;
   for (const Key& key : order_k) {
     offset[key] = dim;
-    dim += window->Find(key)->tangent_size;
+    dim += window.Find(key)->tangent_size;
   }
   const int dim_k = dim - dim_m;
   int dim_e = 0;
-  for (const Key& key : independent) dim_e += window->Find(key)->tangent_size;
+  for (const Key& key : independent) dim_e += window.Find(key)->tangent_size;
 
-  // Linearise one factor: residual and tangent Jacobians (nullptr for
-  // constant blocks).
-  const ceres::Problem& problem = window->problem();
+  // Linearise one factor: residual and tangent Jacobians over its effective
+  // blocks (a substituted block's columns mapped through A).
+  const ceres::Problem& problem = window.problem();
   struct Linearized {
     Eigen::VectorXd r;
-    std::vector<MatrixRM> J;  // empty matrix for a constant block
+    std::vector<MatrixRM> J;  // per effective block
   };
+  std::vector<MatrixRM> raw;
   auto linearize = [&](ceres::ResidualBlockId id, Linearized* lin) {
-    const FactorInfo& f = *window->Factor(id);
+    const FactorInfo& f = *window.Factor(id);
+    const std::vector<Key>& keys = effective.at(id);
     const int rows =
         problem.GetCostFunctionForResidualBlock(id)->num_residuals();
-    lin->J.assign(f.keys.size(), MatrixRM());
+    raw.assign(f.keys.size(), MatrixRM());
     std::vector<double*> ptrs(f.keys.size(), nullptr);
     for (size_t b = 0; b < f.keys.size(); ++b) {
-      if (window->IsConstant(f.keys[b])) continue;
-      lin->J[b].resize(rows, window->Find(f.keys[b])->tangent_size);
-      ptrs[b] = lin->J[b].data();
+      if (window.IsConstant(f.keys[b])) continue;
+      raw[b].resize(rows, window.Find(f.keys[b])->tangent_size);
+      ptrs[b] = raw[b].data();
     }
     lin->r.resize(rows);
     double cost = 0.0;
-    return problem.EvaluateResidualBlock(
-        id, /*apply_loss_function=*/true, &cost, lin->r.data(), ptrs.data());
+    if (!problem.EvaluateResidualBlock(id,
+                                       /*apply_loss_function=*/true,
+                                       &cost,
+                                       lin->r.data(),
+                                       ptrs.data())) {
+      return false;
+    }
+    auto w = weights.find(id);
+    const double scale = w == weights.end() ? 1.0 : std::sqrt(w->second);
+    if (scale != 1.0) lin->r *= scale;
+    lin->J.assign(keys.size(), MatrixRM());
+    for (size_t b = 0; b < f.keys.size(); ++b) {
+      if (scale != 1.0) raw[b] *= scale;
+      if (raw[b].size() == 0) continue;
+      auto it = substituted.find(f.keys[b]);
+      const Key k = it == substituted.end() ? f.keys[b] : it->second->to;
+      const size_t e = std::find(keys.begin(), keys.end(), k) - keys.begin();
+      if (e == keys.size()) continue;  // substituted onto a constant block
+      MatrixRM contribution =
+          it == substituted.end() ? raw[b] : MatrixRM(raw[b] * it->second->A);
+      if (lin->J[e].size() == 0) {
+        lin->J[e] = std::move(contribution);
+      } else {
+        lin->J[e] += contribution;
+      }
+    }
+    return true;
   };
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
@@ -239,6 +281,23 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   for (const Key& e : independent) {
     for (ceres::ResidualBlockId id : factors_of[e]) with_independent.insert(id);
   }
+  if (extra != nullptr) {
+    std::vector<int> eo;  // offsets of the extra term's blocks
+    for (const Key& key : extra->keys) eo.push_back(offset.at(key));
+    int ra = 0;
+    for (size_t a = 0; a < extra->keys.size(); ++a) {
+      const int ta = window.Find(extra->keys[a])->tangent_size;
+      g.segment(eo[a], ta) += weight * extra->g.segment(ra, ta);
+      int rb = 0;
+      for (size_t b = 0; b < extra->keys.size(); ++b) {
+        const int tb = window.Find(extra->keys[b])->tangent_size;
+        H.block(eo[a], eo[b], ta, tb) +=
+            weight * extra->H.block(ra, rb, ta, tb);
+        rb += tb;
+      }
+      ra += ta;
+    }
+  }
   Linearized lin;
   for (ceres::ResidualBlockId id : blanket) {
     if (with_independent.count(id)) continue;
@@ -246,20 +305,20 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
       if (error) *error = "marginalize: a blanket factor failed to evaluate";
       return false;
     }
-    const FactorInfo& f = *window->Factor(id);
-    for (size_t a = 0; a < f.keys.size(); ++a) {
+    const std::vector<Key>& keys = effective.at(id);
+    for (size_t a = 0; a < keys.size(); ++a) {
       if (lin.J[a].size() == 0) continue;
-      const int oa = offset.at(f.keys[a]);
+      const int oa = offset.at(keys[a]);
       g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
-      for (size_t b = 0; b < f.keys.size(); ++b) {
+      for (size_t b = 0; b < keys.size(); ++b) {
         if (lin.J[b].size() == 0) continue;
-        H.block(oa, offset.at(f.keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
+        H.block(oa, offset.at(keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
             lin.J[a].transpose() * lin.J[b];
       }
     }
   }
   for (const Key& e : independent) {
-    const int te = window->Find(e)->tangent_size;
+    const int te = window.Find(e)->tangent_size;
     Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
     Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
     std::map<Key, Eigen::MatrixXd> Hre;  // H_{r e} for each other block r
@@ -268,21 +327,22 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
         if (error) *error = "marginalize: a blanket factor failed to evaluate";
         return false;
       }
-      const FactorInfo& f = *window->Factor(id);
+      const std::vector<Key>& keys = effective.at(id);
       size_t ie = 0;
-      while (f.keys[ie] != e) ++ie;
+      while (keys[ie] != e) ++ie;
+      if (lin.J[ie].size() == 0) continue;
       Hee += lin.J[ie].transpose() * lin.J[ie];
       ge += lin.J[ie].transpose() * lin.r;
-      for (size_t a = 0; a < f.keys.size(); ++a) {
+      for (size_t a = 0; a < keys.size(); ++a) {
         if (a == ie || lin.J[a].size() == 0) continue;
-        const int oa = offset.at(f.keys[a]);
+        const int oa = offset.at(keys[a]);
         g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
-        Eigen::MatrixXd& hre = Hre[f.keys[a]];
+        Eigen::MatrixXd& hre = Hre[keys[a]];
         if (hre.size() == 0) hre = Eigen::MatrixXd::Zero(lin.J[a].cols(), te);
         hre += lin.J[a].transpose() * lin.J[ie];
-        for (size_t b = 0; b < f.keys.size(); ++b) {
+        for (size_t b = 0; b < keys.size(); ++b) {
           if (b == ie || lin.J[b].size() == 0) continue;
-          H.block(oa, offset.at(f.keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
+          H.block(oa, offset.at(keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
               lin.J[a].transpose() * lin.J[b];
         }
       }
@@ -319,10 +379,17 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
     Hs = (0.5 * (Hs + Hs.transpose())).eval();
   }
 
+  if (reduced != nullptr) {
+    reduced->keys = order_k;
+    reduced->H = dim_k > 0 ? Hs : Eigen::MatrixXd(0, 0);
+    reduced->g = dim_k > 0 ? gs : Eigen::VectorXd(0);
+    return true;
+  }
   // Factor H* = U S U^T into the prior's square root.
-  std::vector<MarginalPriorFactor::BlockSpec> specs;
-  Eigen::MatrixXd Jp;
-  Eigen::VectorXd r0;
+  prior->kept = order_k;
+  prior->specs.clear();
+  prior->J.resize(0, dim_k);
+  prior->r0.resize(0);
   if (dim_k > 0) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
     const Eigen::VectorXd& l = es.eigenvalues();
@@ -334,22 +401,22 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
         keep.push_back(i);
       }
     }
-    Jp.resize(keep.size(), dim_k);
-    r0.resize(keep.size());
+    prior->J.resize(keep.size(), dim_k);
+    prior->r0.resize(keep.size());
     for (size_t row = 0; row < keep.size(); ++row) {
       const double s = std::sqrt(l[keep[row]]);
       const Eigen::VectorXd u = es.eigenvectors().col(keep[row]);
-      Jp.row(row) = s * u.transpose();
-      r0[row] = u.dot(gs) / s;
+      prior->J.row(row) = s * u.transpose();
+      prior->r0[row] = u.dot(gs) / s;
     }
     for (const Key& key : order_k) {
-      const BlockInfo& info = *window->Find(key);
+      const BlockInfo& info = *window.Find(key);
       MarginalPriorFactor::BlockSpec spec;
       spec.size = info.size;
       spec.tangent_size = info.tangent_size;
       spec.manifold = info.manifold;
       spec.x0.assign(info.data, info.data + info.size);
-      specs.push_back(std::move(spec));
+      prior->specs.push_back(std::move(spec));
     }
     rep.marginal_hessian = std::move(Hs);
   }
@@ -359,16 +426,258 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   rep.num_blanket_factors = static_cast<int>(blanket.size());
   rep.marginalized_dim = dim_m + dim_e;
   rep.kept_dim = dim_k;
-  rep.prior_rank = static_cast<int>(r0.size());
+  rep.prior_rank = static_cast<int>(prior->r0.size());
+  return true;
+}
+
+bool Marginalizer::Marginalize(const std::vector<Key>& keys,
+                               Window* window,
+                               Report* report,
+                               std::string* error) const {
+  Report local_report;
+  Report& rep = report ? *report : local_report;
+  rep = Report();
+  const std::set<Key> marg(keys.begin(), keys.end());
+  for (const Key& key : marg) {
+    if (!window->Has(key)) {
+      if (error) *error = "marginalize: unknown block " + KeyToString(key);
+      return false;
+    }
+  }
+
+  // The factors touching M: the estimation blanket and the dropped rest.
+  // In insertion order, so that the prior does not depend on heap addresses.
+  std::vector<ceres::ResidualBlockId> touching;
+  for (const Key& key : marg) {
+    for (ceres::ResidualBlockId id : window->FactorsOf(key))
+      touching.push_back(id);
+  }
+  window->SortByInsertion(&touching);
+  std::vector<ceres::ResidualBlockId> blanket;
+  for (ceres::ResidualBlockId id : touching) {
+    const FactorInfo* f = window->Factor(id);
+    if (f != nullptr && f->owner == Module::kEstimation && !f->directed) {
+      blanket.push_back(id);
+    } else {
+      ++rep.num_dropped_factors;
+    }
+  }
+  Prior prior;
+  const int dropped = rep.num_dropped_factors;
+  if (!ComputePrior(marg, blanket, {}, {}, *window, &prior, &rep, error))
+    return false;
+  rep.num_dropped_factors = dropped;
 
   // Replace M and its factors by the prior.
   for (const Key& key : marg) window->RemoveBlock(key);
   if (rep.prior_rank > 0) {
     rep.prior = window->AddFactor(
         Module::kEstimation,
-        new MarginalPriorFactor(std::move(specs), std::move(Jp), std::move(r0)),
+        new MarginalPriorFactor(
+            std::move(prior.specs), std::move(prior.J), std::move(prior.r0)),
         nullptr,
-        order_k);
+        prior.kept);
+  }
+  return true;
+}
+
+bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
+                                     Window* window,
+                                     std::vector<Report>* reports,
+                                     std::string* error,
+                                     const Common* common) const {
+  std::vector<Report> local_reports;
+  std::vector<Report>& reps = reports ? *reports : local_reports;
+  reps.assign(groups.size(), Report());
+  std::set<Key> marg;
+  for (const Group& g : groups) {
+    for (const Key& key : g.keys) {
+      if (!window->Has(key)) {
+        if (error) *error = "marginalize: unknown block " + KeyToString(key);
+        return false;
+      }
+      marg.insert(key);
+    }
+  }
+  std::set<Key> common_keys;
+  if (common != nullptr) {
+    for (const Key& key : common->keys) {
+      if (!window->Has(key)) {
+        if (error) *error = "marginalize: unknown block " + KeyToString(key);
+        return false;
+      }
+      marg.insert(key);
+      common_keys.insert(key);
+    }
+    double total = 0.0;
+    for (const Group& g : groups) total += g.common_weight;
+    if (std::abs(total - 1.0) > 1e-9) {
+      if (error)
+        *error = "marginalize: the common part's weights do not sum to 1";
+      return false;
+    }
+  }
+  // Every blanket factor in exactly one group or shared with weights
+  // summing to 1; groups touch marginalised blocks only among their keys
+  // and substitutions.
+  std::set<ceres::ResidualBlockId> owned;
+  std::map<ceres::ResidualBlockId, double> share;
+  std::vector<std::map<ceres::ResidualBlockId, double>> weights(groups.size());
+  std::vector<std::vector<ceres::ResidualBlockId>> blankets(groups.size());
+  for (size_t g = 0; g < groups.size(); ++g) {
+    std::set<Key> own(groups[g].keys.begin(), groups[g].keys.end());
+    std::set<Key> from;
+    for (const Substitution& s : groups[g].substitutions) {
+      if (!window->Has(s.to) || marg.count(s.to) ||
+          window->Find(s.from) == nullptr ||
+          s.A.rows() != window->Find(s.from)->tangent_size ||
+          s.A.cols() != window->Find(s.to)->tangent_size) {
+        if (error)
+          *error = "marginalize: bad substitution of " + KeyToString(s.from);
+        return false;
+      }
+      from.insert(s.from);
+    }
+    std::vector<ceres::ResidualBlockId>& blanket = blankets[g];
+    for (ceres::ResidualBlockId id : groups[g].factors) {
+      if (!owned.insert(id).second) {
+        if (error) *error = "marginalize: a factor is in two groups";
+        return false;
+      }
+      blanket.push_back(id);
+    }
+    for (const SharedFactor& sf : groups[g].shared) {
+      if (!(sf.weight > 0.0) || weights[g].count(sf.id)) {
+        if (error) *error = "marginalize: bad shared factor weight";
+        return false;
+      }
+      share[sf.id] += sf.weight;
+      weights[g][sf.id] = sf.weight;
+      blanket.push_back(sf.id);
+    }
+    for (ceres::ResidualBlockId id : blanket) {
+      const FactorInfo* f = window->Factor(id);
+      if (f == nullptr || f->owner != Module::kEstimation || f->directed) {
+        if (error)
+          *error =
+              "marginalize: a group factor is unknown or not an undirected "
+              "estimation factor";
+        return false;
+      }
+      for (const Key& key : f->keys) {
+        if (marg.count(key) && !own.count(key) && !from.count(key)) {
+          if (error)
+            *error = "marginalize: a factor of group " + std::to_string(g) +
+                     " touches " + KeyToString(key) +
+                     ", marginalised by another group";
+          return false;
+        }
+      }
+    }
+  }
+  if (common != nullptr) {
+    for (ceres::ResidualBlockId id : common->factors) {
+      const FactorInfo* f = window->Factor(id);
+      if (f == nullptr || f->owner != Module::kEstimation || f->directed ||
+          !owned.insert(id).second) {
+        if (error)
+          *error =
+              "marginalize: a common factor is unknown, not an undirected "
+              "estimation factor, or also in a group";
+        return false;
+      }
+    }
+  }
+  for (const auto& [id, total] : share) {
+    if (owned.count(id) || std::abs(total - 1.0) > 1e-9) {
+      if (error)
+        *error =
+            "marginalize: a shared factor's weights do not sum to 1 (or it "
+            "is also owned by a group)";
+      return false;
+    }
+  }
+  int dropped = 0;
+  {
+    std::set<ceres::ResidualBlockId> touching;
+    for (const Key& key : marg) {
+      for (ceres::ResidualBlockId id : window->FactorsOf(key))
+        touching.insert(id);
+    }
+    for (ceres::ResidualBlockId id : touching) {
+      const FactorInfo* f = window->Factor(id);
+      if (owned.count(id) || share.count(id)) continue;
+      if (f != nullptr && f->owner == Module::kEstimation && !f->directed) {
+        if (error)
+          *error =
+              "marginalize: an estimation factor touching a marginalised "
+              "block is in no group";
+        return false;
+      }
+      ++dropped;
+    }
+  }
+  Dense common_system;
+  if (common != nullptr) {
+    std::vector<ceres::ResidualBlockId> blanket = common->factors;
+    window->SortByInsertion(&blanket);
+    Prior unused;
+    Report unused_report;
+    if (!ComputePrior(common_keys,
+                      blanket,
+                      {},
+                      {},
+                      *window,
+                      &unused,
+                      &unused_report,
+                      error,
+                      nullptr,
+                      0.0,
+                      &common_system))
+      return false;
+    // The reduced common blocks that are marginalised must be eliminated by
+    // every group that takes a share.
+    for (const Key& key : common_system.keys) {
+      if (!marg.count(key)) continue;
+      for (const Group& g : groups) {
+        if (g.common_weight > 0.0 &&
+            std::find(g.keys.begin(), g.keys.end(), key) == g.keys.end()) {
+          if (error)
+            *error = "marginalize: " + KeyToString(key) +
+                     " of the common part is not eliminated by every group";
+          return false;
+        }
+      }
+    }
+  }
+  std::vector<Prior> priors(groups.size());
+  for (size_t g = 0; g < groups.size(); ++g) {
+    std::vector<ceres::ResidualBlockId>& blanket = blankets[g];
+    window->SortByInsertion(&blanket);
+    const std::set<Key> keys(groups[g].keys.begin(), groups[g].keys.end());
+    if (!ComputePrior(keys,
+                      blanket,
+                      weights[g],
+                      groups[g].substitutions,
+                      *window,
+                      &priors[g],
+                      &reps[g],
+                      error,
+                      common != nullptr ? &common_system : nullptr,
+                      groups[g].common_weight))
+      return false;
+  }
+  if (!reps.empty()) reps.front().num_dropped_factors = dropped;
+  for (const Key& key : marg) window->RemoveBlock(key);
+  for (size_t g = 0; g < groups.size(); ++g) {
+    if (reps[g].prior_rank == 0) continue;
+    reps[g].prior =
+        window->AddFactor(Module::kEstimation,
+                          new MarginalPriorFactor(std::move(priors[g].specs),
+                                                  std::move(priors[g].J),
+                                                  std::move(priors[g].r0)),
+                          nullptr,
+                          priors[g].kept);
   }
   return true;
 }

@@ -27,6 +27,8 @@
 #ifndef DYNOJEPP_GRAPH_MARGINALIZER_H_
 #define DYNOJEPP_GRAPH_MARGINALIZER_H_
 
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -97,6 +99,46 @@ class Marginalizer {
     ceres::ResidualBlockId prior = nullptr;  // nullptr if nothing was kept
   };
 
+  // One part of a grouped marginalisation (MarginalizeGroups): the blocks
+  // `keys` are eliminated from the factors `factors` alone, which become one
+  // prior over the other blocks they touch. A substitution conditions a
+  // marginalised block `from` on a kept block `to` in this group's
+  // linearisation: Minus(from) = A Minus(to) (tangent Jacobian A, e.g. the
+  // adjoint that moves `from` rigidly with `to`), so the group's factors
+  // carry their information about `from` over to `to` instead of sharing
+  // `from` with the other groups.
+  struct Substitution {
+    Key from;
+    Key to;
+    Eigen::MatrixXd A;  // tangent(from) x tangent(to)
+  };
+  // A shared factor enters several groups, each with a weight (its
+  // information scaled by the weight; the weights of a factor over all
+  // groups sum to 1). Since the Schur complement is concave in the
+  // information, S(A + B) >= S(A) + S(B), splitting a factor between groups
+  // that each eliminate the same block gives priors whose sum is never more
+  // informative than the exact prior (conservative), unlike a substitution.
+  struct SharedFactor {
+    ceres::ResidualBlockId id = nullptr;
+    double weight = 0.0;
+  };
+  struct Group {
+    std::vector<Key> keys;
+    std::vector<ceres::ResidualBlockId> factors;
+    std::vector<Substitution> substitutions;
+    std::vector<SharedFactor> shared;
+    // This group's share of the common part (MarginalizeGroups' `common`).
+    double common_weight = 0.0;
+  };
+  // Factors shared by every group with a common_weight (the weights sum to
+  // 1): `keys` are eliminated from `factors` once, and each group adds its
+  // share of the resulting dense system before its own elimination; the
+  // common part's blocks that a group marginalises must be among its keys.
+  struct Common {
+    std::vector<Key> keys;
+    std::vector<ceres::ResidualBlockId> factors;
+  };
+
   Marginalizer() = default;
   explicit Marginalizer(const Options& options) : options_(options) {}
 
@@ -108,7 +150,47 @@ class Marginalizer {
                    Report* report,
                    std::string* error) const;
 
+  // Marginalises the union of the groups' keys, one prior per group (in
+  // order; `reports` gets one Report per group). Every undirected estimation
+  // factor touching a marginalised block must be in exactly one group's
+  // `factors` or in `shared` lists whose weights sum to 1, and a group's
+  // factors may touch marginalised blocks only among its own keys and
+  // substitutions (false, the window unchanged, otherwise). A key may be
+  // eliminated by several groups (each from its own factors). With one
+  // group holding every key and the whole blanket this is Marginalize. The
+  // sum of the groups' priors approximates the exact (dense) prior while
+  // keeping the priors sparse across groups: a block common to two groups
+  // is either eliminated in both from shares of the factors that couple it
+  // (conservative) or eliminated in one and substituted in the other.
+  bool MarginalizeGroups(const std::vector<Group>& groups,
+                         Window* window,
+                         std::vector<Report>* reports,
+                         std::string* error,
+                         const Common* common = nullptr) const;
+
  private:
+  struct Prior;
+  // A dense information term over `keys` (tangent spaces, in order).
+  struct Dense {
+    std::vector<Key> keys;
+    Eigen::MatrixXd H;
+    Eigen::VectorXd g;
+  };
+  // The prior of eliminating `marg` from `blanket` plus `weight` x `extra`
+  // (the window unchanged); with `reduced` set, the reduced system (not
+  // factored) instead.
+  bool ComputePrior(const std::set<Key>& marg,
+                    const std::vector<ceres::ResidualBlockId>& blanket,
+                    const std::map<ceres::ResidualBlockId, double>& weights,
+                    const std::vector<Substitution>& substitutions,
+                    const Window& window,
+                    Prior* prior,
+                    Report* report,
+                    std::string* error,
+                    const Dense* extra = nullptr,
+                    double weight = 0.0,
+                    Dense* reduced = nullptr) const;
+
   Options options_;
 };
 

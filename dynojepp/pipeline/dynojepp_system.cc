@@ -248,8 +248,33 @@ SolveReport DynoJeppSystem::SolveStage(
       frozen.push_back(key);
     }
   }
+  ceres::Solver::Options options = config_.solver;
+  if (StagedEstimation() && variable_modules.size() < 3) {
+    int cap = 0;
+    double ftol = 0.0;
+    std::optional<ceres::LinearSolverType> linear;
+    bool first = true;
+    for (Module m : variable_modules) {
+      const DynoJeppConfig::StageOptions& o =
+          m == Module::kEstimation   ? config_.estimation_stage
+          : m == Module::kPrediction ? config_.prediction_stage
+                                     : config_.planning_stage;
+      cap = (first || (cap > 0 && o.max_num_iterations > 0))
+                ? std::max(cap, o.max_num_iterations)
+                : 0;
+      ftol =
+          first ? o.function_tolerance : std::min(ftol, o.function_tolerance);
+      linear =
+          first || linear == o.linear_solver ? o.linear_solver : std::nullopt;
+      first = false;
+    }
+    if (cap > 0)
+      options.max_num_iterations = std::min(options.max_num_iterations, cap);
+    if (ftol > 0.0) options.function_tolerance = ftol;
+    if (linear) options.linear_solver_type = *linear;
+  }
   SolveReport report =
-      solver_.Solve(config_.solver,
+      solver_.Solve(options,
                     &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds);
   for (const Key& key : frozen) window.SetVariable(key);

@@ -120,6 +120,21 @@ struct DynoJeppConfig {
   // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
   // 30 iterations, one thread, silent).
   ceres::Solver::Options solver;
+  // Overrides of `solver` for the stages of a staged solve (kModuleSweep's
+  // estimation / prediction / planning stages; decoupled's estimation stage
+  // and its prediction + planning stage, which takes the larger cap and the
+  // linear solver both modules agree on). Zero / unset: `solver`'s. The
+  // iteration cap is min(cap, solver.max_num_iterations), so a caller that
+  // lowers solver.max_num_iterations (fault injection) still caps every
+  // stage. Defaults: see the constructor.
+  struct StageOptions {
+    int max_num_iterations = 0;
+    double function_tolerance = 0.0;
+    std::optional<ceres::LinearSolverType> linear_solver;
+  };
+  StageOptions estimation_stage;
+  StageOptions prediction_stage;
+  StageOptions planning_stage;
   SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)

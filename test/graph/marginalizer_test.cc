@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "../factors/estimation_jacobian_check.h"
+#include "Eigen/Eigenvalues"
 #include "ceres/autodiff_cost_function.h"
 #include "ceres/covariance.h"
 #include "ceres/solver.h"
@@ -379,6 +380,267 @@ TEST(Marginalizer, PriorStaysPositiveSemiDefiniteOver1000Marginalizations) {
   }
   EXPECT_EQ(w.NumBlocks(), kLag);
   EXPECT_GE(worst_negative, -1e-12);
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// Dense H = sum J^T J and g = sum J^T r of linear 2D factors over `order`.
+void Accumulate(const std::vector<std::pair<Linear2, std::vector<int>>>& fs,
+                const std::vector<Vec2>& x,
+                Eigen::MatrixXd* H,
+                Eigen::VectorXd* g) {
+  const int n = static_cast<int>(x.size());
+  *H = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  *g = Eigen::VectorXd::Zero(2 * n);
+  for (const auto& [f, idx] : fs) {
+    Vec2 e = -f.z;
+    for (size_t i = 0; i < idx.size(); ++i) e += f.A[i] * x[idx[i]];
+    const Vec2 r = f.S * e;
+    for (size_t a = 0; a < idx.size(); ++a) {
+      const Mat2 Ja = f.S * f.A[a];
+      g->segment<2>(2 * idx[a]) += Ja.transpose() * r;
+      for (size_t b = 0; b < idx.size(); ++b)
+        H->block<2, 2>(2 * idx[a], 2 * idx[b]) +=
+            Ja.transpose() * (f.S * f.A[b]);
+    }
+  }
+}
+
+// Schur complement of the first `m` dimensions.
+void Schur(const Eigen::MatrixXd& H,
+           const Eigen::VectorXd& g,
+           int m,
+           Eigen::MatrixXd* Hs,
+           Eigen::VectorXd* gs) {
+  const int k = static_cast<int>(H.rows()) - m;
+  const Eigen::MatrixXd Hmm_inv = H.topLeftCorner(m, m).inverse();
+  const Eigen::MatrixXd Hkm = H.bottomLeftCorner(k, m);
+  *Hs = H.bottomRightCorner(k, k) - Hkm * Hmm_inv * Hkm.transpose();
+  *gs = g.tail(k) - Hkm * Hmm_inv * g.head(m);
+}
+
+// Ego blocks x (marginalised), y (kept); object blocks a (marginalised), b
+// (kept). Ego factors: prior on x, odometry x-y, prior on y; object factors:
+// a measurement over (x, a) and a link (a, b).
+struct GroupScene {
+  std::vector<Vec2> x;  // x, y, a, b
+  Linear2 prior_x, odo, prior_y, obs, link;
+};
+
+GroupScene MakeGroupScene() {
+  std::mt19937 rng(21);
+  GroupScene s;
+  for (int i = 0; i < 4; ++i) s.x.push_back(RandomVec(&rng));
+  s.prior_x = {{Mat2::Identity()}, RandomVec(&rng), RandomMat(&rng, 2.0)};
+  s.odo = {{-Mat2::Identity(), Mat2::Identity()},
+           RandomVec(&rng),
+           RandomMat(&rng, 3.0)};
+  s.prior_y = {{Mat2::Identity()}, RandomVec(&rng), RandomMat(&rng, 1.0)};
+  s.obs = {{RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)},
+           RandomVec(&rng),
+           RandomMat(&rng, 2.0)};
+  s.link = {{-Mat2::Identity(), Mat2::Identity()},
+            RandomVec(&rng),
+            RandomMat(&rng, 1.5)};
+  return s;
+}
+
+const Key kX{'x', 0}, kY{'x', 1}, kA{'m', 0}, kB{'m', 1};
+
+// Builds the window; ids: prior_x, odo, prior_y, obs, link.
+std::vector<ceres::ResidualBlockId> BuildGroupWindow(const GroupScene& s,
+                                                     Window* w) {
+  const Key keys[4] = {kX, kY, kA, kB};
+  for (int i = 0; i < 4; ++i)
+    w->AddBlock(keys[i], Module::kEstimation, 0, 2, s.x[i].data());
+  std::vector<ceres::ResidualBlockId> ids;
+  ids.push_back(w->AddFactor(Module::kEstimation,
+                             new LinearCost(s.prior_x),
+                             nullptr,
+                             std::vector<Key>{kX}));
+  ids.push_back(w->AddFactor(Module::kEstimation,
+                             new LinearCost(s.odo),
+                             nullptr,
+                             std::vector<Key>{kX, kY}));
+  ids.push_back(w->AddFactor(Module::kEstimation,
+                             new LinearCost(s.prior_y),
+                             nullptr,
+                             std::vector<Key>{kY}));
+  ids.push_back(w->AddFactor(Module::kEstimation,
+                             new LinearCost(s.obs),
+                             nullptr,
+                             std::vector<Key>{kX, kA}));
+  ids.push_back(w->AddFactor(Module::kEstimation,
+                             new LinearCost(s.link),
+                             nullptr,
+                             std::vector<Key>{kA, kB}));
+  return ids;
+}
+
+const MarginalPriorFactor* PriorOf(const Window& w, ceres::ResidualBlockId id) {
+  return dynamic_cast<const MarginalPriorFactor*>(
+      w.problem().GetCostFunctionForResidualBlock(id));
+}
+
+// One group with everything is the exact marginalisation.
+TEST(MarginalizeGroups, OneGroupEqualsMarginalize) {
+  const GroupScene s = MakeGroupScene();
+  Window exact, grouped;
+  BuildGroupWindow(s, &exact);
+  const std::vector<ceres::ResidualBlockId> ids = BuildGroupWindow(s, &grouped);
+  Marginalizer m;
+  Marginalizer::Report report;
+  std::string error;
+  ASSERT_TRUE(m.Marginalize({kX, kA}, &exact, &report, &error)) << error;
+  Marginalizer::Group all;
+  all.keys = {kX, kA};
+  all.factors = {ids[0], ids[1], ids[3], ids[4]};
+  std::vector<Marginalizer::Report> reports;
+  ASSERT_TRUE(m.MarginalizeGroups({all}, &grouped, &reports, &error)) << error;
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_LT((reports[0].marginal_hessian - report.marginal_hessian).norm(),
+            1e-12);
+  const MarginalPriorFactor* pe = PriorOf(exact, report.prior);
+  const MarginalPriorFactor* pg = PriorOf(grouped, reports[0].prior);
+  ASSERT_NE(pe, nullptr);
+  ASSERT_NE(pg, nullptr);
+  EXPECT_LT((pe->jacobian().transpose() * pe->r0() -
+             pg->jacobian().transpose() * pg->r0())
+                .norm(),
+            1e-12);
+  EXPECT_EQ(exact.NumFactors(), grouped.NumFactors());
+}
+
+// Two groups: the ego prior is the exact marginal of the ego factors over
+// y; the object prior is the marginal over a of the object factors with x
+// replaced by A y (linear substitution), over (y, b). References by hand.
+TEST(MarginalizeGroups, SubstitutionConditionsTheSharedBlock) {
+  const GroupScene s = MakeGroupScene();
+  Window w;
+  const std::vector<ceres::ResidualBlockId> ids = BuildGroupWindow(s, &w);
+  std::mt19937 rng(4);
+  const Mat2 A = RandomMat(&rng, 1.0);
+  Marginalizer::Group ego, object;
+  ego.keys = {kX};
+  ego.factors = {ids[0], ids[1]};
+  object.keys = {kA};
+  object.factors = {ids[3], ids[4]};
+  object.substitutions.push_back({kX, kY, A});
+  std::vector<Marginalizer::Report> reports;
+  std::string error;
+  ASSERT_TRUE(
+      Marginalizer().MarginalizeGroups({ego, object}, &w, &reports, &error))
+      << error;
+  ASSERT_EQ(reports.size(), 2u);
+
+  // Ego: blocks (x, y) -> over y.
+  Eigen::MatrixXd H, Hs;
+  Eigen::VectorXd g, gs;
+  Accumulate({{s.prior_x, {0}}, {s.odo, {0, 1}}}, {s.x[0], s.x[1]}, &H, &g);
+  Schur(H, g, 2, &Hs, &gs);
+  const MarginalPriorFactor* pe = PriorOf(w, reports[0].prior);
+  ASSERT_NE(pe, nullptr);
+  EXPECT_LT((pe->Hessian() - Hs).norm(), 1e-9 * Hs.norm());
+  EXPECT_LT((pe->jacobian().transpose() * pe->r0() - gs).norm(), 1e-9);
+
+  // Object: the measurement's x columns times A go to y; blocks (a, y, b).
+  Linear2 obs_y = s.obs;  // r = S (A_x x + A_a a - z), x -> x0 + A (y - y0)
+  const Vec2 shift = s.obs.A[0] * (s.x[0] - A * s.x[1]);
+  obs_y.A = {s.obs.A[1], s.obs.A[0] * A};
+  obs_y.z = s.obs.z - shift;
+  // (The prior's blocks are in key order: b = m(1) before y = x(1).)
+  Accumulate(
+      {{obs_y, {0, 2}}, {s.link, {0, 1}}}, {s.x[2], s.x[3], s.x[1]}, &H, &g);
+  Schur(H, g, 2, &Hs, &gs);
+  const MarginalPriorFactor* po = PriorOf(w, reports[1].prior);
+  ASSERT_NE(po, nullptr);
+  ASSERT_EQ(w.Factor(reports[1].prior)->keys, (std::vector<Key>{kB, kY}));
+  EXPECT_LT((po->Hessian() - Hs).norm(), 1e-9 * Hs.norm());
+  EXPECT_LT((po->jacobian().transpose() * po->r0() - gs).norm(), 1e-9);
+  EXPECT_FALSE(w.Has(kX));
+  EXPECT_FALSE(w.Has(kA));
+  // The two priors and the prior on y.
+  EXPECT_EQ(w.NumFactors(), 3);
+}
+
+TEST(MarginalizeGroups, AFactorInNoGroupLeavesTheWindowUnchanged) {
+  const GroupScene s = MakeGroupScene();
+  Window w;
+  const std::vector<ceres::ResidualBlockId> ids = BuildGroupWindow(s, &w);
+  Marginalizer::Group ego;
+  ego.keys = {kX, kA};
+  ego.factors = {ids[0], ids[1], ids[3]};  // the link (a, b) is missing
+  std::string error;
+  EXPECT_FALSE(Marginalizer().MarginalizeGroups({ego}, &w, nullptr, &error));
+  EXPECT_NE(error.find("no group"), std::string::npos) << error;
+  EXPECT_TRUE(w.Has(kX));
+  EXPECT_TRUE(w.Has(kA));
+  EXPECT_EQ(w.NumFactors(), 5);
+  // A group factor touching another group's block without a substitution.
+  Marginalizer::Group e2, o2;
+  e2.keys = {kX};
+  e2.factors = {ids[0], ids[1]};
+  o2.keys = {kA};
+  o2.factors = {ids[3], ids[4]};
+  EXPECT_FALSE(Marginalizer().MarginalizeGroups({e2, o2}, &w, nullptr, &error));
+  EXPECT_NE(error.find("another group"), std::string::npos) << error;
+  EXPECT_EQ(w.NumFactors(), 5);
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// A factor shared between two groups that both eliminate x: the sum of the
+// two priors is never more informative than the exact prior (the Schur
+// complement is concave), and it is exact when one group gets everything.
+TEST(MarginalizeGroups, SharedFactorGivesAConservativePrior) {
+  const GroupScene s = MakeGroupScene();
+  Window exact, split;
+  BuildGroupWindow(s, &exact);
+  const std::vector<ceres::ResidualBlockId> ids = BuildGroupWindow(s, &split);
+  std::string error;
+  Marginalizer::Report report;
+  ASSERT_TRUE(Marginalizer().Marginalize({kX, kA}, &exact, &report, &error));
+  Marginalizer::Group ego, object;
+  ego.keys = {kX};
+  ego.factors = {ids[0]};
+  ego.shared = {{ids[1], 0.5}};
+  object.keys = {kX, kA};
+  object.factors = {ids[3], ids[4]};
+  object.shared = {{ids[1], 0.5}};
+  std::vector<Marginalizer::Report> reports;
+  ASSERT_TRUE(
+      Marginalizer().MarginalizeGroups({ego, object}, &split, &reports, &error))
+      << error;
+  ASSERT_EQ(reports.size(), 2u);
+  // Both priors over (b, y) in key order: ego over y only.
+  ASSERT_EQ(split.Factor(reports[0].prior)->keys, (std::vector<Key>{kY}));
+  ASSERT_EQ(split.Factor(reports[1].prior)->keys, (std::vector<Key>{kB, kY}));
+  Eigen::MatrixXd sum = PriorOf(split, reports[1].prior)->Hessian();
+  sum.bottomRightCorner<2, 2>() += PriorOf(split, reports[0].prior)->Hessian();
+  const Eigen::MatrixXd excess = report.marginal_hessian - sum;
+  const double min_eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(excess).eigenvalues()(0);
+  EXPECT_GT(min_eig, -1e-9 * report.marginal_hessian.norm());
+  // It does lose something here (x is coupled to both y and a).
+  EXPECT_GT(excess.norm(), 1e-6);
+  // Weights that do not sum to 1 are refused.
+  Window w;
+  const std::vector<ceres::ResidualBlockId> ids2 = BuildGroupWindow(s, &w);
+  ego.factors = {ids2[0]};
+  ego.shared = {{ids2[1], 0.5}};
+  object.factors = {ids2[3], ids2[4]};
+  object.shared = {{ids2[1], 0.25}};
+  EXPECT_FALSE(
+      Marginalizer().MarginalizeGroups({ego, object}, &w, nullptr, &error));
+  EXPECT_EQ(w.NumFactors(), 5);
 }
 
 }  // namespace
