@@ -67,6 +67,10 @@ DEFINE_string(ablations,
               "planls_dense_qr), nocaps (no stage overrides), old (dense + "
               "nocaps: the defaults before session 3)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
+DEFINE_string(variant,
+              "",
+              "an ablation variant applied to every run (reference configs, "
+              "sweeps), e.g. old or dense");
 
 namespace {
 
@@ -207,6 +211,7 @@ Row RunRow(const std::string& group,
   ro.horizon = horizon;
   ro.tweak = [variant](dynojepp::DynoJeppConfig* c) {
     Tweak(c);
+    if (!FLAGS_variant.empty()) ApplyVariant(FLAGS_variant, c);
     ApplyVariant(variant, c);
   };
   Row row;
@@ -406,6 +411,15 @@ int main(int argc, char** argv) {
     md << "Load average at start: " << l << "\n\n";
   }
   std::vector<Row> rows;
+  {
+    dynojepp::DynoJeppConfig probe;
+    if (!FLAGS_variant.empty() && !ApplyVariant(FLAGS_variant, &probe)) {
+      std::fprintf(stderr, "unknown variant %s\n", FLAGS_variant.c_str());
+      return 1;
+    }
+    if (!FLAGS_variant.empty())
+      md << "Variant applied to every run: " << FLAGS_variant << "\n\n";
+  }
 
   if (FLAGS_factor_reps > 0) {
     const dynojepp::FactorEvaluationTimes t =

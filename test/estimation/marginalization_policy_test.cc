@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <vector>
 
 #include "Eigen/Eigenvalues"
@@ -417,6 +418,75 @@ TEST(MarginalizationPolicy, AnchorCapBoundsTheDynamicTracksInThePrior) {
       EXPECT_EQ(most, static_cast<size_t>(cap));
     }
   }
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// Issue 8: the prior layouts of kMarginalizeTracks (EstimatorOptions::
+// object_priors) on the noise-free scene of the covariance tests above
+// (two objects). kJoint is the exact marginalisation of the policy; the
+// per-object kShared must never be more confident than kJoint (the sum of
+// its priors is a conservative split, graph/marginalizer.h), kConditioned
+// is (it conditions the objects on the kept pose).
+TEST(MarginalizationPolicy, PerObjectPriorsAreConservativeOnlyWhenShared) {
+  SyntheticSceneOptions so;
+  so.frames = 30;
+  so.static_points = 100;
+  so.add_noise = false;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  auto run = [&](ObjectPriors layout, std::unique_ptr<Estimator>* out) {
+    EstimatorOptions o;
+    o.window_size = 8;
+    o.object_priors = layout;
+    o.solver.function_tolerance = 1e-14;
+    o.solver.gradient_tolerance = 1e-14;
+    o.solver.parameter_tolerance = 1e-14;
+    o.solver.max_num_iterations = 50;
+    *out = std::make_unique<Estimator>(o);
+    for (int k = 0; k < so.frames; ++k)
+      ASSERT_TRUE((*out)->AddFrame(scene.frames[k]).ok());
+  };
+  std::unique_ptr<Estimator> joint, shared, conditioned;
+  run(ObjectPriors::kJoint, &joint);
+  run(ObjectPriors::kShared, &shared);
+  run(ObjectPriors::kConditioned, &conditioned);
+  // min eigenvalue of (C_layout - C_joint) / |C_joint| over the in-window
+  // motions (the poses barely differ), and the largest relative difference.
+  auto compare = [&](const Estimator& e, double* min_eig, double* max_rel) {
+    *min_eig = 1e300;
+    *max_rel = 0.0;
+    int n = 0;
+    for (int64_t f : joint->WindowFrames()) {
+      for (int64_t object : joint->Objects()) {
+        if (!joint->window().Has(MotionKey(object, f))) continue;
+        const Result<Matrix6d> c = e.MotionCovariance(object, f);
+        const Result<Matrix6d> r = joint->MotionCovariance(object, f);
+        ASSERT_TRUE(c.ok() && r.ok());
+        const Matrix6d d = *c - *r;
+        *min_eig = std::min(
+            *min_eig,
+            Eigen::SelfAdjointEigenSolver<Matrix6d>(0.5 * (d + d.transpose()))
+                    .eigenvalues()
+                    .minCoeff() /
+                r->norm());
+        *max_rel = std::max(*max_rel, d.norm() / r->norm());
+        ++n;
+      }
+    }
+    EXPECT_GE(n, 12);
+  };
+  double shared_min, shared_rel, cond_min, cond_rel;
+  compare(*shared, &shared_min, &shared_rel);
+  compare(*conditioned, &cond_min, &cond_rel);
+  std::cout << "motion covariances vs kJoint: kShared min eig " << shared_min
+            << ", max rel diff " << shared_rel << "; kConditioned min eig "
+            << cond_min << ", max rel diff " << cond_rel << "\n";
+  EXPECT_GT(shared_min, -1e-6);
+  EXPECT_LT(cond_min, -1e-3);
 }
 
 }  // namespace
