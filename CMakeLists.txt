@@ -27,6 +27,15 @@ if(DYNOJEPP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen picks its allocator by macro: under -fsanitize=address it stops
+  # assuming glibc malloc is 16-byte aligned and switches to a hand-made
+  # aligned malloc that stores an offset before the block. The Debian Ceres
+  # (not sanitized) uses plain malloc/free for the same inline Eigen
+  # templates, so memory allocated on one side and freed on the other was an
+  # ASan "bad-free" (Eigen SVD inside Ceres). Force the unsanitized choice
+  # (x86-64 glibc malloc is 16-byte aligned, EIGEN_MAX_ALIGN_BYTES 16 with
+  # the default SSE2 flags both sides use).
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Ceres 2.1 REQUIRED)

@@ -5,8 +5,6 @@
 // results CSV and the markdown tables. All logic is in dynojepp/eval/.
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,7 +12,9 @@
 #include "dynojepp/eval/experiment_table.h"
 #include "dynojepp/eval/run_outputs.h"
 #include "dynojepp/io/key_value_file.h"
+#include "dynojepp/io/text_file.h"
 #include "gflags/gflags.h"
+#include "job_flags.h"
 
 #ifndef DYNOJEPP_DATA_DIR
 #define DYNOJEPP_DATA_DIR "data"
@@ -24,7 +24,6 @@ DEFINE_int32(seeds,
              1,
              "repetitions per (scenario, config, weight); repetition r uses "
              "simulator seed = scenario seed + r");
-DEFINE_string(shard, "0/1", "i/n: run only jobs j with j mod n == i");
 DEFINE_string(configs,
               "undirected,directed,decoupled",
               "Table II configurations");
@@ -47,33 +46,10 @@ DEFINE_string(merge,
               "comma-separated result CSVs: merge them and write the tables "
               "(runs nothing)");
 DEFINE_string(figures_dir, "", "if set, a picture per run");
-DEFINE_bool(dry_run, false, "list this shard's jobs and exit");
 DEFINE_bool(isolate,
             true,
             "run every job in a fresh child process (reproducible results "
             "independent of the job order)");
-DEFINE_string(job, "", "internal (--isolate): run the job with this key");
-DEFINE_string(job_csv, "", "internal (--isolate): where --job writes its row");
-
-namespace {
-
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-bool WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  return static_cast<bool>(f);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   gflags::SetUsageMessage("the paper's experiment sweep");
@@ -84,7 +60,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", error.c_str());
     return 1;
   }
-  const std::vector<std::string> configs = Split(FLAGS_configs);
+  const std::vector<std::string> configs = SplitList(FLAGS_configs);
 
   if (!FLAGS_job.empty()) {
     // A child of --isolate: one job, its row to --job_csv.
@@ -98,8 +74,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 1;
     }
-    return WriteText(FLAGS_job_csv, ResultsCsvHeader() + ResultRowCsv(row)) ? 0
-                                                                            : 1;
+    return WriteTextFile(FLAGS_job_csv, ResultsCsvHeader() + ResultRowCsv(row))
+               ? 0
+               : 1;
   }
 
   std::vector<ResultRow> rows;
@@ -107,7 +84,7 @@ int main(int argc, char** argv) {
   if (!FLAGS_merge.empty()) {
     std::vector<std::vector<ResultRow>> shards;
     try {
-      for (const std::string& path : Split(FLAGS_merge)) {
+      for (const std::string& path : SplitList(FLAGS_merge)) {
         shards.push_back(ReadResultsCsv(path));
       }
       rows = MergeResults(shards);
@@ -118,7 +95,7 @@ int main(int argc, char** argv) {
     csv_path = FLAGS_out_dir + "/results.csv";
     std::string text = ResultsCsvHeader();
     for (const ResultRow& r : rows) text += ResultRowCsv(r);
-    if (!WriteText(csv_path, text)) {
+    if (!WriteTextFile(csv_path, text)) {
       std::fprintf(stderr, "%s: cannot write\n", csv_path.c_str());
       return 1;
     }
@@ -137,7 +114,7 @@ int main(int argc, char** argv) {
     ExperimentPlan plan;
     plan.repetitions = FLAGS_seeds;
     plan.configs = configs;
-    if (!FLAGS_scenarios.empty()) plan.scenarios = Split(FLAGS_scenarios);
+    if (!FLAGS_scenarios.empty()) plan.scenarios = SplitList(FLAGS_scenarios);
     plan.table = FLAGS_only != "cooperation";
     plan.cooperation = FLAGS_only != "table";
     plan.cooperation_scenario = FLAGS_cooperation_scenario;
@@ -199,7 +176,7 @@ int main(int argc, char** argv) {
       "\n## C-DynoJEPP vs DynoJEPP (reactive experiment 3)\n\n" +
       CooperationMarkdown(rows);
   const std::string md_path = FLAGS_out_dir + "/tables.md";
-  if (!WriteText(md_path, md)) {
+  if (!WriteTextFile(md_path, md)) {
     std::fprintf(stderr, "%s: cannot write\n", md_path.c_str());
     return 1;
   }

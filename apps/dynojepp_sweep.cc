@@ -8,8 +8,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -18,8 +16,10 @@
 #include "dynojepp/eval/run_outputs.h"
 #include "dynojepp/eval/sweep.h"
 #include "dynojepp/io/key_value_file.h"
+#include "dynojepp/io/text_file.h"
 #include "dynojepp/sim/scenario.h"
 #include "gflags/gflags.h"
+#include "job_flags.h"
 
 #ifndef DYNOJEPP_DATA_DIR
 #define DYNOJEPP_DATA_DIR "data"
@@ -33,7 +33,6 @@ DEFINE_string(maps,
               "warehouse.yaml and the real warehouse maps of "
               "../shared/data/maps when present)");
 DEFINE_uint32(first_seed, 1, "scenario r has seed first_seed + r");
-DEFINE_string(shard, "0/1", "i/n: run only jobs j with j mod n == i");
 DEFINE_int32(jobs, 1, "child processes at a time");
 DEFINE_double(timeout_s, 600, "wall-time limit per run (s); <= 0: none");
 DEFINE_string(template_scenario,
@@ -47,7 +46,6 @@ DEFINE_int32(step_cap, 400, "largest max_steps of a scenario");
 DEFINE_string(out_dir, "out/sweep", "output directory");
 DEFINE_int32(worst, 10, "worst runs listed");
 DEFINE_string(merge, "", "comma-separated sweep CSVs: merge and report");
-DEFINE_bool(dry_run, false, "list this shard's jobs and exit");
 DEFINE_bool(replay, false, "run --config on (--map, --seed) in-process");
 DEFINE_string(config, "directed", "--replay: the configuration");
 DEFINE_string(map, "", "--replay: the map");
@@ -56,26 +54,8 @@ DEFINE_string(write_scenario,
               "",
               "--replay: also write the scenario file here (runs with "
               "dynojepp_sim)");
-DEFINE_string(job, "", "internal: run the job with this key");
-DEFINE_string(job_csv, "", "internal: where --job writes its row");
 
 namespace {
-
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-bool WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  return static_cast<bool>(f);
-}
 
 std::vector<std::string> DefaultMaps() {
   std::vector<std::string> maps = {DYNOJEPP_DATA_DIR "/maps/warehouse.yaml"};
@@ -115,7 +95,7 @@ int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   using namespace dynojepp;
   std::string error;
-  const std::vector<std::string> configs = Split(FLAGS_configs);
+  const std::vector<std::string> configs = SplitList(FLAGS_configs);
   const std::string program = Program(argv[0]);
 
   SweepOptions options;
@@ -137,8 +117,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     const SweepRow row = RunSweepJob(job, options);
-    return WriteText(FLAGS_job_csv, SweepCsvHeader() + SweepRowCsv(row)) ? 0
-                                                                         : 1;
+    return WriteTextFile(FLAGS_job_csv, SweepCsvHeader() + SweepRowCsv(row))
+               ? 0
+               : 1;
   }
 
   if (FLAGS_replay) {
@@ -152,7 +133,8 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (!FLAGS_write_scenario.empty() &&
-        !WriteText(FLAGS_write_scenario, ScenarioFileText(scenario.scenario))) {
+        !WriteTextFile(FLAGS_write_scenario,
+                       ScenarioFileText(scenario.scenario))) {
       std::fprintf(stderr, "%s: cannot write\n", FLAGS_write_scenario.c_str());
       return 1;
     }
@@ -170,7 +152,7 @@ int main(int argc, char** argv) {
   std::string csv_path = FLAGS_out_dir + "/sweep.csv";
   if (!FLAGS_merge.empty()) {
     try {
-      for (const std::string& path : Split(FLAGS_merge)) {
+      for (const std::string& path : SplitList(FLAGS_merge)) {
         const std::vector<SweepRow> shard = ReadSweepCsv(path);
         rows.insert(rows.end(), shard.begin(), shard.end());
       }
@@ -180,7 +162,7 @@ int main(int argc, char** argv) {
     }
     std::string text = SweepCsvHeader();
     for (const SweepRow& r : rows) text += SweepRowCsv(r);
-    if (!WriteText(csv_path, text)) {
+    if (!WriteTextFile(csv_path, text)) {
       std::fprintf(stderr, "%s: cannot write\n", csv_path.c_str());
       return 1;
     }
@@ -193,7 +175,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::vector<std::string> maps =
-        FLAGS_maps.empty() ? DefaultMaps() : Split(FLAGS_maps);
+        FLAGS_maps.empty() ? DefaultMaps() : SplitList(FLAGS_maps);
     for (std::string& m : maps) m = Absolute(m);
     const std::vector<SweepJob> all =
         SweepJobs(maps, FLAGS_runs, FLAGS_first_seed, configs);
@@ -239,7 +221,7 @@ int main(int argc, char** argv) {
   const std::string md = "## Randomised safety sweep\n\n" +
                          SweepMarkdown(rows, configs, program, FLAGS_worst);
   const std::string md_path = csv_path.substr(0, csv_path.size() - 4) + ".md";
-  if (!WriteText(md_path, md)) {
+  if (!WriteTextFile(md_path, md)) {
     std::fprintf(stderr, "%s: cannot write\n", md_path.c_str());
     return 1;
   }

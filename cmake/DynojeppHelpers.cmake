@@ -5,6 +5,10 @@ function(dynojepp_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
 endfunction()
 
+set(DYNOJEPP_TEST_TIMEOUT 1200 CACHE STRING "ctest timeout of each gtest (s)")
+set(DYNOJEPP_TEST_DISCOVERY_TIMEOUT 60 CACHE STRING
+    "timeout of listing a test executable's tests (s)")
+
 # dynojepp_add_test(NAME name SOURCES a_test.cc b_test.cc [LIBS ...])
 # One GoogleTest executable; its tests are discovered at ctest time so that a
 # build never runs test binaries.
@@ -20,10 +24,12 @@ function(dynojepp_add_test)
                                                ${PROJECT_BINARY_DIR}/test)
   dynojepp_set_warnings(${ARG_NAME})
   # A hang becomes a failure, not a stuck CI job (the slowest test takes
-  # ~4 min on a loaded 2-core machine).
-  gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+  # ~4 min on a loaded 2-core machine). The sanitizer build raises it
+  # (scripts/sanitize.sh: -DDYNOJEPP_TEST_TIMEOUT=...).
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_MODE PRE_TEST
+                       DISCOVERY_TIMEOUT ${DYNOJEPP_TEST_DISCOVERY_TIMEOUT}
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-                       PROPERTIES TIMEOUT 1200)
+                       PROPERTIES TIMEOUT ${DYNOJEPP_TEST_TIMEOUT})
 endfunction()
 
 # dynojepp_add_app(name source.cc [LIBS ...]): a thin command-line tool in bin/.

@@ -4,7 +4,10 @@
 # the test that triggered it (UBSan does not recover; ASan aborts).
 # Environment: BUILD_DIR (default build-asan), JOBS (default 2), NICE (default
 # 10), CTEST_ARGS (extra ctest arguments, e.g. "-R io"), SKIP_TESTS=1 to build
-# only. Apps and benchmarks are not built (no ctest test runs them).
+# only, TEST_TIMEOUT (per test, default 5400 s: the sanitized tests run 3-10x
+# slower than Release). Apps and benchmarks are not built (no ctest test runs
+# them). -O1 -g1: fast enough to run, cheap to compile, line numbers in
+# reports. Exits non-zero if the build or any test fails.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD_DIR=${BUILD_DIR:-$ROOT/build-asan}
@@ -21,8 +24,10 @@ export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/scripts/lsan.supp}
 start=$(date +%s)
 nice -n "$NICE" cmake -S "$ROOT" -B "$BUILD_DIR" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DDYNOJEPP_SANITIZE=ON \
+  -DDYNOJEPP_TEST_TIMEOUT="${TEST_TIMEOUT:-5400}" \
+  -DDYNOJEPP_TEST_DISCOVERY_TIMEOUT=600 \
   -DDYNOJEPP_BUILD_APPS=OFF -DDYNOJEPP_BUILD_BENCHMARKS=OFF
 nice -n "$NICE" cmake --build "$BUILD_DIR" -j "$JOBS"
 built=$(date +%s)
@@ -30,5 +35,7 @@ echo "[sanitize] build: $((built - start)) s"
 [ "${SKIP_TESTS:-0}" = 1 ] && exit 0
 cd "$BUILD_DIR"
 # shellcheck disable=SC2086
-nice -n "$NICE" ctest --output-on-failure -j "$JOBS" ${CTEST_ARGS:-}
-echo "[sanitize] ctest: $(( $(date +%s) - built )) s"
+status=0
+nice -n "$NICE" ctest --output-on-failure -j "$JOBS" ${CTEST_ARGS:-} || status=$?
+echo "[sanitize] ctest: $(( $(date +%s) - built )) s (exit $status)"
+exit "$status"

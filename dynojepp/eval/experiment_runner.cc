@@ -1,14 +1,11 @@
 #include "dynojepp/eval/experiment_runner.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 
+#include "dynojepp/eval/child_job.h"
 #include "dynojepp/eval/run_outputs.h"
 #include "dynojepp/eval/run_scenario.h"
 #include "dynojepp/viz/canvas.h"
@@ -57,46 +54,34 @@ bool RunExperimentJobIsolated(const ExperimentJob& job,
                               const ExperimentRunnerOptions& options,
                               ResultRow* row,
                               std::string* error) {
-  char pattern[] = "/tmp/dynojepp_job_XXXXXX";
-  const int fd = mkstemp(pattern);
-  if (fd < 0) {
-    *error = "cannot create a temporary file for the job's row";
-    return false;
+  ChildJob child;
+  switch (child.Start(options.isolate_executable,
+                      options.isolate_args,
+                      job.Key(),
+                      "/tmp/dynojepp_job_XXXXXX")) {
+    case ChildJob::State::kNoTempFile:
+      *error = "cannot create a temporary file for the job's row";
+      return false;
+    case ChildJob::State::kSpawnFailed:
+      *error = job.Key() + ": cannot start " + options.isolate_executable;
+      return false;
+    default:
+      break;
   }
-  close(fd);
-  const std::string csv = pattern;
-  std::vector<std::string> args = {options.isolate_executable};
-  args.insert(
-      args.end(), options.isolate_args.begin(), options.isolate_args.end());
-  args.push_back("--job=" + job.Key());
-  args.push_back("--job_csv=" + csv);
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
-    *error = job.Key() + ": cannot start " + options.isolate_executable;
-    std::remove(csv.c_str());
-    return false;
-  }
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status) ||
-      WEXITSTATUS(status) != 0) {
+  child.Wait(/*block=*/true);
+  if (!child.succeeded()) {
     *error = job.Key() + ": the child process failed (status " +
-             std::to_string(status) + ")";
-    std::remove(csv.c_str());
+             std::to_string(child.status()) + ")";
     return false;
   }
   try {
-    const std::vector<ResultRow> rows = ReadResultsCsv(csv);
-    std::remove(csv.c_str());
+    const std::vector<ResultRow> rows = ReadResultsCsv(child.csv_path());
     if (rows.size() != 1 || rows[0].job.Key() != job.Key()) {
       *error = job.Key() + ": the child process wrote no row for the job";
       return false;
     }
     *row = rows[0];
   } catch (const ParseError& e) {
-    std::remove(csv.c_str());
     *error = job.Key() + ": " + e.what();
     return false;
   }

@@ -9,7 +9,9 @@
 #include <set>
 #include <sstream>
 
+#include "dynojepp/io/csv_table.h"
 #include "dynojepp/io/key_value_file.h"
+#include "dynojepp/io/text_file.h"
 
 namespace dynojepp {
 
@@ -23,15 +25,6 @@ std::string Num(double x) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.9g", x);
   return buf;
-}
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
 }
 
 const char* const kColumns[] = {"group",
@@ -151,7 +144,8 @@ bool ParseJobKey(const std::string& key,
   const bool weight_ok = !weight.empty() && *end == '\0';
   const long repetition = std::strtol(rep.c_str(), &end, 10);
   if (!weight_ok || rep.empty() || *end != '\0' || repetition < 0 ||
-      j.group.empty() || j.scenario.empty() || j.config.empty()) {
+      repetition > 2147483647 || j.group.empty() || j.scenario.empty() ||
+      j.config.empty()) {
     *error = "job key '" + key + "': expected group/scenario/config/wW/rR";
     return false;
   }
@@ -270,91 +264,42 @@ std::string ResultRowCsv(const ResultRow& r) {
 
 std::vector<ResultRow> ParseResultsCsv(const std::string& text,
                                        const std::string& path) {
-  std::istringstream in(text);
-  std::string line;
-  int line_number = 0;
+  const CsvTable table(text, path, ResultsCsvHeader(), "results");
+  constexpr int64_t kIntMax = 2147483647;
   std::vector<ResultRow> rows;
-  bool header = false;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    const std::string where = path + ":" + std::to_string(line_number) + ": ";
-    const std::vector<std::string> f = SplitCsv(line);
-    if (!header) {
-      if (line + "\n" != ResultsCsvHeader()) {
-        throw ParseError(
-            where + "expected the results header '" +
-            ResultsCsvHeader().substr(0, ResultsCsvHeader().size() - 1) + "'");
-      }
-      header = true;
-      continue;
-    }
-    if (static_cast<int>(f.size()) != kNumColumns) {
-      throw ParseError(where + "expected " + std::to_string(kNumColumns) +
-                       " fields, found " + std::to_string(f.size()));
-    }
-    int column = 0;
-    const auto number = [&](int i) {
-      column = i;
-      char* end = nullptr;
-      const double x = std::strtod(f[i].c_str(), &end);
-      if (f[i].empty() || *end != '\0') {
-        throw ParseError(where + "column " + kColumns[i] + ": '" + f[i] +
-                         "' is not a number");
-      }
-      return x;
-    };
-    const auto integer = [&](int i) {
-      const double x = number(i);
-      if (x != std::floor(x) || std::abs(x) > 2e9) {
-        throw ParseError(where + "column " + kColumns[i] + ": '" + f[i] +
-                         "' is not an integer");
-      }
-      return static_cast<long>(x);
-    };
-    (void)column;
+  for (const CsvRow& f : table.rows()) {
     ResultRow r;
-    r.job.group = f[0];
-    r.experiment = static_cast<int>(integer(1));
-    r.job.scenario = f[2];
-    r.job.config = f[3];
-    r.job.cooperation_weight = number(4);
-    r.job.repetition = static_cast<int>(integer(5));
-    r.sim_seed = static_cast<unsigned>(integer(6));
-    r.status = f[7];
-    const long success = integer(8);
-    if (success != 0 && success != 1) {
-      throw ParseError(where + "column success: expected 0 or 1, found '" +
-                       f[8] + "'");
-    }
-    r.success = success == 1;
-    r.steps = static_cast<int>(integer(9));
-    r.me_r_deg = number(10);
-    r.me_t = number(11);
-    r.ate = number(12);
-    r.min_object_clearance = number(13);
-    r.min_static_clearance = number(14);
-    r.path_length = number(15);
-    r.step_ms_median = number(16);
-    r.step_ms_p95 = number(17);
-    r.step_ms_max = number(18);
-    r.wall_seconds = number(19);
+    r.job.group = f.Text(0);
+    r.experiment = static_cast<int>(f.Integer(1, -kIntMax, kIntMax));
+    r.job.scenario = f.Text(2);
+    r.job.config = f.Text(3);
+    r.job.cooperation_weight = f.Number(4);
+    r.job.repetition = static_cast<int>(f.Integer(5, 0, kIntMax));
+    // An unsigned 32-bit seed: a negative one used to wrap around.
+    r.sim_seed = static_cast<unsigned>(f.Integer(6, 0, 4294967295));
+    r.status = f.Text(7);
+    r.success = f.Integer(8, 0, 1) == 1;
+    r.steps = static_cast<int>(f.Integer(9, 0, kIntMax));
+    r.me_r_deg = f.Number(10);
+    r.me_t = f.Number(11);
+    r.ate = f.Number(12);
+    r.min_object_clearance = f.Number(13);
+    r.min_static_clearance = f.Number(14);
+    r.path_length = f.Number(15);
+    r.step_ms_median = f.Number(16);
+    r.step_ms_p95 = f.Number(17);
+    r.step_ms_max = f.Number(18);
+    r.wall_seconds = f.Number(19);
     if (r.job.group.empty() || r.job.scenario.empty() || r.job.config.empty()) {
-      throw ParseError(where + "group, scenario and config must not be empty");
+      f.FailRow("group, scenario and config must not be empty");
     }
     rows.push_back(r);
   }
-  if (!header) throw ParseError(path + ": empty (no results header)");
   return rows;
 }
 
 std::vector<ResultRow> ReadResultsCsv(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw ParseError(path + ": cannot open");
-  std::stringstream buffer;
-  buffer << file.rdbuf();
-  return ParseResultsCsv(buffer.str(), path);
+  return ParseResultsCsv(ReadTextFile(path), path);
 }
 
 std::vector<ResultRow> MergeResults(

@@ -1,10 +1,5 @@
 #include "dynojepp/eval/sweep.h"
 
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,24 +13,16 @@
 #include <sstream>
 #include <thread>
 
+#include "dynojepp/eval/child_job.h"
 #include "dynojepp/eval/run_record.h"
+#include "dynojepp/io/csv_table.h"
 #include "dynojepp/io/key_value_file.h"
+#include "dynojepp/io/text_file.h"
 #include "dynojepp/map/map_io.h"
 #include "dynojepp/sim/run_controllers.h"
 
-extern char** environ;
-
 namespace dynojepp {
 namespace {
-
-std::vector<std::string> SplitOn(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string item;
-  std::stringstream in(s);
-  while (std::getline(in, item, sep)) out.push_back(item);
-  if (!s.empty() && s.back() == sep) out.push_back("");
-  return out;
-}
 
 std::string Clean(std::string s) {
   for (char& c : s) {
@@ -264,74 +251,41 @@ std::string SweepRowCsv(const SweepRow& r) {
 
 std::vector<SweepRow> ParseSweepCsv(const std::string& text,
                                     const std::string& path) {
+  const CsvTable table(text, path, SweepCsvHeader(), "sweep");
+  constexpr int64_t kIntMax = 2147483647;
   std::vector<SweepRow> rows;
-  std::stringstream in(text);
-  std::string line;
-  int number = 0;
-  const std::string header = SweepCsvHeader();
-  while (std::getline(in, line)) {
-    ++number;
-    if (number == 1) {
-      if (line + "\n" != header) {
-        throw ParseError(path + ":1: not a sweep CSV (unexpected header)");
-      }
-      continue;
-    }
-    if (line.empty()) continue;
-    const std::vector<std::string> f = SplitOn(line, ',');
-    const auto fail = [&](int column, const std::string& what) {
-      throw ParseError(path + ":" + std::to_string(number) + ": column " +
-                       std::to_string(column + 1) + ": " + what);
-    };
-    if (f.size() != 17) {
-      fail(static_cast<int>(f.size()), "expected 17 fields");
-    }
-    const auto integer = [&](int c) {
-      char* end = nullptr;
-      const long v = std::strtol(f[c].c_str(), &end, 10);
-      if (f[c].empty() || *end != '\0') fail(c, "bad integer '" + f[c] + "'");
-      return static_cast<int>(v);
-    };
-    const auto real = [&](int c) {
-      char* end = nullptr;
-      const double v = std::strtod(f[c].c_str(), &end);
-      if (f[c].empty() || *end != '\0') fail(c, "bad number '" + f[c] + "'");
-      return v;
+  for (const CsvRow& f : table.rows()) {
+    const auto integer = [&f](int c) {
+      return static_cast<int>(f.Integer(c, 0, kIntMax));  // counts
     };
     SweepRow r;
-    r.job.config = f[0];
-    char* end = nullptr;
-    const unsigned long seed = std::strtoul(f[1].c_str(), &end, 10);
-    if (f[1].empty() || *end != '\0') fail(1, "bad seed '" + f[1] + "'");
-    r.job.seed = static_cast<std::uint32_t>(seed);
-    r.job.map_path = f[2];
-    if (!ParseSweepOutcome(f[3], &r.outcome))
-      fail(3, "unknown outcome '" + f[3] + "'");
-    r.detail = f[4];
+    r.job.config = f.Text(0);
+    // An unsigned 32-bit seed ("-1" used to wrap around).
+    r.job.seed = static_cast<std::uint32_t>(f.Integer(1, 0, 4294967295));
+    r.job.map_path = f.Text(2);
+    if (!ParseSweepOutcome(f.Text(3), &r.outcome)) {
+      f.Fail(3, "unknown outcome '" + f.Text(3) + "'");
+    }
+    r.detail = f.Text(4);
     r.steps = integer(5);
     r.max_steps = integer(6);
     r.num_objects = integer(7);
-    r.object_kinds = f[8];
-    r.global_path_length = real(9);
-    r.path_length = real(10);
-    r.min_object_clearance = real(11);
-    r.min_static_clearance = real(12);
-    r.final_ego_speed = real(13);
+    r.object_kinds = f.Text(8);
+    r.global_path_length = f.Number(9);
+    r.path_length = f.Number(10);
+    r.min_object_clearance = f.Number(11);
+    r.min_static_clearance = f.Number(12);
+    r.final_ego_speed = f.Number(13);
     r.brake_steps = integer(14);
     r.invalid_commands = integer(15);
-    r.wall_seconds = real(16);
+    r.wall_seconds = f.Number(16);
     rows.push_back(r);
   }
-  if (number == 0) throw ParseError(path + ": empty file");
   return rows;
 }
 
 std::vector<SweepRow> ReadSweepCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ParseError(path + ": cannot open file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return ParseSweepCsv(buffer.str(), path);
+  return ParseSweepCsv(ReadTextFile(path), path);
 }
 
 bool SweepScenario(const SweepJob& job,
@@ -448,9 +402,7 @@ bool RunSweepIsolated(const std::vector<SweepJob>& jobs,
   }
   struct Child {
     size_t index = 0;
-    pid_t pid = 0;
-    std::string csv;
-    std::chrono::steady_clock::time_point start;
+    ChildJob job;
   };
   std::vector<std::optional<SweepRow>> results(jobs.size());
   std::vector<Child> running;
@@ -469,76 +421,53 @@ bool RunSweepIsolated(const std::vector<SweepJob>& jobs,
     while (next < jobs.size() && static_cast<int>(running.size()) < parallel) {
       Child c;
       c.index = next++;
-      char pattern[] = "/tmp/dynojepp_sweep_XXXXXX";
-      const int fd = mkstemp(pattern);
-      if (fd < 0) {
-        finish(c.index,
-               FailedRow(jobs[c.index],
-                         SweepOutcome::kCrash,
-                         "cannot create a temporary file",
-                         0.0));
-        continue;
+      switch (c.job.Start(options.executable,
+                          options.args,
+                          jobs[c.index].Key(),
+                          "/tmp/dynojepp_sweep_XXXXXX")) {
+        case ChildJob::State::kNoTempFile:
+          finish(c.index,
+                 FailedRow(jobs[c.index],
+                           SweepOutcome::kCrash,
+                           "cannot create a temporary file",
+                           0.0));
+          continue;
+        case ChildJob::State::kSpawnFailed:
+          finish(c.index,
+                 FailedRow(jobs[c.index],
+                           SweepOutcome::kCrash,
+                           "cannot start " + options.executable,
+                           0.0));
+          continue;
+        default:
+          break;
       }
-      close(fd);
-      c.csv = pattern;
-      std::vector<std::string> args = {options.executable};
-      args.insert(args.end(), options.args.begin(), options.args.end());
-      args.push_back("--job=" + jobs[c.index].Key());
-      args.push_back("--job_csv=" + c.csv);
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      c.start = std::chrono::steady_clock::now();
-      if (posix_spawn(
-              &c.pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
-        std::remove(c.csv.c_str());
-        finish(c.index,
-               FailedRow(jobs[c.index],
-                         SweepOutcome::kCrash,
-                         "cannot start " + options.executable,
-                         0.0));
-        continue;
-      }
-      running.push_back(c);
+      running.push_back(std::move(c));
     }
     bool progressed = false;
     for (size_t i = 0; i < running.size();) {
       Child& c = running[i];
-      const double elapsed = std::chrono::duration<double>(
-                                 std::chrono::steady_clock::now() - c.start)
-                                 .count();
-      int status = 0;
-      pid_t done = waitpid(c.pid, &status, WNOHANG);
-      bool killed = false;
-      if (done == 0 && options.timeout_seconds > 0 &&
-          elapsed > options.timeout_seconds) {
-        kill(c.pid, SIGKILL);
-        done = waitpid(c.pid, &status, 0);
-        killed = true;
-      }
-      if (done == 0) {
+      const ChildJob::State state =
+          c.job.Wait(/*block=*/false, options.timeout_seconds);
+      if (state == ChildJob::State::kRunning) {
         ++i;
         continue;
       }
+      const double elapsed = c.job.elapsed_seconds();
       SweepRow row;
-      if (killed) {
+      if (state == ChildJob::State::kKilled) {
         char buffer[96];
         std::snprintf(buffer,
                       sizeof(buffer),
                       "wall-time limit %.0f s",
                       options.timeout_seconds);
         row = FailedRow(jobs[c.index], SweepOutcome::kKilled, buffer, elapsed);
-      } else if (done != c.pid || !WIFEXITED(status) ||
-                 WEXITSTATUS(status) != 0) {
-        const std::string why =
-            done != c.pid ? "waitpid failed"
-            : WIFSIGNALED(status)
-                ? "killed by signal " + std::to_string(WTERMSIG(status))
-                : "exit status " + std::to_string(WEXITSTATUS(status));
-        row = FailedRow(jobs[c.index], SweepOutcome::kCrash, why, elapsed);
+      } else if (!c.job.succeeded()) {
+        row = FailedRow(
+            jobs[c.index], SweepOutcome::kCrash, c.job.FailureText(), elapsed);
       } else {
         try {
-          const std::vector<SweepRow> r = ReadSweepCsv(c.csv);
+          const std::vector<SweepRow> r = ReadSweepCsv(c.job.csv_path());
           if (r.size() != 1 || r[0].job.Key() != jobs[c.index].Key()) {
             row = FailedRow(jobs[c.index],
                             SweepOutcome::kCrash,
@@ -552,7 +481,6 @@ bool RunSweepIsolated(const std::vector<SweepJob>& jobs,
               FailedRow(jobs[c.index], SweepOutcome::kCrash, e.what(), elapsed);
         }
       }
-      std::remove(c.csv.c_str());
       if (row.outcome == SweepOutcome::kKilled ||
           row.outcome == SweepOutcome::kCrash) {
         DescribeScenario(jobs[c.index], options, &row);

@@ -12,6 +12,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dynojepp/io/text_file.h"
+
 namespace dynojepp {
 namespace {
 
@@ -47,16 +49,8 @@ std::string HeaderLine(const std::string& key, const std::string& value) {
     } catch (const ParseError&) {
     }
   }
-  throw std::invalid_argument("WriteMeasurementDataset: " + key + " '" +
-                              value + "' cannot be written in dataset.yaml");
-}
-
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path + ": cannot be opened for writing");
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path + ": write failed");
+  throw std::invalid_argument("WriteMeasurementDataset: " + key + " '" + value +
+                              "' cannot be written in dataset.yaml");
 }
 
 // ---------------------------------------------------------------- reading --
@@ -121,7 +115,12 @@ class LineFile {
     }
   }
 
-  double Double(const Line& l, int column, const std::string& label) const {
+  // A finite number; |v| <= kMaxDatasetValue unless `bounded` is false
+  // (times).
+  double Double(const Line& l,
+                int column,
+                const std::string& label,
+                bool bounded = true) const {
     const std::string& s = l.columns[column];
     errno = 0;
     char* end = nullptr;
@@ -131,6 +130,11 @@ class LineFile {
     }
     if (!std::isfinite(v)) {
       FailColumn(l, column, label, "not finite ('" + s + "')");
+    }
+    static_assert(kMaxDatasetValue == 1e6, "update the message");
+    if (bounded && std::abs(v) > kMaxDatasetValue) {
+      FailColumn(
+          l, column, label, "'" + s + "' is beyond the bound |value| <= 1e6");
     }
     return v;
   }
@@ -169,11 +173,20 @@ class LineFile {
   std::vector<Line> lines_;
 };
 
+// Fails unless x is finite and |x| <= kMaxDatasetValue.
+void CheckBound(const KeyValueFile& kv, const KeyValueEntry& e, double x) {
+  static_assert(kMaxDatasetValue == 1e6, "update the messages");
+  if (!std::isfinite(x)) kv.Fail(e, "not finite");
+  if (std::abs(x) > kMaxDatasetValue) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", x);
+    kv.Fail(e, std::string(buf) + " is beyond the bound |value| <= 1e6");
+  }
+}
+
 SE3d HeaderPose(const KeyValueFile& kv, const KeyValueEntry& e) {
   const std::vector<double> v = kv.ToDoubles(e, 7);
-  for (double x : v) {
-    if (!std::isfinite(x)) kv.Fail(e, "not finite");
-  }
+  for (double x : v) CheckBound(kv, e, x);
   const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
   if (std::abs(q.norm() - 1.0) > kUnitQuaternionTolerance) {
     kv.Fail(e, "quaternion is not unit (norm " + Num(q.norm()) + ")");
@@ -185,6 +198,7 @@ double NonNegative(const KeyValueFile& kv, const std::string& key) {
   const KeyValueEntry& e = kv.Require(key);
   const double v = kv.ToDouble(e);
   if (!std::isfinite(v) || v < 0.0) kv.Fail(e, "expected a number >= 0");
+  CheckBound(kv, e, v);
   return v;
 }
 
@@ -193,9 +207,7 @@ std::optional<Eigen::Vector3d> OptionalPlanar(const KeyValueFile& kv,
   const KeyValueEntry* e = kv.Find(key);
   if (e == nullptr) return std::nullopt;
   const std::vector<double> v = kv.ToDoubles(*e, 3);
-  for (double x : v) {
-    if (!std::isfinite(x)) kv.Fail(*e, "not finite");
-  }
+  for (double x : v) CheckBound(kv, *e, x);
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
@@ -217,6 +229,7 @@ void ReadHeader(const std::string& dir, MeasurementDataset* d) {
   const KeyValueEntry& dt = h.Require("dt");
   d->dt = h.ToDouble(dt);
   if (!std::isfinite(d->dt) || d->dt <= 0.0) h.Fail(dt, "expected dt > 0");
+  CheckBound(h, dt, d->dt);
   d->T_body_camera = HeaderPose(h, h.Require("T_body_camera"));
   d->initial_pose = HeaderPose(h, h.Require("initial_pose"));
   d->noise.depth_sigma = NonNegative(h, "depth_sigma");
@@ -269,6 +282,7 @@ void ReadHeader(const std::string& dir, MeasurementDataset* d) {
       if (!std::isfinite(r[i]) || r[i] <= 0.0) {
         h.Fail(*e, "expected radii > 0, one per object");
       }
+      CheckBound(h, *e, r[i]);
       d->object_radii[d->object_ids[i]] = r[i];
     }
   }
@@ -328,7 +342,7 @@ MeasurementDataset Read(const std::string& dir) {
       if (frame.frame < -kMaxFrame || frame.frame > kMaxFrame) {
         f.FailColumn(l, 0, "frame", "out of range (|frame| <= 2^62)");
       }
-      frame.time = f.Double(l, 1, "time");
+      frame.time = f.Double(l, 1, "time", /*bounded=*/false);
       if (!d.frames.empty()) {
         const DatasetFrame& prev = d.frames.back();
         if (frame.frame <= prev.frame) {
@@ -650,18 +664,18 @@ void WriteMeasurementDataset(const MeasurementDataset& d,
       }
     }
   }
-  WriteText(dir + "/dataset.yaml", h);
-  WriteText(dir + "/frames.txt", frames);
-  WriteText(dir + "/odometry.txt", odometry);
-  WriteText(dir + "/points.txt", points);
+  WriteTextFileOrThrow(dir + "/dataset.yaml", h);
+  WriteTextFileOrThrow(dir + "/frames.txt", frames);
+  WriteTextFileOrThrow(dir + "/odometry.txt", odometry);
+  WriteTextFileOrThrow(dir + "/points.txt", points);
   std::filesystem::remove(dir + "/gps.txt", ec);
   std::filesystem::remove(dir + "/velocity.txt", ec);
-  if (has_velocity) WriteText(dir + "/velocity.txt", velocity);
+  if (has_velocity) WriteTextFileOrThrow(dir + "/velocity.txt", velocity);
   std::filesystem::remove(dir + "/groundtruth.txt", ec);
   std::filesystem::remove(dir + "/objects_gt.txt", ec);
-  if (any_gps) WriteText(dir + "/gps.txt", gps);
-  if (d.has_ground_truth) WriteText(dir + "/groundtruth.txt", gt);
-  if (any_objects_gt) WriteText(dir + "/objects_gt.txt", objects_gt);
+  if (any_gps) WriteTextFileOrThrow(dir + "/gps.txt", gps);
+  if (d.has_ground_truth) WriteTextFileOrThrow(dir + "/groundtruth.txt", gt);
+  if (any_objects_gt) WriteTextFileOrThrow(dir + "/objects_gt.txt", objects_gt);
   // The writer promises a readable dataset: check it with the reader.
   try {
     Read(dir);

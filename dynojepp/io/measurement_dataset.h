@@ -37,6 +37,11 @@
 //   groundtruth.txt  frame tx ty tz qx qy qz qw    (T_world_body, every
 //                                                   frame, if ground_truth)
 //   objects_gt.txt   frame object tx ty tz qx qy qz qw  (T_world_object)
+// Every value but the times (which only must increase) and the ids must be
+// at most kMaxDatasetValue (1e6) in magnitude: coordinates in m, sigmas,
+// radii, speeds, dt; a finite 1e300 would overflow to inf in the
+// covariances and residuals downstream, so it is a ParseError naming the
+// file, line and column like any other bad value.
 // '#' starts a comment line; columns are separated by spaces. Lines of a
 // file are in frame order. Every error found by the reader names the file,
 // the line and the column: "points.txt:12: column 3 (object): unknown object
@@ -57,6 +62,9 @@
 #include "dynojepp/io/key_value_file.h"
 
 namespace dynojepp {
+
+// The largest magnitude of a dataset value (see the file comment).
+constexpr double kMaxDatasetValue = 1e6;
 
 struct DatasetPoint {
   int64_t track_id = 0;

@@ -13,6 +13,7 @@
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/graph/flow_policy.h"
 #include "dynojepp/io/json_writer.h"
+#include "dynojepp/io/text_file.h"
 #include "dynojepp/map/esdf.h"
 #include "dynojepp/map/map_io.h"
 #include "dynojepp/pipeline/dynojepp_system.h"
@@ -63,14 +64,6 @@ std::string PoseColumns(const SE3d& T, const char* sep) {
   std::string s;
   for (int i = 0; i < 7; ++i) s += (i ? sep : "") + Num(v[i]);
   return s;
-}
-
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path + ": cannot be opened for writing");
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path + ": write failed");
 }
 
 const char* kGtColumns = ",gt_tx,gt_ty,gt_tz,gt_qx,gt_qy,gt_qz,gt_qw";
@@ -170,6 +163,37 @@ bool CanPlan(const MeasurementDataset& d, const std::string& map_path) {
          d.frames.front().velocity.has_value();
 }
 
+// The frames to replay: all, or the first options.max_frames.
+int FramesToReplay(const ReplayOptions& options, int size) {
+  return options.max_frames >= 0 ? std::min(options.max_frames, size) : size;
+}
+
+// The result's header fields for a measurement dataset.
+ReplayResult DatasetResult(const MeasurementDataset& dataset,
+                           const EstimatorOptions& estimator_options) {
+  ReplayResult r;
+  r.name = dataset.name;
+  r.dt = dataset.dt;
+  r.T_body_camera = estimator_options.T_body_camera;
+  r.has_ground_truth = dataset.has_ground_truth;
+  r.goal = dataset.goal;
+  return r;
+}
+
+// Counts the frame's observations and keeps its time and ground truth.
+void RecordDatasetFrame(const DatasetFrame& f, ReplayResult* r) {
+  for (const DatasetPoint& p : f.points) {
+    (p.object_id == kStaticObject ? r->static_observations
+                                  : r->object_observations)++;
+  }
+  r->times[f.frame] = f.time;
+  if (f.T_world_body) r->gt_trajectory[f.frame] = *f.T_world_body;
+  for (const DatasetObjectPose& o : f.objects) {
+    r->gt_object_poses[o.object_id][f.frame] = o.T_world_object;
+  }
+  ++r->frames;
+}
+
 // The joint step's configuration for a dataset, as SimDynoJeppConfig does
 // for a simulator configuration.
 DynoJeppConfig JointConfig(const MeasurementDataset& d,
@@ -227,19 +251,12 @@ Result<ReplayResult> ReplayDatasetJoint(
   const Status goal = system->SetGoal(start, *dataset.goal);
   if (!goal.ok()) return Status::Error("goal: " + goal.message());
 
-  ReplayResult r;
-  r.name = dataset.name;
-  r.dt = dataset.dt;
-  r.T_body_camera = estimator_options.T_body_camera;
-  r.has_ground_truth = dataset.has_ground_truth;
-  r.goal = dataset.goal;
+  ReplayResult r = DatasetResult(dataset, estimator_options);
   r.map_path = map_path;
   r.planned = true;
   r.flow = FlowConfigName(*flow);
-  const int total = options.max_frames >= 0
-                        ? std::min<int>(options.max_frames,
-                                        static_cast<int>(dataset.frames.size()))
-                        : static_cast<int>(dataset.frames.size());
+  const int total =
+      FramesToReplay(options, static_cast<int>(dataset.frames.size()));
   const Clock::time_point t0 = Clock::now();
   for (int i = 0; i < total; ++i) {
     const DatasetFrame& f = dataset.frames[i];
@@ -265,16 +282,7 @@ Result<ReplayResult> ReplayDatasetJoint(
     for (const ObjectPrediction& p : step.predictions) {
       r.predictions[f.frame][p.object] = p.poses;
     }
-    for (const DatasetPoint& p : f.points) {
-      (p.object_id == kStaticObject ? r.static_observations
-                                    : r.object_observations)++;
-    }
-    r.times[f.frame] = f.time;
-    if (f.T_world_body) r.gt_trajectory[f.frame] = *f.T_world_body;
-    for (const DatasetObjectPose& o : f.objects) {
-      r.gt_object_poses[o.object_id][f.frame] = o.T_world_object;
-    }
-    ++r.frames;
+    RecordDatasetFrame(f, &r);
     if (options.progress) options.progress(i + 1, total, Since(t0));
   }
   r.seconds = Since(t0);
@@ -297,18 +305,11 @@ Result<ReplayResult> ReplayDataset(const MeasurementDataset& dataset,
     return ReplayDatasetJoint(dataset, estimator_options, options, map_path);
   }
   Estimator estimator(estimator_options);
-  ReplayResult r;
-  r.name = dataset.name;
-  r.dt = dataset.dt;
-  r.T_body_camera = estimator_options.T_body_camera;
-  r.has_ground_truth = dataset.has_ground_truth;
-  r.goal = dataset.goal;
+  ReplayResult r = DatasetResult(dataset, estimator_options);
   if (!dataset_dir.empty())
     r.map_path = ResolveDatasetMap(dataset, dataset_dir);
-  const int total = options.max_frames >= 0
-                        ? std::min<int>(options.max_frames,
-                                        static_cast<int>(dataset.frames.size()))
-                        : static_cast<int>(dataset.frames.size());
+  const int total =
+      FramesToReplay(options, static_cast<int>(dataset.frames.size()));
   const Clock::time_point t0 = Clock::now();
   for (int i = 0; i < total; ++i) {
     const DatasetFrame& f = dataset.frames[i];
@@ -318,16 +319,7 @@ Result<ReplayResult> ReplayDataset(const MeasurementDataset& dataset,
       return Status::Error("frame " + std::to_string(f.frame) + ": " +
                            s.message());
     }
-    for (const DatasetPoint& p : f.points) {
-      (p.object_id == kStaticObject ? r.static_observations
-                                    : r.object_observations)++;
-    }
-    r.times[f.frame] = f.time;
-    if (f.T_world_body) r.gt_trajectory[f.frame] = *f.T_world_body;
-    for (const DatasetObjectPose& o : f.objects) {
-      r.gt_object_poses[o.object_id][f.frame] = o.T_world_object;
-    }
-    ++r.frames;
+    RecordDatasetFrame(f, &r);
     if (options.progress) options.progress(i + 1, total, Since(t0));
   }
   r.seconds = Since(t0);
@@ -363,9 +355,7 @@ Result<ReplayResult> ReplayVdoDataset(const VdoDataset& dataset,
   r.name = dataset.root();
   r.T_body_camera = SE3d();
   r.has_ground_truth = dataset.has_ground_truth();
-  const int total = options.max_frames >= 0
-                        ? std::min(options.max_frames, dataset.size())
-                        : dataset.size();
+  const int total = FramesToReplay(options, dataset.size());
   r.dt = total > 1 ? (dataset.timestamp(total - 1) - dataset.timestamp(0)) /
                          (total - 1)
                    : 0.1;
@@ -592,7 +582,7 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
   for (const auto& [k, X] : r.trajectory) {
     tum += Num(time_of(k)) + " " + PoseColumns(X * r.T_body_camera, " ") + "\n";
   }
-  WriteText(out_dir + "/camera_trajectory.tum", tum);
+  WriteTextFileOrThrow(out_dir + "/camera_trajectory.tum", tum);
   std::string cam = "frame_id,tx,ty,tz,qx,qy,qz,qw";
   if (r.has_ground_truth) cam += kGtColumns;
   cam += "\n";
@@ -606,18 +596,19 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
     }
     cam += "\n";
   }
-  WriteText(out_dir + "/camera_pose_log.csv", cam);
+  WriteTextFileOrThrow(out_dir + "/camera_pose_log.csv", cam);
   if (r.has_ground_truth) {
     std::string gt = "# timestamp tx ty tz qx qy qz qw (T_world_camera)\n";
     for (const auto& [k, X] : r.gt_trajectory) {
       gt +=
           Num(time_of(k)) + " " + PoseColumns(X * r.T_body_camera, " ") + "\n";
     }
-    WriteText(out_dir + "/groundtruth.tum", gt);
+    WriteTextFileOrThrow(out_dir + "/groundtruth.tum", gt);
   }
-  WriteText(out_dir + "/object_pose_log.csv",
-            ObjectLog(r.object_poses, r.gt_object_poses, r.has_ground_truth));
-  WriteText(
+  WriteTextFileOrThrow(
+      out_dir + "/object_pose_log.csv",
+      ObjectLog(r.object_poses, r.gt_object_poses, r.has_ground_truth));
+  WriteTextFileOrThrow(
       out_dir + "/object_motion_log.csv",
       ObjectLog(
           r.object_motions, GtMotions(r.gt_object_poses), r.has_ground_truth));
@@ -631,7 +622,7 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
                  Num(poses[i].z()) + "\n";
       }
     }
-    WriteText(out_dir + "/plans.csv", plans);
+    WriteTextFileOrThrow(out_dir + "/plans.csv", plans);
     std::string pred = "frame_id,object_id,step,tx,ty,tz,qx,qy,qz,qw\n";
     for (const auto& [k, objects] : r.predictions) {
       for (const auto& [j, poses] : objects) {
@@ -642,7 +633,7 @@ void WriteReplayOutputs(const ReplayResult& r, const std::string& out_dir) {
         }
       }
     }
-    WriteText(out_dir + "/predictions.csv", pred);
+    WriteTextFileOrThrow(out_dir + "/predictions.csv", pred);
   }
 
   JsonValue j = JsonValue::Object();

@@ -68,6 +68,21 @@ double ParseNumber(const std::string& token,
   return v;
 }
 
+// A finite number of at most kMaxVdoValue (1e6) in magnitude: pose and
+// object values (m, rad, pixels); a finite 1e300 would overflow later.
+constexpr double kMaxVdoValue = 1e6;
+double ParseBounded(const std::string& token,
+                    const std::string& path,
+                    int line,
+                    int index) {
+  const double v = ParseNumber(token, path, line, index);
+  if (std::fabs(v) > kMaxVdoValue) {
+    throw ParseError(Where(path, line) + "token " + std::to_string(index + 1) +
+                     " ('" + token + "') is beyond the bound |value| <= 1e6");
+  }
+  return v;
+}
+
 int ParseIntegral(const std::string& token,
                   const std::string& path,
                   int line,
@@ -415,7 +430,7 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
     Eigen::Matrix4d m;
     for (int k = 0; k < 16; ++k) {
       m(k / 4, k % 4) =
-          ParseNumber(line.tokens[k + 1], pose_path, line.number, k + 1);
+          ParseBounded(line.tokens[k + 1], pose_path, line.number, k + 1);
     }
     d.poses_.push_back(PoseFromMatrix(m, pose_path, line.number));
   }
@@ -436,7 +451,7 @@ VdoDataset VdoDataset::Open(const std::string& root, const Options& options) {
       }
       double v[10];
       for (int k = 0; k < 10; ++k) {
-        v[k] = ParseNumber(line.tokens[k], object_path, line.number, k);
+        v[k] = ParseBounded(line.tokens[k], object_path, line.number, k);
       }
       VdoObjectPose o;
       o.frame_id = ParseIntegral(

@@ -1,5 +1,7 @@
 #include "dynojepp/map/map_io.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -58,9 +60,18 @@ MapMetadata ParseMetadata(const KeyValueFile& file) {
     file.Fail(resolution, "must be positive, got '" + resolution.value + "'");
   }
 
+  if (m.resolution > kMaxMapLength) {
+    file.Fail(resolution,
+              "must be at most 1e6 m, got '" + resolution.value + "'");
+  }
+
   const KeyValueEntry& origin = file.Require("origin");
   const std::vector<double> o = file.ToDoubles(origin, 3);
   for (int i = 0; i < 3; ++i) m.origin[i] = o[i];
+  if (std::abs(m.origin[0]) > kMaxMapLength ||
+      std::abs(m.origin[1]) > kMaxMapLength) {
+    file.Fail(origin, "x and y must be at most 1e6 m in magnitude");
+  }
   if (std::abs(m.origin[2]) > 1e-12) {
     file.Fail(origin,
               "a non-zero origin yaw is not supported, got " +
@@ -89,6 +100,83 @@ MapMetadata ParseMetadata(const KeyValueFile& file) {
     m.mode = ParseMode(file, *mode);
   }
   return m;
+}
+
+// Width and height from a PNM (P1..P7) or PNG header, without decoding;
+// false for other formats or a header that cannot be read (the decoder
+// reports those).
+bool ImageHeaderSize(const std::string& path,
+                     std::int64_t* width,
+                     std::int64_t* height) {
+  std::ifstream in(path, std::ios::binary);
+  char head[24] = {};
+  in.read(head, sizeof(head));
+  const std::streamsize n = in.gcount();
+  const unsigned char* u = reinterpret_cast<const unsigned char*>(head);
+  static const unsigned char kPng[8] = {
+      0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (n >= 24 && std::equal(kPng, kPng + 8, u) &&
+      std::string(head + 12, 4) == "IHDR") {
+    const auto be32 = [u](int i) {
+      return (std::int64_t{u[i]} << 24) | (std::int64_t{u[i + 1]} << 16) |
+             (std::int64_t{u[i + 2]} << 8) | std::int64_t{u[i + 3]};
+    };
+    *width = be32(16);
+    *height = be32(20);
+    return true;
+  }
+  if (n < 2 || head[0] != 'P' || head[1] < '1' || head[1] > '7') return false;
+  // PNM: magic, then width and height as decimal tokens separated by
+  // whitespace and '#' comments; PAM (P7): "WIDTH w" and "HEIGHT h" lines.
+  in.clear();
+  in.seekg(2);
+  const auto token = [&in]() {
+    std::string t;
+    char c;
+    while (in.get(c)) {
+      if (c == '#') {
+        std::string rest;
+        std::getline(in, rest);
+        if (!t.empty()) break;
+        continue;
+      }
+      if (std::isspace(static_cast<unsigned char>(c))) {
+        if (!t.empty()) break;
+        continue;
+      }
+      t += c;
+      if (t.size() > 32) break;
+    }
+    return t;
+  };
+  const auto number = [](const std::string& t, std::int64_t* out) {
+    if (t.empty() || t.size() > 18 ||
+        t.find_first_not_of("0123456789") != std::string::npos) {
+      return false;
+    }
+    *out = std::stoll(t);
+    return true;
+  };
+  if (head[1] != '7') {
+    return number(token(), width) && number(token(), height);
+  }
+  bool has_width = false;
+  bool has_height = false;
+  for (int i = 0; i < 64 && !(has_width && has_height); ++i) {
+    const std::string t = token();
+    if (t.empty() || t == "ENDHDR") break;
+    if (t == "WIDTH") has_width = number(token(), width);
+    if (t == "HEIGHT") has_height = number(token(), height);
+  }
+  return has_width && has_height;
+}
+
+std::string SizeLimitMessage(const std::string& path,
+                             std::int64_t width,
+                             std::int64_t height) {
+  return "cannot load image '" + path + "': " + std::to_string(width) + " x " +
+         std::to_string(height) + " pixels is more than the limit of " +
+         std::to_string(kMaxMapImagePixels) + " (kMaxMapImagePixels)";
 }
 
 }  // namespace
@@ -158,6 +246,14 @@ MapServerMap LoadMapServerMap(const std::string& yaml_path) {
   if (!std::ifstream(m.image_path, std::ios::binary)) {
     file.Fail(image_entry, "cannot open image '" + m.image_path + "'");
   }
+  std::int64_t header_width = 0;
+  std::int64_t header_height = 0;
+  if (ImageHeaderSize(m.image_path, &header_width, &header_height) &&
+      header_width >
+          kMaxMapImagePixels / std::max<std::int64_t>(1, header_height)) {
+    file.Fail(image_entry,
+              SizeLimitMessage(m.image_path, header_width, header_height));
+  }
   cv::Mat image;
   try {
     image = cv::imread(m.image_path, cv::IMREAD_UNCHANGED);
@@ -169,6 +265,11 @@ MapServerMap LoadMapServerMap(const std::string& yaml_path) {
     file.Fail(
         image_entry,
         "cannot decode image '" + m.image_path + "' (not an image, or empty)");
+  }
+  if (static_cast<std::int64_t>(image.cols) >
+      kMaxMapImagePixels / static_cast<std::int64_t>(image.rows)) {
+    file.Fail(image_entry,
+              SizeLimitMessage(m.image_path, image.cols, image.rows));
   }
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     file.Fail(

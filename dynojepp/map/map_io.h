@@ -62,11 +62,25 @@ struct MapServerMap {
   OccupancyGrid grid;
 };
 
+// The largest map image LoadMapServerMap accepts, in pixels (width x
+// height): 2^26, e.g. 8192 x 8192 = 410 m x 410 m at 5 cm. A map of that
+// size takes ~0.4 GB in the grid and its ESDF; a bigger one is an error
+// rather than an allocation that may exhaust the machine. PGM/PPM/PAM and
+// PNG sizes are read from the file header before anything is decoded, so a
+// header that claims 100000 x 100000 allocates nothing; other formats are
+// checked after decoding (OpenCV caps those at 2^30 pixels itself).
+constexpr std::int64_t kMaxMapImagePixels = std::int64_t{1} << 26;
+
+// The largest |origin x|, |origin y| and resolution of a map YAML (m): a
+// finite 1e300 would overflow the map's world coordinates to inf.
+constexpr double kMaxMapLength = 1e6;
+
 // Reads the YAML and its image. Throws ParseError naming the file (and line
 // and field where there is one) for every malformed input: missing or
 // non-numeric keys, NaN/inf, resolution <= 0, thresholds outside
 // 0 <= free_thresh < occupied_thresh <= 1, an unknown mode, a missing,
-// unreadable or empty image.
+// unreadable or empty image, an image larger than kMaxMapImagePixels, an
+// origin or resolution beyond kMaxMapLength.
 MapServerMap LoadMapServerMap(const std::string& yaml_path);
 
 // Convenience: LoadMapServerMap(yaml_path).grid.

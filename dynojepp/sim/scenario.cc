@@ -9,8 +9,8 @@
 #include <set>
 #include <sstream>
 
-#include "dynojepp/sim/collision.h"
 #include "dynojepp/map/map_io.h"
+#include "dynojepp/sim/collision.h"
 
 namespace dynojepp {
 namespace sim {
@@ -70,21 +70,43 @@ class SectionReader {
   std::set<std::string> seen_;
 };
 
-// Number parsers with range checks.
+// Number parsers with range checks. Every number is at most
+// kMaxScenarioValue in magnitude (a finite 1e300 would overflow to inf in
+// the simulator and the planners).
+double Bounded(const KeyValueFile& f, const KeyValueEntry& e, double v) {
+  static_assert(kMaxScenarioValue == 1e6, "update the message");
+  if (std::abs(v) > kMaxScenarioValue) {
+    f.Fail(e, Num(v) + " is beyond the bound |value| <= 1e6");
+  }
+  return v;
+}
+
+double Real(const KeyValueFile& f, const KeyValueEntry& e) {
+  return Bounded(f, e, f.ToDouble(e));
+}
+
+std::vector<double> Reals(const KeyValueFile& f,
+                          const KeyValueEntry& e,
+                          int expected_size = -1) {
+  const std::vector<double> v = f.ToDoubles(e, expected_size);
+  for (double x : v) Bounded(f, e, x);
+  return v;
+}
+
 double Positive(const KeyValueFile& f, const KeyValueEntry& e) {
-  const double v = f.ToDouble(e);
+  const double v = Real(f, e);
   if (!(v > 0.0)) f.Fail(e, "must be > 0, got " + e.value);
   return v;
 }
 
 double NonNegative(const KeyValueFile& f, const KeyValueEntry& e) {
-  const double v = f.ToDouble(e);
+  const double v = Real(f, e);
   if (v < 0.0) f.Fail(e, "must be >= 0, got " + e.value);
   return v;
 }
 
 PlanarPose Pose(const KeyValueFile& f, const KeyValueEntry& e) {
-  const std::vector<double> v = f.ToDoubles(e, 3);
+  const std::vector<double> v = Reals(f, e, 3);
   PlanarPose p;
   p.x = v[0];
   p.y = v[1];
@@ -120,6 +142,13 @@ std::vector<Waypoint> Waypoints(const KeyValueFile& f, const KeyValueEntry& e) {
       f.Fail(e,
              "waypoint " + std::to_string(index) +
                  ": expected 'x y' or 'x y wait', got '" + group + "'");
+    }
+    for (double x : v) {
+      if (std::abs(x) > kMaxScenarioValue) {
+        f.Fail(e,
+               "waypoint " + std::to_string(index) + ": " + Num(x) +
+                   " is beyond the bound |value| <= 1e6");
+      }
     }
     Waypoint w;
     w.x = v[0];
@@ -166,7 +195,7 @@ void ParseObject(const KeyValueFile& f,
        [&](const KeyValueEntry& e) { o.max_yaw_rate = Positive(f, e); });
   r.On("start_delay",
        [&](const KeyValueEntry& e) { o.start_delay = NonNegative(f, e); });
-  r.On("heading", [&](const KeyValueEntry& e) { o.heading = f.ToDouble(e); });
+  r.On("heading", [&](const KeyValueEntry& e) { o.heading = Real(f, e); });
   r.On("sensing_range",
        [&](const KeyValueEntry& e) { o.sensing_range = NonNegative(f, e); });
   r.On("point_rings", [&](const KeyValueEntry& e) {
@@ -216,20 +245,23 @@ void ParseFault(const KeyValueFile& f,
     }
     fault.kind = *kind;
   });
+  // At most 1e8 each, so that first_frame + frames (FaultSpec::end_frame)
+  // cannot overflow an int.
   r.On("first_frame", [&](const KeyValueEntry& e) {
     fault.first_frame = f.ToInt(e);
     if (fault.first_frame < 0) f.Fail(e, "must be >= 0");
+    if (fault.first_frame > 100000000) f.Fail(e, "must be <= 100000000");
   });
   r.On("frames", [&](const KeyValueEntry& e) {
     fault.num_frames = f.ToInt(e);
     if (fault.num_frames < 1) f.Fail(e, "must be >= 1");
+    if (fault.num_frames > 100000000) f.Fail(e, "must be <= 100000000");
   });
   r.On("object", [&](const KeyValueEntry& e) { fault.object_id = f.ToInt(e); });
-  r.On("spike_translation", [&](const KeyValueEntry& e) {
-    fault.spike_translation = f.ToDouble(e);
-  });
+  r.On("spike_translation",
+       [&](const KeyValueEntry& e) { fault.spike_translation = Real(f, e); });
   r.On("spike_yaw",
-       [&](const KeyValueEntry& e) { fault.spike_yaw = f.ToDouble(e); });
+       [&](const KeyValueEntry& e) { fault.spike_yaw = Real(f, e); });
   r.On("max_iterations", [&](const KeyValueEntry& e) {
     fault.max_iterations = f.ToInt(e);
     if (fault.max_iterations < 0) f.Fail(e, "must be >= 0");
@@ -345,16 +377,16 @@ Scenario ParseScenario(const std::string& text, const std::string& path) {
   Eigen::Vector3d camera_position = c.camera.T_body_camera.translation();
   double camera_tilt = 0.0;
   r.On("camera_position", [&](const KeyValueEntry& e) {
-    const std::vector<double> v = f.ToDoubles(e, 3);
+    const std::vector<double> v = Reals(f, e, 3);
     camera_position = Eigen::Vector3d(v[0], v[1], v[2]);
   });
   r.On("camera_tilt", [&](const KeyValueEntry& e) {
-    camera_tilt = f.ToDouble(e);
+    camera_tilt = Real(f, e);
     if (std::abs(camera_tilt) >= M_PI / 2)
       f.Fail(e, "must be in (-pi/2, pi/2)");
   });
   auto fov = [&](const KeyValueEntry& e) {
-    const double deg = f.ToDouble(e);
+    const double deg = Real(f, e);
     if (!(deg > 0.0 && deg < 180.0)) f.Fail(e, "must be in (0, 180) degrees");
     return deg * kDegToRad;
   };
@@ -379,7 +411,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path) {
     if (c.landmarks.spacing < 0.01) f.Fail(e, "must be >= 0.01 m");
   });
   r.On("landmark_heights", [&](const KeyValueEntry& e) {
-    c.landmarks.heights = f.ToDoubles(e);
+    c.landmarks.heights = Reals(f, e);
     if (c.landmarks.heights.empty()) f.Fail(e, "needs at least one height");
   });
   PoseSensorParams& ps = c.pose_sensors;

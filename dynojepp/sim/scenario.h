@@ -24,9 +24,11 @@
 //
 // Every malformed input throws ParseError naming file, line and field:
 // missing or duplicated fields, unknown keys, bad numbers, out-of-range
-// values, an unknown behaviour, and (ValidateScenario) a start or goal
-// outside the map or overlapping an obstacle, a waypoint or a path segment
-// that an object of its radius cannot occupy.
+// values (every number at most kMaxScenarioValue = 1e6 in magnitude, in
+// SI units; seed, ids and frame counts >= 0), an unknown behaviour, and
+// (ValidateScenario) a start or goal outside the map or overlapping an
+// obstacle, a waypoint or a path segment that an object of its radius cannot
+// occupy.
 #ifndef DYNOJEPP_SIM_SCENARIO_H_
 #define DYNOJEPP_SIM_SCENARIO_H_
 
@@ -40,6 +42,9 @@
 
 namespace dynojepp {
 namespace sim {
+
+// The largest magnitude of a number in a scenario file (see above).
+constexpr double kMaxScenarioValue = 1e6;
 
 struct Scenario {
   std::string path;  // the scenario file

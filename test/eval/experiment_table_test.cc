@@ -74,6 +74,8 @@ TEST(ExperimentJobs, KeysParseBack) {
                           "table/exp03/directed/w0",
                           "table/exp03/directed/x0/r0",
                           "table/exp03/directed/w0/r-1",
+                          // Beyond an int (used to wrap around).
+                          "table/exp03/directed/w0/r4294967296",
                           "table/exp03/directed/wq/r0",
                           "/exp03/directed/w0/r0"}) {
     EXPECT_FALSE(ParseJobKey(bad, &job, &error)) << bad;
@@ -164,6 +166,24 @@ TEST(ResultsCsv, ErrorsNameFileLineAndColumn) {
   EXPECT_THAT(message(ResultsCsvHeader() + bad),
               HasSubstr("r.csv:2: column steps: '9x'"));
   EXPECT_THAT(message(""), HasSubstr("empty"));
+  // sim_seed is an unsigned 32-bit seed: -1 used to wrap around to
+  // 4294967295.
+  bad = good;
+  bad.replace(bad.find(",10,"), 4, ",-1,");
+  EXPECT_THAT(message(ResultsCsvHeader() + bad),
+              HasSubstr("r.csv:2: column sim_seed: '-1' is outside [0, "
+                        "4294967295]"));
+  bad = good;
+  bad.replace(bad.find(",10,"), 4, ",4294967296,");
+  EXPECT_THAT(message(ResultsCsvHeader() + bad),
+              HasSubstr("column sim_seed: '4294967296' is outside"));
+  bad = good;
+  bad.replace(bad.find(",10,"), 4, ",4294967295,");
+  EXPECT_EQ(message(ResultsCsvHeader() + bad), "no error");
+  bad = good;
+  bad.replace(bad.find(",0,10,"), 6, ",-1,10,");
+  EXPECT_THAT(message(ResultsCsvHeader() + bad),
+              HasSubstr("column repetition: '-1' is outside [0, 2147483647]"));
 }
 
 TEST(ResultsCsv, MergeShardsDedupesAndDetectsConflicts) {

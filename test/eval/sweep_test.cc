@@ -111,7 +111,20 @@ TEST(SweepRows, CsvRoundTripsAndRejectsBadInput) {
                   "s.csv");
     FAIL();
   } catch (const ParseError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("s.csv:2: column 6: bad integer 'ten'"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("s.csv:2: column steps: 'ten' is not an integer"));
+  }
+  // A negative seed used to wrap around to 4294967295.
+  try {
+    ParseSweepCsv(SweepCsvHeader() +
+                      "directed,-1,/m,success,x,1,1,0,-,1,1,1,"
+                      "1,0,0,0,1\n",
+                  "s.csv");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_THAT(
+        e.what(),
+        HasSubstr("s.csv:2: column seed: '-1' is outside [0, 4294967295]"));
   }
   try {
     ParseSweepCsv(SweepCsvHeader() +
@@ -120,7 +133,8 @@ TEST(SweepRows, CsvRoundTripsAndRejectsBadInput) {
                   "s.csv");
     FAIL();
   } catch (const ParseError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("column 4: unknown outcome 'flying'"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("column outcome: unknown outcome 'flying'"));
   }
 }
 

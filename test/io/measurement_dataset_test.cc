@@ -287,6 +287,42 @@ TEST_F(MeasurementDatasetTest, NonFiniteValue) {
   EXPECT_THAT(Error(), HasSubstr("points.txt:2: column 5 (y): not finite"));
 }
 
+// Finite but beyond the documented physical bound kMaxDatasetValue (1e6):
+// 1e300 would overflow to inf in a covariance or residual downstream.
+TEST_F(MeasurementDatasetTest, HugeFiniteValueIsRejected) {
+  SetLine("points.txt", 2, "10 100 -1 0.5 0.5 1e300");
+  EXPECT_THAT(Error(),
+              HasSubstr("points.txt:2: column 6 (z): '1e300' is beyond the "
+                        "bound |value| <= 1e6"));
+  SetLine("points.txt", 2, "10 100 -1 -1000000.5 0.5 2");
+  EXPECT_THAT(Error(), HasSubstr("points.txt:2: column 4 (x): "));
+  // At the bound is accepted.
+  SetLine("points.txt", 2, "10 100 -1 -1000000 0.5 2");
+  EXPECT_TRUE(ValidateMeasurementDataset(dir_).ok());
+  SetLine("odometry.txt", 2, "11 1e300 0 0 0 0 0 1");
+  EXPECT_THAT(Error(), HasSubstr("odometry.txt:2: column 2 (tx): '1e300'"));
+  std::vector<std::string> lines = Lines("dataset.yaml");
+  std::vector<std::string> bad = lines;
+  for (std::string& l : bad) {
+    if (l.rfind("depth_sigma:", 0) == 0) l = "depth_sigma: 1e300";
+  }
+  WriteLines("dataset.yaml", bad);
+  EXPECT_THAT(Error(), HasSubstr("depth_sigma: 1e+300 is beyond the bound"));
+  bad = lines;
+  for (std::string& l : bad) {
+    if (l.rfind("initial_pose:", 0) == 0) l = "initial_pose: 0 2e6 0 0 0 0 1";
+  }
+  WriteLines("dataset.yaml", bad);
+  EXPECT_THAT(Error(), HasSubstr("initial_pose: 2e+06 is beyond the bound"));
+  // The writer checks with the reader.
+  WriteLines("dataset.yaml", lines);
+  MeasurementDataset d = MakeDataset();
+  d.frames[2].points[0].p_camera.z() = 1e300;
+  EXPECT_THROW(WriteMeasurementDataset(d, dir_ + "_bad"),
+               std::invalid_argument);
+  std::filesystem::remove_all(dir_ + "_bad");
+}
+
 TEST_F(MeasurementDatasetTest, NonIntegerId) {
   SetLine("points.txt", 2, "10 100.5 -1 0.5 0.5 2");
   EXPECT_THAT(Error(),

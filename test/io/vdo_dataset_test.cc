@@ -279,6 +279,22 @@ TEST(VdoDatasetTest, NonNumericTokensNameFileLineAndToken) {
         HasSubstr(
             "object_pose.txt:1: token 9 ('3.5x') is not a finite number"));
   }
+  // Finite but beyond the bound (1e6): rejected, naming the token.
+  {
+    const std::string dir = WriteShort("huge_pose");
+    ReplaceLine(
+        dir + "/pose_gt.txt", 1, "1 1 0 0 1e300 0 1 0 0 0 0 1 0 0 0 0 1");
+    EXPECT_THAT(OpenError(dir),
+                HasSubstr("pose_gt.txt:2: token 5 ('1e300') is beyond the "
+                          "bound |value| <= 1e6"));
+  }
+  {
+    const std::string dir = WriteShort("huge_object");
+    ReplaceLine(dir + "/object_pose.txt", 0, "0 1 35 133 106 197 -1.2 1 3e7 0");
+    EXPECT_THAT(OpenError(dir),
+                HasSubstr("object_pose.txt:1: token 9 ('3e7') is beyond the "
+                          "bound"));
+  }
   {
     const std::string dir = WriteShort("nan_time");
     ReplaceLine(dir + "/times.txt", 3, "0.3s");

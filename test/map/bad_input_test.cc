@@ -3,6 +3,7 @@
 // (the planners' and the simulator's "pose outside the map"), and map files
 // that are empty, binary, truncated or lie about their size.
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -20,6 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -103,6 +105,30 @@ TEST_F(MapFilesBadInput, EmptyBinaryAndTabbedYamlNameTheFile) {
   EXPECT_EQ(LoadMapServerMap(dup).grid.width, 2);
 }
 
+// Finite but beyond kMaxMapLength (1e6 m).
+TEST_F(MapFilesBadInput, HugeOriginOrResolutionIsAnError) {
+  Write("m.pgm", std::string("P5\n2 1\n255\n") + '\xfe' + '\x00');
+  const std::string origin =
+      Write("origin.yaml",
+            "image: m.pgm\nresolution: 0.1\norigin: [1e300, 0, 0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  EXPECT_THAT(
+      ErrorOf(origin),
+      HasSubstr("origin.yaml:3: origin: x and y must be at most 1e6 m"));
+  const std::string resolution =
+      Write("resolution.yaml",
+            "image: m.pgm\nresolution: 2e6\norigin: [0, 0, 0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  EXPECT_THAT(
+      ErrorOf(resolution),
+      HasSubstr("resolution.yaml:2: resolution: must be at most 1e6 m"));
+  const std::string fine =
+      Write("fine.yaml",
+            "image: m.pgm\nresolution: 0.1\norigin: [-1e6, 1e6, 0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\n");
+  EXPECT_EQ(ErrorOf(fine), "");
+}
+
 TEST_F(MapFilesBadInput, ImagesThatLieAboutTheirSizeAreErrors) {
   const std::string yaml = Write("map.yaml", kYaml);
   const struct {
@@ -125,6 +151,52 @@ TEST_F(MapFilesBadInput, ImagesThatLieAboutTheirSizeAreErrors) {
   fs::remove(dir_ / "m.pgm");
   fs::create_directory(dir_ / "m.pgm");
   EXPECT_THAT(ErrorOf(yaml), HasSubstr("map.yaml:1: image: cannot"));
+}
+
+// A header claiming more than kMaxMapImagePixels is refused before anything
+// is decoded or allocated (OpenCV would allocate a 20000 x 20000 image,
+// 4e8 pixels, under its own 2^30 cap, before finding the data missing).
+TEST_F(MapFilesBadInput, ImagesLargerThanTheLimitAreRefusedFromTheHeader) {
+  const std::string yaml = Write("map.yaml", kYaml);
+  const auto be32 = [](std::uint32_t v) {
+    std::string s(4, '\0');
+    for (int i = 0; i < 4; ++i) s[i] = static_cast<char>(v >> (24 - 8 * i));
+    return s;
+  };
+  const std::string png_head = std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) +
+                               "IHDR" + be32(100000) + be32(100000) +
+                               std::string("\x08\x00\0\0\0", 5);
+  const struct {
+    const char* what;
+    std::string bytes;
+    const char* size;
+  } cases[] = {
+      {"pgm", "P5\n100000 100000\n255\n", "100000 x 100000"},
+      {"pgm with comments",
+       "P5\n# a comment\n20000\n# more\n20000 255\n",
+       "20000 x 20000"},
+      {"ascii pgm", "P2 8193 8192 255 0 0 0\n", "8193 x 8192"},
+      {"pam",
+       "P7\nWIDTH 70000\nHEIGHT 1000\nDEPTH 1\nMAXVAL 255\n"
+       "TUPLTYPE GRAYSCALE\nENDHDR\n",
+       "70000 x 1000"},
+      {"png", png_head, "100000 x 100000"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.what);
+    Write("m.pgm", c.bytes);
+    EXPECT_THAT(
+        ErrorOf(yaml),
+        HasSubstr(std::string("map.yaml:1: image: cannot load image '") +
+                  (dir_ / "m.pgm").string() + "': " + c.size +
+                  " pixels is more than the limit of 67108864"));
+  }
+  // At the limit (8192 x 8192) the header passes; the missing data is the
+  // decoder's error.
+  Write("m.pgm", "P5\n8192 8192\n255\n\xfe");
+  const std::string at_limit = ErrorOf(yaml);
+  EXPECT_THAT(at_limit, HasSubstr("map.yaml:1: image: cannot decode"));
+  EXPECT_THAT(at_limit, Not(HasSubstr("limit")));
 }
 
 }  // namespace

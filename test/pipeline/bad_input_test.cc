@@ -104,6 +104,29 @@ TEST_F(PipelineBadInput, BadFramesBrakeAndTheNextGoodFrameRecovers) {
       std::numeric_limits<double>::infinity();
   ExpectBrakes(system.Step(inf_gps), inf_gps, "global_pose.p_world");
 
+  // Finite but huge: the estimator's finiteness checks pass it, Ceres would
+  // then refuse the inf cost; the step refuses it first.
+  StepInput huge_gps = Frame(1);
+  huge_gps.frame.global_pose->p_world.y() = 1e300;
+  ExpectBrakes(system.Step(huge_gps),
+               huge_gps,
+               "estimation: global_pose.p_world: beyond the bound |value| <= "
+               "1e6");
+  StepInput huge_point = Frame(1);
+  PointObservation point;
+  point.track_id = 7;
+  point.p_camera = Eigen::Vector3d(0.1, 0.2, 1e300);
+  point.covariance = 1e-4 * Eigen::Matrix3d::Identity();
+  huge_point.frame.points.push_back(point);
+  ExpectBrakes(
+      system.Step(huge_point), huge_point, "estimation: points[0].p_camera");
+  StepInput huge_odometry = Frame(1);
+  huge_odometry.frame.odometry->T_prev_curr =
+      SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-2e6, 0.0, 0.0));
+  ExpectBrakes(system.Step(huge_odometry),
+               huge_odometry,
+               "estimation: odometry.T_prev_curr");
+
   StepInput nan_velocity = Frame(1);
   nan_velocity.velocity[1] = kNaN;
   const StepResult rv = system.Step(nan_velocity);

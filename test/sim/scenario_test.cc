@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "dynojepp/sim/collision.h"
 #include "dynojepp/map/map_io.h"
+#include "dynojepp/sim/collision.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "test/sim/test_grids.h"
@@ -224,6 +224,40 @@ TEST(ScenarioTest, MalformedInputsGiveClearErrors) {
       {"not key value",
        Replace(v, "gps_rate: 2", "gps_rate 2"),
        "test_input.yaml:7: expected 'key: value'"},
+      // Negative seeds would wrap around in the results CSV's sim_seed.
+      {"negative seed",
+       Replace(v, "seed: 4", "seed: -1"),
+       "test_input.yaml:3: seed: must be >= 0"},
+      // Finite but beyond kMaxScenarioValue (1e6): rejected while parsing.
+      {"huge start",
+       Replace(v, "ego_start: 2.8 7.1", "ego_start: 1e300 7.1"),
+       "test_input.yaml:5: ego_start: 1e+300 is beyond the bound |value| <= "
+       "1e6"},
+      {"huge speed",
+       Replace(v, "  speed: 0.5", "  speed: 2e6"),
+       "test_input.yaml:12: speed: 2e+06 is beyond the bound"},
+      {"huge waypoint",
+       Replace(v, "12.0 7.3 2.5", "12.0 -1e300 2.5"),
+       "test_input.yaml:13: waypoints: waypoint 1: -1e+300 is beyond the "
+       "bound"},
+      {"huge camera position",
+       Replace(v, "gps_rate: 2", "camera_position: 0 0 1e7"),
+       "test_input.yaml:7: camera_position: 1e+07 is beyond the bound"},
+      {"huge landmark height",
+       Replace(v, "gps_rate: 2", "landmark_heights: 0.5 1e300"),
+       "test_input.yaml:7: landmark_heights: 1e+300 is beyond the bound"},
+      {"fault frames that overflow",
+       Replace(v,
+               "gps_rate: 2",
+               "fault:\n  kind: sensor_dropout\n  first_frame: 2147483000\n"
+               "  frames: 1000"),
+       "test_input.yaml:9: first_frame: must be <= 100000000"},
+      {"huge odometry spike",
+       Replace(v,
+               "gps_rate: 2",
+               "fault:\n  kind: odometry_spike\n  first_frame: 2\n"
+               "  frames: 1\n  spike_translation: 1e300"),
+       "test_input.yaml:11: spike_translation: 1e+300 is beyond the bound"},
   };
   for (const BadCase& c : cases) {
     EXPECT_THAT(ErrorOf(c.text), HasSubstr(c.expected)) << c.what;
