@@ -191,61 +191,74 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
   const std::vector<int64_t> frames = estimator_.Frames();
   for (int64_t object : estimator_.Objects()) {
     const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
-    if (seen.size() < 2) continue;
-    const int64_t f = seen.back();
-    if (static_cast<double>(k - f) * config_.mpc.dt >
-        config_.prediction.max_unseen_seconds + 1e-9) {
-      continue;
-    }
-    // The frame fed just before f must hold the other motion estimate.
-    auto it = std::lower_bound(frames.begin(), frames.end(), f);
-    if (it == frames.begin() || it == frames.end() || *it != f) continue;
-    const int64_t prev = *(it - 1);
-    if (seen[seen.size() - 2] != prev) continue;
-    const Result<SE3d> H_f = estimator_.Motion(object, f);
-    const Result<SE3d> H_p = estimator_.Motion(object, prev);
-    const Result<SE3d> L_f = estimator_.ObjectPose(object, f);
-    const Result<SE3d> L_p = estimator_.ObjectPose(object, prev);
-    if (!H_f.ok() || !H_p.ok() || !L_f.ok() || !L_p.ok()) continue;
-    const SE3d L_e = H_f.value().inverse() * L_f.value();
-    const SE3d L_e_prev = H_p.value().inverse() * L_p.value();
-    // Both in one keyframe (a reappearing object starts a new one).
-    if ((L_e.translation() - L_e_prev.translation()).norm() > 1e-6) continue;
+    // The anchor is the newest sighting f = seen[i] whose previous sighting
+    // is the frame fed just before f, in the same keyframe, seen at most
+    // max_unseen_seconds ago: usually the last sighting. An object that
+    // reappears after a gap (a sensor dropout, an occlusion) starts a new
+    // keyframe with a single sighting; until it has two, it is predicted
+    // from the last pair before the gap instead of not at all (the plan of
+    // that one frame ignored it and the swerve that followed was wider).
+    const auto try_anchor = [&](size_t i) {
+      const int64_t f = seen[i];
+      // The frame fed just before f must hold the other motion estimate.
+      auto it = std::lower_bound(frames.begin(), frames.end(), f);
+      if (it == frames.begin() || it == frames.end() || *it != f) return false;
+      const int64_t prev = *(it - 1);
+      if (seen[i - 1] != prev) return false;
+      const Result<SE3d> H_f = estimator_.Motion(object, f);
+      const Result<SE3d> H_p = estimator_.Motion(object, prev);
+      const Result<SE3d> L_f = estimator_.ObjectPose(object, f);
+      const Result<SE3d> L_p = estimator_.ObjectPose(object, prev);
+      if (!H_f.ok() || !H_p.ok() || !L_f.ok() || !L_p.ok()) return false;
+      const SE3d L_e = H_f.value().inverse() * L_f.value();
+      const SE3d L_e_prev = H_p.value().inverse() * L_p.value();
+      // Both in one keyframe (a reappearing object starts a new one).
+      if ((L_e.translation() - L_e_prev.translation()).norm() > 1e-6)
+        return false;
 
-    PredictionAnchor anchor;
-    anchor.object = object;
-    anchor.L_e = SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
-    anchor.last_frame = f;
-    auto radius = input.object_radii.find(object);
-    anchor.radius = radius != input.object_radii.end()
-                        ? radius->second
-                        : config_.default_object_radius;
-    if (window.Has(MotionKey(object, f)) &&
-        window.Has(MotionKey(object, prev))) {
-      anchor.H_prev = window.Data(MotionKey(object, prev));
-      anchor.H_last = window.Data(MotionKey(object, f));
-    } else {
-      // Left the window: constant copies of the stored estimates.
-      double buffer[kPoseSize];
-      H_p.value().ToArray(buffer);
-      anchor.H_prev = window.AddBlock(AnchorMotionKey(object, prev),
-                                      Module::kPrediction,
-                                      prev,
-                                      kPoseSize,
-                                      buffer,
-                                      SharedSE3Manifold());
-      H_f.value().ToArray(buffer);
-      anchor.H_last = window.AddBlock(AnchorMotionKey(object, f),
-                                      Module::kPrediction,
-                                      f,
-                                      kPoseSize,
-                                      buffer,
-                                      SharedSE3Manifold());
-      if (anchor.H_prev == nullptr || anchor.H_last == nullptr) continue;
-      window.SetConstant(AnchorMotionKey(object, prev));
-      window.SetConstant(AnchorMotionKey(object, f));
+      PredictionAnchor anchor;
+      anchor.object = object;
+      anchor.L_e = SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
+      anchor.last_frame = f;
+      auto radius = input.object_radii.find(object);
+      anchor.radius = radius != input.object_radii.end()
+                          ? radius->second
+                          : config_.default_object_radius;
+      if (window.Has(MotionKey(object, f)) &&
+          window.Has(MotionKey(object, prev))) {
+        anchor.H_prev = window.Data(MotionKey(object, prev));
+        anchor.H_last = window.Data(MotionKey(object, f));
+      } else {
+        // Left the window: constant copies of the stored estimates.
+        double buffer[kPoseSize];
+        H_p.value().ToArray(buffer);
+        anchor.H_prev = window.AddBlock(AnchorMotionKey(object, prev),
+                                        Module::kPrediction,
+                                        prev,
+                                        kPoseSize,
+                                        buffer,
+                                        SharedSE3Manifold());
+        H_f.value().ToArray(buffer);
+        anchor.H_last = window.AddBlock(AnchorMotionKey(object, f),
+                                        Module::kPrediction,
+                                        f,
+                                        kPoseSize,
+                                        buffer,
+                                        SharedSE3Manifold());
+        if (anchor.H_prev == nullptr || anchor.H_last == nullptr) return false;
+        window.SetConstant(AnchorMotionKey(object, prev));
+        window.SetConstant(AnchorMotionKey(object, f));
+      }
+      anchors.push_back(anchor);
+      return true;
+    };
+    for (size_t i = seen.size(); i-- > 1;) {
+      if (static_cast<double>(k - seen[i]) * config_.mpc.dt >
+          config_.prediction.max_unseen_seconds + 1e-9) {
+        break;
+      }
+      if (try_anchor(i)) break;
     }
-    anchors.push_back(anchor);
   }
   return anchors;
 }

@@ -208,21 +208,23 @@ TEST(FaultLoop, SensorDropout) {
   ExpectSafeAndRecovered(run, 10, 20);
 }
 
-// KNOWN FAILURE (run with --gtest_also_run_disabled_tests): the camera goes
-// dark for 1 s (frames 8..17) while the robot approaches a standing object
-// it has seen. Prediction carries the object through the gap (one frame
-// without a prediction when it reappears, frame 18) and nothing collides,
-// but the avoidance swerve that follows is much wider than without the
-// fault: the robot passes 3.3 cm from the aisle wall at ~1 m/s (0.51 m
-// without the dropout), and a full brake at frames 31..34 would touch the
-// wall (braking gap -0.01 to -0.03 m). The MPC's static clearance d_os is a
-// soft cost and the plan check only rejects contact (collision_clearance =
-// 0), so nothing brakes. For the planning/pipeline owners.
-TEST(FaultLoop, DISABLED_SensorDropoutNearAStandingObject) {
+// The camera goes dark for 1 s (frames 8..17) while the robot approaches a
+// standing object it has seen. Prediction carries the object through the
+// gap and, when it reappears (frame 18, a new keyframe with one sighting),
+// the step keeps predicting it from the last pair of sightings before the
+// gap until the new keyframe has two (DynoJeppSystem::FindAnchors). Before
+// that fallback frame 18 had no prediction: its plan ignored the object,
+// the swerve that followed passed 3.3 cm from the aisle wall at ~1 m/s and
+// a full brake at frames 31..34 would have touched it (braking gap -0.01 to
+// -0.03 m). Measured under ASan -O1: worst braking gap 0.231 m, min static
+// gap 0.286 m, min object gap 0.488 m, an object prediction at every frame.
+TEST(FaultLoop, SensorDropoutNearAStandingObject) {
   const FaultRun run = RunWithFaults(WriteScenario(
       std::string(kStandingObject) + FaultSection("sensor_dropout", 8, 10)));
   ExpectSafeAndRecovered(run, 8, 18);
   EXPECT_GT(run.out.summary.min_object_clearance, 0.0);
+  // The object is predicted through the gap and at its reappearance.
+  for (int k = 2; k <= 20; ++k) EXPECT_EQ(run.predicted[k], 1) << "frame " << k;
   std::string predicted;
   for (int n : run.predicted) predicted += std::to_string(n);
   std::printf("[fault loop] objects predicted per frame: %s\n",

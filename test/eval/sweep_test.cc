@@ -112,7 +112,7 @@ TEST(SweepRows, CsvRoundTripsAndRejectsBadInput) {
     FAIL();
   } catch (const ParseError& e) {
     EXPECT_THAT(e.what(),
-                HasSubstr("s.csv:2: column steps: 'ten' is not an integer"));
+                HasSubstr("s.csv:2: column steps: 'ten' is not a number"));
   }
   // A negative seed used to wrap around to 4294967295.
   try {
