@@ -129,11 +129,13 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
   EXPECT_LE(max_object, 1e-6);
 
   // Metrics against the recorded ground truth (same numbers as the
-  // in-loop estimates give).
+  // in-loop estimates give, up to the poses' agreement above: with the
+  // per-object marginalisation priors the two runs differ by ~1e-10, so the
+  // ATE by ~5e-12).
   ASSERT_TRUE(r.metrics);
   EXPECT_NEAR(r.metrics->ate,
               AbsoluteTrajectoryError(trajectory, r.gt_trajectory),
-              1e-12);
+              1e-9);
   EXPECT_LT(r.metrics->ate, 0.2);
   EXPECT_EQ(r.metrics->me.per_object.size(), 2u);
   EXPECT_FALSE(r.map_path.empty());
