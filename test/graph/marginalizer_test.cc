@@ -631,6 +631,17 @@ TEST(MarginalizeGroups, SharedFactorGivesAConservativePrior) {
   EXPECT_GT(min_eig, -1e-9 * report.marginal_hessian.norm());
   // It does lose something here (x is coupled to both y and a).
   EXPECT_GT(excess.norm(), 1e-6);
+  // The ego prior is the marginal of its factors with the shared one's
+  // information halved (residual and Jacobian scaled by sqrt(0.5)).
+  Linear2 half_odo = s.odo;
+  half_odo.S *= std::sqrt(0.5);
+  Eigen::MatrixXd H, Hs;
+  Eigen::VectorXd g, gs;
+  Accumulate({{s.prior_x, {0}}, {half_odo, {0, 1}}}, {s.x[0], s.x[1]}, &H, &g);
+  Schur(H, g, 2, &Hs, &gs);
+  const MarginalPriorFactor* pe = PriorOf(split, reports[0].prior);
+  EXPECT_LT((pe->Hessian() - Hs).norm(), 1e-9 * Hs.norm());
+  EXPECT_LT((pe->jacobian().transpose() * pe->r0() - gs).norm(), 1e-9);
   // Weights that do not sum to 1 are refused.
   Window w;
   const std::vector<ceres::ResidualBlockId> ids2 = BuildGroupWindow(s, &w);
