@@ -80,11 +80,13 @@ TEST(ChildJob, ReportsFailures) {
 }
 
 // Polling (block false) sees a running child; past the wall-time limit it
-// is killed.
+// is killed. (exec: the kill must hit the sleeping process itself, else an
+// orphaned sleep keeps ctest's output pipe open for 30 s.)
 TEST(ChildJob, KillsAChildOverTheTimeLimit) {
   ChildJob child;
-  ASSERT_EQ(child.Start("/bin/sh", Script("sleep 30"), "k", "/tmp/cj_XXXXXX"),
-            State::kRunning);
+  ASSERT_EQ(
+      child.Start("/bin/sh", Script("exec sleep 30"), "k", "/tmp/cj_XXXXXX"),
+      State::kRunning);
   EXPECT_EQ(child.Wait(/*block=*/false, /*timeout_seconds=*/60.0),
             State::kRunning);
   State s = State::kRunning;
@@ -94,7 +96,7 @@ TEST(ChildJob, KillsAChildOverTheTimeLimit) {
   }
   EXPECT_EQ(s, State::kKilled);
   EXPECT_FALSE(child.succeeded());
-  EXPECT_LT(child.elapsed_seconds(), 30.0);
+  EXPECT_LT(child.elapsed_seconds(), 20.0);
 }
 
 }  // namespace
