@@ -30,6 +30,12 @@ std::string Str(Args&&... args) {
   return s.str();
 }
 
+bool WithinBound(const Eigen::Vector3d& v) {
+  return v.cwiseAbs().maxCoeff() <= Estimator::kMaxMeasurementValue;
+}
+
+constexpr const char* kBeyondBound = ": beyond the bound |value| <= 1e6";
+
 bool IsFinitePose(const SE3d& T) {
   return T.translation().allFinite() && T.rotation().coeffs().allFinite() &&
          std::abs(T.rotation().norm() - 1.0) < 1e-6;
@@ -146,6 +152,13 @@ Status Estimator::Validate(const FrameInput& in) const {
               in.frame,
               ")"));
     }
+    if (!WithinBound(in.odometry->T_prev_curr.translation())) {
+      return Status::Error(Str("odometry.T_prev_curr.translation",
+                               kBeyondBound,
+                               " m (frame ",
+                               in.frame,
+                               ")"));
+    }
     if (!IsCovariance<6>(in.odometry->covariance)) {
       return Status::Error(
           Str("odometry.covariance: not symmetric positive definite (frame ",
@@ -158,6 +171,15 @@ Status Estimator::Validate(const FrameInput& in) const {
     if (!g.p_world.allFinite()) {
       return Status::Error(
           Str("global_pose.p_world: not finite (frame ", in.frame, ")"));
+    }
+    if (!WithinBound(g.p_world)) {
+      return Status::Error(Str(
+          "global_pose.p_world", kBeyondBound, " m (frame ", in.frame, ")"));
+    }
+    if (g.has_yaw && std::isfinite(g.yaw) &&
+        std::abs(g.yaw) > kMaxMeasurementValue) {
+      return Status::Error(
+          Str("global_pose.yaw", kBeyondBound, " rad (frame ", in.frame, ")"));
     }
     if (!IsCovariance<3>(g.position_covariance)) {
       return Status::Error(
@@ -189,6 +211,10 @@ Status Estimator::Validate(const FrameInput& in) const {
     if (!p.p_camera.allFinite()) {
       return Status::Error(
           Str(field, ".p_camera: not finite (track ", p.track_id, ")"));
+    }
+    if (!WithinBound(p.p_camera)) {
+      return Status::Error(
+          Str(field, ".p_camera", kBeyondBound, " m (track ", p.track_id, ")"));
     }
     if (!IsCovariance<3>(p.covariance)) {
       return Status::Error(

@@ -218,6 +218,12 @@ class Estimator {
 
   static Status ValidateOptions(const EstimatorOptions& options);
 
+  // Largest magnitude AddFrame/AddMeasurements accept in a measured value
+  // (point coordinates, odometry and global-pose translations, m; yaw, rad).
+  // A larger finite value (a point at 1e300 m) is rejected with the field
+  // named: it would overflow the cost to inf.
+  static constexpr double kMaxMeasurementValue = 1e6;
+
   // Adds a frame, solves and slides the window. On error nothing changes.
   // Equivalent to AddMeasurements, a solve of the window with
   // options().solver, then FinishFrame.

@@ -103,27 +103,57 @@ TEST(EstimatorBadInput, DegeneratePointsKeepEstimatesFinite) {
   }
 }
 
-// Huge but finite numbers: the result is either an error naming the field
-// or finite estimates; never NaN poses.
-TEST(EstimatorBadInput, HugeFiniteValuesGiveAnErrorOrFiniteEstimates) {
-  for (double huge : {1e150, 1e300, std::numeric_limits<double>::max()}) {
+// Huge but finite numbers (beyond Estimator::kMaxMeasurementValue = 1e6)
+// are rejected with the field named, and the estimator is left unchanged;
+// values at the bound are accepted and give finite estimates.
+TEST(EstimatorBadInput, HugeFiniteValuesAreRejectedNamingTheField) {
+  const double kMax = std::numeric_limits<double>::max();
+  for (double huge : {2e6, 1e150, 1e300, kMax, -1e300}) {
     SCOPED_TRACE(huge);
     Estimator est;
     FrameInput f0 = Frame(0, SE3d(), true);
     PointObservation p;
     p.track_id = 1;
-    p.p_camera = Eigen::Vector3d(huge, 0.0, 1.0);
+    p.p_camera = Eigen::Vector3d(1.0, 0.0, 1.0);
+    PointObservation q = p;
+    q.track_id = 2;
+    q.p_camera = Eigen::Vector3d(huge, 0.0, 1.0);
+    f0.points = {p, q};
+    EXPECT_THAT(est.AddFrame(f0).message(),
+                HasSubstr("points[1].p_camera: beyond the bound"));
+    EXPECT_TRUE(est.Frames().empty());
+
     f0.points = {p};
-    const Status s = est.AddFrame(f0);
-    if (!s.ok()) {
-      EXPECT_THAT(s.message(), HasSubstr("points[0]"));
-      continue;
-    }
-    const Result<SE3d> pose = est.Pose(0);
-    ASSERT_TRUE(pose.ok());
-    EXPECT_TRUE(pose->translation().allFinite());
-    EXPECT_TRUE(pose->rotation().coeffs().allFinite());
+    ASSERT_TRUE(est.AddFrame(f0).ok());
+    FrameInput f1 = Frame(1, Step(huge, 0.0));
+    EXPECT_THAT(
+        est.AddFrame(f1).message(),
+        HasSubstr("odometry.T_prev_curr.translation: beyond the bound"));
+    f1 = Frame(1, Step(0.1, 0.0));
+    f1.global_pose = GlobalPoseMeasurement();
+    f1.global_pose->p_world = Eigen::Vector3d(0.0, huge, 0.0);
+    EXPECT_THAT(est.AddFrame(f1).message(),
+                HasSubstr("global_pose.p_world: beyond the bound"));
+    f1.global_pose->p_world.setZero();
+    f1.global_pose->has_yaw = true;
+    f1.global_pose->yaw = huge;
+    EXPECT_THAT(est.AddFrame(f1).message(),
+                HasSubstr("global_pose.yaw: beyond the bound"));
+    EXPECT_EQ(est.Frames().size(), 1u);  // none of the bad frames went in
   }
+  // At the bound: accepted, finite estimates.
+  Estimator est;
+  FrameInput f0 = Frame(0, SE3d(), true);
+  PointObservation p;
+  p.track_id = 1;
+  p.p_camera = Eigen::Vector3d(Estimator::kMaxMeasurementValue, 0.0, 1.0);
+  f0.points = {p};
+  const Status s = est.AddFrame(f0);
+  ASSERT_TRUE(s.ok()) << s.message();
+  const Result<SE3d> pose = est.Pose(0);
+  ASSERT_TRUE(pose.ok());
+  EXPECT_TRUE(pose->translation().allFinite());
+  EXPECT_TRUE(pose->rotation().coeffs().allFinite());
 }
 
 // An object that leaves the window and comes back with the same id gets a
