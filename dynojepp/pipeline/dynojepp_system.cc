@@ -33,41 +33,6 @@ bool AllFinite(const double* d, int n) {
   return true;
 }
 
-// The field of the first measurement value in `frame` beyond
-// kMaxStepMeasurementValue (1e6, m or rad) in magnitude, "" if none. Such a
-// finite value (a point at 1e300 m) passes the estimator's finiteness
-// checks, then overflows to an inf cost that Ceres refuses (README: bad
-// input).
-constexpr double kMaxStepMeasurementValue = 1e6;
-std::string HugeMeasurementField(const FrameInput& frame) {
-  // Non-finite values are the estimator's error ("not finite").
-  const auto huge = [](const Eigen::Vector3d& v) {
-    for (int i = 0; i < 3; ++i) {
-      if (std::isfinite(v[i]) && std::abs(v[i]) > kMaxStepMeasurementValue) {
-        return true;
-      }
-    }
-    return false;
-  };
-  for (size_t i = 0; i < frame.points.size(); ++i) {
-    if (huge(frame.points[i].p_camera)) {
-      return "points[" + std::to_string(i) + "].p_camera";
-    }
-  }
-  if (frame.odometry && huge(frame.odometry->T_prev_curr.translation())) {
-    return "odometry.T_prev_curr";
-  }
-  if (frame.global_pose && huge(frame.global_pose->p_world)) {
-    return "global_pose.p_world";
-  }
-  if (frame.global_pose && frame.global_pose->has_yaw &&
-      std::isfinite(frame.global_pose->yaw) &&
-      std::abs(frame.global_pose->yaw) > kMaxStepMeasurementValue) {
-    return "global_pose.yaw";
-  }
-  return "";
-}
-
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
       .count();
@@ -370,11 +335,6 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   }
 
   // 1. Estimation factors of the frame.
-  const std::string huge = HugeMeasurementField(input.frame);
-  if (!huge.empty()) {
-    return fail(last_pose,
-                "estimation: " + huge + ": beyond the bound |value| <= 1e6");
-  }
   Window& window = estimator_.window();
   const Status added = estimator_.AddMeasurements(input.frame);
   if (!added.ok()) return fail(last_pose, "estimation: " + added.message());

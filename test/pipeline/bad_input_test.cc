@@ -104,8 +104,8 @@ TEST_F(PipelineBadInput, BadFramesBrakeAndTheNextGoodFrameRecovers) {
       std::numeric_limits<double>::infinity();
   ExpectBrakes(system.Step(inf_gps), inf_gps, "global_pose.p_world");
 
-  // Finite but huge: the estimator's finiteness checks pass it, Ceres would
-  // then refuse the inf cost; the step refuses it first.
+  // Finite but huge (beyond Estimator::kMaxMeasurementValue): the
+  // estimator's validation refuses it, and the step brakes.
   StepInput huge_gps = Frame(1);
   huge_gps.frame.global_pose->p_world.y() = 1e300;
   ExpectBrakes(system.Step(huge_gps),
