@@ -198,8 +198,7 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
           estimator_.ObjectCentre(object, anchor.radius);
       anchor.L_e =
           centre.ok() &&
-                  (centre->L_e.translation() - L_e.translation()).norm() <=
-                      1e-6
+                  (centre->L_e.translation() - L_e.translation()).norm() <= 1e-6
               ? SE3d(Eigen::Quaterniond::Identity(), centre->L_c.translation())
               : SE3d(Eigen::Quaterniond::Identity(), L_e.translation());
       if (window.Has(MotionKey(object, f)) &&
