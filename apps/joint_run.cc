@@ -99,6 +99,18 @@ int main(int argc, char** argv) {
           1e3 * r.solve_seconds,
           r.predictions.size(),
           r.reason.c_str());
+      std::printf(
+          "    true (%.2f %.2f %.2f) plan clearance %.3f object gap %.3f%s "
+          "local goal (%.2f %.2f)%s\n",
+          gt.ego_pose.x,
+          gt.ego_pose.y,
+          gt.ego_pose.theta,
+          r.min_plan_clearance,
+          r.object_gap.gap,
+          r.dynamic_retry ? " (retry)" : "",
+          r.local_goal[0],
+          r.local_goal[1],
+          r.goal_is_final ? " final" : "");
       for (const SolveReport& st : r.stages)
         std::printf("    stage: %s; %s\n",
                     st.BriefReport().c_str(),

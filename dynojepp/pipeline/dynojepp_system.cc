@@ -10,6 +10,7 @@
 
 #include "dynojepp/estimation/keys.h"
 #include "dynojepp/factors/dynamic_obstacle_factor.h"
+#include "dynojepp/factors/static_obstacle_factor.h"
 #include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/geometry/se3_manifold.h"
@@ -360,8 +361,16 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
 
   // 2. Local goal.
   if (!has_goal_) return fail_after_add(goal_error_);
-  const LocalGoal carrot = SelectLocalGoal(
+  LocalGoal carrot = SelectLocalGoal(
       path_, pose_init.head<2>(), config_.lookahead, &progress_);
+  if (config_.carrot_in_sight) {
+    carrot = VisibleLocalGoal(path_,
+                              pose_init.head<2>(),
+                              carrot,
+                              *esdf_,
+                              config_.robot_radius,
+                              config_.global_path_spacing);
+  }
   result.local_goal = carrot.pose;
   result.goal_is_final = carrot.is_final;
   if (carrot.is_final) result.local_goal[2] = goal_[2];
@@ -433,6 +442,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   task.esdf = esdf_;
   task.local_goal = result.local_goal;
   task.stop_at_goal = carrot.is_final;
+  result.turn_toward_goal = AimLocalGoal(mpc, pose_init, &task);
   for (size_t j = 0; j < predicted.size(); ++j) {
     PredictedObstacleBlocks o;
     o.L_e = predicted[j].L_e;
@@ -554,26 +564,63 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     return MinObjectGap(
         plan, discs, config_.robot_radius, config_.dynamic_check_steps);
   };
+  const double static_threshold =
+      config_.static_footprint_check
+          ? FootprintClearance(config_.robot_radius, esdf_->resolution()) +
+                config_.static_collision_margin
+          : mpc.collision_clearance;
+  auto plan_clearance = [&]() {
+    std::vector<Eigen::Vector3d> plan;
+    for (int i = 0; i < n; ++i) {
+      const auto& p = horizon_.poses[i];
+      plan.emplace_back(p[0], p[1], p[2]);
+    }
+    return MinClearanceAlong(
+        *esdf_, ToPlanar(SE3d::FromArray(X_k)), plan, esdf_->resolution() / 2);
+  };
   const bool stages_usable =
       std::all_of(stages.begin(), stages.end(), [](const SolveReport& r) {
         return r.usable();
       });
-  if (config_.dynamic_collision_check && !predicted.empty() && stages_usable) {
-    result.object_gap = object_gap();
-    if (result.object_gap.gap < config_.dynamic_collision_margin &&
-        config_.dynamic_retry_weight > 0.0) {
-      for (const PredictedObstacleBlocks& o : task.obstacles) {
-        for (int i = 0; i < n && i < static_cast<int>(o.motions.size()); ++i) {
-          if (o.motions[i] == nullptr) continue;
+  const bool check_objects =
+      config_.dynamic_collision_check && !predicted.empty();
+  if (stages_usable) {
+    if (check_objects) result.object_gap = object_gap();
+    const bool object_fails =
+        check_objects &&
+        result.object_gap.gap < config_.dynamic_collision_margin;
+    const bool static_fails = plan_clearance() < static_threshold;
+    const bool retry_objects =
+        check_objects && config_.dynamic_retry_weight > 0.0;
+    const bool retry_static = config_.static_retry_weight > 0.0;
+    if ((object_fails || static_fails) && (retry_objects || retry_static)) {
+      // Both sets of stiffer factors, whichever check failed: a retry that
+      // stiffens one kind alone pushes the plan into the other.
+      if (retry_objects) {
+        for (const PredictedObstacleBlocks& o : task.obstacles) {
+          for (int i = 0; i < n && i < static_cast<int>(o.motions.size());
+               ++i) {
+            if (o.motions[i] == nullptr) continue;
+            add(Module::kPlanning,
+                DynamicObstacleFactor::Create(
+                    o.L_e, o.d_ros, config_.dynamic_retry_weight),
+                nullptr,
+                {horizon_.poses[i].data(), o.motions[i]});
+          }
+        }
+      }
+      if (retry_static) {
+        for (int i = 0; i < n; ++i) {
           add(Module::kPlanning,
-              DynamicObstacleFactor::Create(
-                  o.L_e, o.d_ros, config_.dynamic_retry_weight),
+              StaticObstacleFactor::Create(
+                  esdf_, mpc.d_os, config_.static_retry_weight),
               nullptr,
-              {horizon_.poses[i].data(), o.motions[i]});
+              {horizon_.poses[i].data()});
         }
       }
       result.dynamic_retry = true;
-      if (stage({Module::kPlanning}, 1)) result.object_gap = object_gap();
+      if (stage({Module::kPlanning}, 1) && check_objects)
+        result.object_gap = object_gap();
     }
   }
 
@@ -697,10 +744,11 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   }
   result.min_plan_clearance = MinClearanceAlong(
       *esdf_, result.ego_planar, result.plan_poses, esdf_->resolution() / 2);
-  if (result.min_plan_clearance < mpc.collision_clearance) {
+  if (result.min_plan_clearance < static_threshold) {
     std::ostringstream s;
     s << "plan collides: clearance " << result.min_plan_clearance << " m < "
-      << mpc.collision_clearance << " m";
+      << static_threshold << " m"
+      << (result.dynamic_retry ? " (after the retry)" : "");
     previous_predictions_.clear();
     return fail(result.ego_planar, s.str());
   }

@@ -113,6 +113,9 @@ struct DynoJeppConfig {
   // planning benchmark.
   double lookahead = 2.4;
   double global_path_spacing = 0.1;  // resampling of the global path (m)
+  // Pull the carrot back along the path until the robot has it in sight
+  // (planning/global_planner.h VisibleLocalGoal, clearance robot_radius).
+  bool carrot_in_sight = true;
   // d_ros = robot_radius + object radius + dynamic_safety.
   double robot_radius = 0.3;
   double dynamic_safety = 0.15;
@@ -130,6 +133,21 @@ struct DynoJeppConfig {
   double dynamic_collision_margin = 0.05;  // m
   int dynamic_check_steps = 30;
   double dynamic_retry_weight = 300.0;
+  // The static plan check: the ESDF along the plan must stay at or above
+  // FootprintClearance(robot_radius, resolution) + static_collision_margin
+  // (planning/mpc_planner.h: the robot's disc off every occupied cell), or,
+  // with static_footprint_check = false, at or above mpc.collision_clearance
+  // (0: only the centre). A plan failing it is re-solved like a plan meeting
+  // a predicted object, and the step brakes if it still fails. The retry
+  // (for either check) adds stiffer static obstacle factors (weight
+  // static_retry_weight, 0: none) to the stiffer dynamic ones: measured in
+  // the randomised sweep (session 3) the dynamic-only retry traded the wall
+  // for the object (plans at ESDF 0.01-0.2 m, executed: the centre check
+  // passed), and 10 of 11 static collisions came from plans below the
+  // footprint clearance.
+  bool static_footprint_check = true;
+  double static_collision_margin = 0.02;  // m
+  double static_retry_weight = 300.0;
   // Copy estimator.smoothing_covariance into prediction (the same covariance
   // in both modules).
   bool prediction_uses_estimator_smoothing = true;
@@ -212,9 +230,13 @@ struct StepResult {
   double min_plan_clearance = 0.0;
   // The plan check against the predictions (DynoJeppConfig): the smallest
   // surface gap of the executed plan (+inf without predictions), and
-  // whether the plan was solved again with the retry weight.
+  // whether the plan was solved again with the retry weights (after failing
+  // the object or the static check).
   PlanObjectGap object_gap;
   bool dynamic_retry = false;
+  // The goal factor aimed at the carrot's bearing (MpcConfig::
+  // turn_toward_goal_angle: the carrot was behind the robot).
+  bool turn_toward_goal = false;
   Eigen::Vector3d local_goal = Eigen::Vector3d::Zero();
   bool goal_is_final = false;
 

@@ -268,4 +268,38 @@ LocalGoal SelectLocalGoal(const std::vector<Eigen::Vector2d>& path,
   return goal;
 }
 
+LocalGoal VisibleLocalGoal(const std::vector<Eigen::Vector2d>& path,
+                           const Eigen::Vector2d& robot,
+                           const LocalGoal& carrot,
+                           const Esdf& esdf,
+                           double clearance,
+                           double step) {
+  if (path.empty() || !robot.allFinite() || !(step > 0.0)) return carrot;
+  const double threshold =
+      std::min(clearance, esdf.Sample(robot.x(), robot.y()));
+  const double sample = esdf.resolution() / 2;
+  auto in_sight = [&](const Eigen::Vector2d& q) {
+    const double len = (q - robot).norm();
+    const int n = static_cast<int>(std::ceil(len / sample));
+    for (int i = 1; i <= n; ++i) {
+      const Eigen::Vector2d p = robot + (q - robot) * (double(i) / n);
+      if (esdf.Sample(p.x(), p.y()) < threshold) return false;
+    }
+    return true;
+  };
+  if (in_sight(carrot.pose.head<2>())) return carrot;
+  const double length = PathLength(path);
+  for (double s = carrot.arc_length - step; s >= carrot.progress - 1e-9;
+       s -= step) {
+    const Eigen::Vector3d pose = PathPoseAt(path, s);
+    if (!in_sight(pose.head<2>())) continue;
+    LocalGoal goal = carrot;
+    goal.arc_length = s;
+    goal.pose = pose;
+    goal.is_final = s >= length - 1e-9;
+    return goal;
+  }
+  return carrot;
+}
+
 }  // namespace dynojepp

@@ -112,6 +112,23 @@ LocalGoal SelectLocalGoal(const std::vector<Eigen::Vector2d>& path,
                           double lookahead,
                           double* progress = nullptr);
 
+// The carrot in sight: `carrot` (SelectLocalGoal) pulled back along the path
+// toward the robot's projection (carrot.progress), in steps of `step` (m),
+// until the straight segment from the robot to it keeps the ESDF at or above
+// min(clearance, ESDF at the robot) (sampled every resolution / 2). A robot
+// that left its path (swerving around an object) can have the carrot behind
+// a wall: the MPC's goal factor then pulls it into the wall, a local minimum
+// (measured in the randomised sweep, session 3: a stopped robot next to a
+// shelf end with the final goal 1.4 m away through it, timed out). If no
+// point of the arc is in sight, `carrot` unchanged. is_final is kept only if
+// the carrot stays the path's end.
+LocalGoal VisibleLocalGoal(const std::vector<Eigen::Vector2d>& path,
+                           const Eigen::Vector2d& robot,
+                           const LocalGoal& carrot,
+                           const Esdf& esdf,
+                           double clearance,
+                           double step = 0.1);
+
 }  // namespace dynojepp
 
 #endif  // DYNOJEPP_PLANNING_GLOBAL_PLANNER_H_

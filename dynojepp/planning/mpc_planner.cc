@@ -14,6 +14,7 @@
 #include "dynojepp/factors/limit_factor.h"
 #include "dynojepp/factors/static_obstacle_factor.h"
 #include "dynojepp/factors/velocity_prior_factor.h"
+#include "dynojepp/geometry/se2.h"
 #include "dynojepp/geometry/se3_manifold.h"
 
 namespace dynojepp {
@@ -98,7 +99,10 @@ MpcFactors AddMpcHorizon(const MpcConfig& config,
       ++factors.num_static_obstacle;
     }
   }
-  push(GoalFactor::Create(task.local_goal, config.goal_sqrt_info),
+  Eigen::Vector3d goal_sqrt_info = config.goal_sqrt_info;
+  if (task.goal_heading_sqrt_info >= 0.0)
+    goal_sqrt_info[2] = task.goal_heading_sqrt_info;
+  push(GoalFactor::Create(task.local_goal, goal_sqrt_info),
        {horizon->poses[n - 1].data()});
   if (task.stop_at_goal) {
     push(VelocityPriorFactor::Create(Eigen::Vector2d::Zero(),
@@ -154,6 +158,24 @@ void ShiftHorizon(const MpcHorizon& previous, double dt, MpcHorizon* horizon) {
   horizon->poses[n - 1] = {x_last[0], x_last[1], x_last[2]};
   horizon->velocities[n - 1] = last_v;
   horizon->accelerations[n - 1] = previous.accelerations[n - 1];
+}
+
+bool AimLocalGoal(const MpcConfig& config,
+                  const Eigen::Vector3d& pose,
+                  MpcTask* task) {
+  const double angle = config.turn_toward_goal_angle;
+  if (!(angle > 0.0 && angle < M_PI) || !pose.allFinite()) return false;
+  const Eigen::Vector2d d = task->local_goal.head<2>() - pose.head<2>();
+  if (!d.allFinite() || d.norm() < 1e-9) return false;
+  const double bearing = std::atan2(d.y(), d.x());
+  if (std::abs(WrapAngle(bearing - pose[2])) <= angle) return false;
+  task->local_goal[2] = bearing;
+  task->goal_heading_sqrt_info = config.turn_heading_sqrt_info;
+  return true;
+}
+
+double FootprintClearance(double radius, double resolution) {
+  return radius + resolution * std::sqrt(0.5);
 }
 
 Eigen::Vector2d BrakingAcceleration(const MpcConfig& config,
@@ -332,6 +354,7 @@ MpcResult MpcPlanner::Plan(const Eigen::Vector3d& pose,
   task.esdf = esdf_;
   task.local_goal = local_goal;
   task.stop_at_goal = stop_at_goal;
+  AimLocalGoal(config_, pose, &task);
   std::vector<std::vector<std::array<double, 7>>> motion_storage;
   motion_storage.reserve(obstacles.size());
   for (const PredictedObstacle& o : obstacles) {

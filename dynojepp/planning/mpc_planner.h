@@ -100,6 +100,18 @@ struct MpcConfig {
   // robot's centre enters an obstacle cell boundary; the robot radius makes
   // it a footprint check.
   double collision_clearance = 0.0;
+  // Turning toward a goal behind the robot. With v >= 0 and the plan at
+  // v = 0 (stopped), the planned positions do not depend on the headings:
+  // the goal's position residual has no gradient w.r.t. turning, and the
+  // only pull to turn is the goal's heading term (goal_sqrt_info[2], the
+  // path direction or the final heading). Measured in the randomised sweep
+  // (session 3): stopped robots facing away from the carrot turned at
+  // 0.1-0.2 rad/s and timed out (5 of 7 timeouts). When the carrot's
+  // bearing from the robot is more than turn_toward_goal_angle (rad) off
+  // the robot's heading, the goal factor's heading is that bearing, weighted
+  // turn_heading_sqrt_info (AimLocalGoal). <= 0 or >= pi: off.
+  double turn_toward_goal_angle = 1.5707963267948966;  // pi / 2
+  double turn_heading_sqrt_info = 2.0;
   // Warm start only if the current pose is this close (m) to the previous
   // plan's first pose; otherwise start from a constant-velocity roll-out.
   double warm_start_max_offset = 0.5;
@@ -137,6 +149,9 @@ struct MpcTask {
   const Esdf* esdf = nullptr;           // static map; null: no static obstacles
   Eigen::Vector3d local_goal{0, 0, 0};  // carrot (x, y, heading)
   bool stop_at_goal = false;            // add the terminal velocity prior
+  // The goal factor's heading weight; < 0: config.goal_sqrt_info[2]
+  // (AimLocalGoal sets it when the robot turns toward the goal).
+  double goal_heading_sqrt_info = -1.0;
   std::vector<PredictedObstacleBlocks> obstacles;
 };
 
@@ -174,6 +189,15 @@ void RollOutConstantVelocity(const Eigen::Vector3d& pose,
 // acceleration repeated. Writes into horizon's existing arrays (their
 // addresses may be parameter blocks); both must have the same size >= 1.
 void ShiftHorizon(const MpcHorizon& previous, double dt, MpcHorizon* horizon);
+
+// The turn toward a goal behind the robot (MpcConfig::turn_toward_goal_angle):
+// if the bearing of task->local_goal from `pose` is more than that angle
+// off pose's heading (and the goal is not at the pose), the goal's heading
+// becomes the bearing and task->goal_heading_sqrt_info
+// config.turn_heading_sqrt_info. Returns whether it did.
+bool AimLocalGoal(const MpcConfig& config,
+                  const Eigen::Vector3d& pose,
+                  MpcTask* task);
 
 // The braking command: per component a = clamp(-v / dt, a_min, a_max).
 Eigen::Vector2d BrakingAcceleration(const MpcConfig& config,
@@ -247,6 +271,13 @@ double MinClearanceAlong(const Esdf& esdf,
                          const Eigen::Vector3d& start,
                          const std::vector<Eigen::Vector3d>& poses,
                          double step);
+
+// The smallest ESDF value (m) along a path that keeps a disc of `radius`
+// off every occupied cell: the ESDF is the distance to the nearest occupied
+// cell's centre (map/esdf.h), and a cell's square reaches resolution / sqrt(2)
+// closer than its centre. A plan whose MinClearanceAlong is below this may
+// bring the footprint into an occupied cell.
+double FootprintClearance(double radius, double resolution);
 
 // A predicted object for the plan check: its centre (x, y) at the plan's
 // times k+1, k+2, ... and its radius.
