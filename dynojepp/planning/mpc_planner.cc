@@ -166,7 +166,9 @@ bool AimLocalGoal(const MpcConfig& config,
   const double angle = config.turn_toward_goal_angle;
   if (!(angle > 0.0 && angle < M_PI) || !pose.allFinite()) return false;
   const Eigen::Vector2d d = task->local_goal.head<2>() - pose.head<2>();
-  if (!d.allFinite() || d.norm() < 1e-9) return false;
+  if (!d.allFinite() ||
+      d.norm() < std::max(config.turn_toward_goal_min_distance, 1e-9))
+    return false;
   const double bearing = std::atan2(d.y(), d.x());
   if (std::abs(WrapAngle(bearing - pose[2])) <= angle) return false;
   task->local_goal[2] = bearing;

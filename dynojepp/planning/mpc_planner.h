@@ -109,8 +109,13 @@ struct MpcConfig {
   // 0.1-0.2 rad/s and timed out (5 of 7 timeouts). When the carrot's
   // bearing from the robot is more than turn_toward_goal_angle (rad) off
   // the robot's heading, the goal factor's heading is that bearing, weighted
-  // turn_heading_sqrt_info (AimLocalGoal). <= 0 or >= pi: off.
+  // turn_heading_sqrt_info (AimLocalGoal). <= 0 or >= pi: off. Not for a
+  // carrot closer than turn_toward_goal_min_distance (m): a robot that
+  // stops a few cm past its final goal would otherwise turn around for
+  // them (measured: MpcForwardOnlyTest's goal behind, final heading error
+  // 2.0 rad; the free-space run took 217 instead of < 160 steps).
   double turn_toward_goal_angle = 1.5707963267948966;  // pi / 2
+  double turn_toward_goal_min_distance = 0.3;
   double turn_heading_sqrt_info = 2.0;
   // Warm start only if the current pose is this close (m) to the previous
   // plan's first pose; otherwise start from a constant-velocity roll-out.
@@ -192,7 +197,8 @@ void ShiftHorizon(const MpcHorizon& previous, double dt, MpcHorizon* horizon);
 
 // The turn toward a goal behind the robot (MpcConfig::turn_toward_goal_angle):
 // if the bearing of task->local_goal from `pose` is more than that angle
-// off pose's heading (and the goal is not at the pose), the goal's heading
+// off pose's heading (and the goal is at least turn_toward_goal_min_distance
+// away), the goal's heading
 // becomes the bearing and task->goal_heading_sqrt_info
 // config.turn_heading_sqrt_info. Returns whether it did.
 bool AimLocalGoal(const MpcConfig& config,

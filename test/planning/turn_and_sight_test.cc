@@ -38,6 +38,10 @@ TEST(AimLocalGoalTest, OnlyAGoalBehindIsAimedAt) {
   EXPECT_NEAR(task.local_goal[2], 0.75 * M_PI, 1e-12);
   EXPECT_EQ(task.local_goal.head<2>(), Eigen::Vector2d(0.0, 1.0));
   EXPECT_EQ(task.goal_heading_sqrt_info, config.turn_heading_sqrt_info);
+  // Closer than turn_toward_goal_min_distance: unchanged.
+  task = MpcTask();
+  task.local_goal = Eigen::Vector3d(0.8, 0.0, 0.3);
+  EXPECT_FALSE(AimLocalGoal(config, Eigen::Vector3d(1.0, 0.0, 0.0), &task));
   // Off, and a goal at the robot.
   MpcConfig off;
   off.turn_toward_goal_angle = 0.0;
