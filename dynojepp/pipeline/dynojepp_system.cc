@@ -482,17 +482,14 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   // from values made for the unsolved estimate: measured on exp03, starting
   // from those, the prediction stage of the first five predicted steps hit
   // the 100-iteration limit with the predicted chain 36 m off the roll-out.
+  // RefreshPrediction also re-decides the map-aware turn end from them.
   auto estimation_stage = [&]() {
     if (!stage({Module::kEstimation}, 1)) return false;
     for (size_t j = 0; j < predicted.size(); ++j) {
       const PredictionAnchor& a = predicted_anchors[j];
       RefreshConservativeAnchor(config_.prediction, a);
-      const std::vector<SE3d> roll =
-          RollOutMotion(SE3d::FromArray(a.H_prev),
-                        SE3d::FromArray(a.H_last),
-                        static_cast<int>(predicted[j].motions.size()));
-      for (size_t i = 0; i < roll.size(); ++i)
-        roll[i].ToArray(predicted[j].motions[i]);
+      RefreshPrediction(
+          config_.prediction, esdf_, a, &window, add, &predicted[j]);
     }
     return true;
   };

@@ -6,8 +6,32 @@
 #include "dynojepp/factors/sqrt_information.h"
 #include "dynojepp/factors/static_obstacle_factor.h"
 #include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/prediction/map_aware_roll_out.h"
+#include "dynojepp/prediction/turn_end_smoothing_factor.h"
 
 namespace dynojepp {
+
+namespace {
+
+// The smoothing factor of motion i: (H_{t-2}, H_{t-1}, H_t) with t = f+1+i,
+// a TurnEndSmoothingFactor at the turn end (map_aware_roll_out.h).
+ceres::ResidualBlockId AddSmoothingFactor(const PredictionAnchor& anchor,
+                                          const Matrix6d& sqrt_info,
+                                          const ObjectPredictionBlocks& p,
+                                          int i,
+                                          const AddFactorFn& add) {
+  double* H_2 =
+      i >= 2 ? p.motions[i - 2] : (i == 1 ? anchor.H_last : anchor.H_prev);
+  double* H_1 = i >= 1 ? p.motions[i - 1] : anchor.H_last;
+  return add(Module::kPrediction,
+             i == p.turn_end
+                 ? TurnEndSmoothingFactor::Create(anchor.L_e, sqrt_info)
+                 : ObjectSmoothingFactor::Create(anchor.L_e, sqrt_info),
+             nullptr,
+             {H_2, H_1, p.motions[i]});
+}
+
+}  // namespace
 
 std::vector<SE3d> RollOutMotion(const SE3d& H_prev, const SE3d& H_last, int n) {
   const SE3d W = H_last * H_prev.inverse();
@@ -19,6 +43,52 @@ std::vector<SE3d> RollOutMotion(const SE3d& H_prev, const SE3d& H_last, int n) {
     out.push_back(H);
   }
   return out;
+}
+
+void RefreshPrediction(const PredictionConfig& config,
+                       const Esdf* esdf,
+                       const PredictionAnchor& anchor,
+                       Window* window,
+                       const AddFactorFn& add,
+                       ObjectPredictionBlocks* blocks) {
+  const int n = static_cast<int>(blocks->motions.size());
+  if (n == 0 || anchor.H_prev == nullptr || anchor.H_last == nullptr) return;
+  Matrix6d sqrt_info = Matrix6d::Identity();
+  if (esdf != nullptr && config.map_aware_turns &&
+      blocks->smoothing_factors.size() == blocks->motions.size() &&
+      SqrtInformation<6>(config.smoothing_covariance, &sqrt_info)) {
+    const int turn_end =
+        RollOutMotionRespectingMap(*esdf,
+                                   anchor.L_e,
+                                   SE3d::FromArray(anchor.H_prev),
+                                   SE3d::FromArray(anchor.H_last),
+                                   n,
+                                   blocks->d_os,
+                                   config.max_predicted_turn,
+                                   config.max_free_run)
+            .turn_end;
+    if (turn_end != blocks->turn_end) {
+      const int old_end = blocks->turn_end;
+      blocks->turn_end = turn_end;
+      for (int i : {old_end, turn_end}) {
+        if (i < 0) continue;
+        window->RemoveFactor(blocks->smoothing_factors[i]);
+        blocks->smoothing_factors[i] =
+            AddSmoothingFactor(anchor, sqrt_info, *blocks, i, add);
+      }
+    }
+  }
+  const std::vector<SE3d> roll = PredictionRollOut(anchor, *blocks);
+  for (int i = 0; i < n; ++i) roll[i].ToArray(blocks->motions[i]);
+}
+
+std::vector<SE3d> PredictionRollOut(const PredictionAnchor& anchor,
+                                    const ObjectPredictionBlocks& blocks) {
+  return RollOutMotionWithTurnEnd(anchor.L_e,
+                                  SE3d::FromArray(anchor.H_prev),
+                                  SE3d::FromArray(anchor.H_last),
+                                  static_cast<int>(blocks.motions.size()),
+                                  blocks.turn_end);
 }
 
 SE3d ConservativePreviousMotion(const PredictionConfig& config,
@@ -98,14 +168,30 @@ ObjectPredictionBlocks AddObjectPrediction(
       return out;
     }
   }
-  const std::vector<SE3d> roll = RollOutMotion(
-      SE3d::FromArray(anchor.H_prev), SE3d::FromArray(anchor.H_last), n);
   Matrix6d sqrt_info = Matrix6d::Identity();
   if (!SqrtInformation<6>(config.smoothing_covariance, &sqrt_info)) {
     return out;  // not a covariance: nothing added
   }
   const double d_os = anchor.radius + config.static_margin +
                       (esdf != nullptr ? 0.5 * esdf->resolution() : 0.0);
+  const SE3d H_prev = SE3d::FromArray(anchor.H_prev);
+  const SE3d H_last = SE3d::FromArray(anchor.H_last);
+  std::vector<SE3d> roll;
+  if (esdf != nullptr && config.map_aware_turns) {
+    MapAwareRollOut map_aware =
+        RollOutMotionRespectingMap(*esdf,
+                                   anchor.L_e,
+                                   H_prev,
+                                   H_last,
+                                   n,
+                                   d_os,
+                                   config.max_predicted_turn,
+                                   config.max_free_run);
+    roll = std::move(map_aware.motions);
+    out.turn_end = map_aware.turn_end;
+  } else {
+    roll = RollOutMotion(H_prev, H_last, n);
+  }
   double buffer[kPoseSize];
   for (int i = 0; i < n; ++i) {
     const int64_t t = out.first_frame + i;
@@ -119,14 +205,10 @@ ObjectPredictionBlocks AddObjectPrediction(
                                            buffer,
                                            SharedSE3Manifold()));
   }
+  out.d_os = d_os;
   for (int i = 0; i < n; ++i) {
-    double* H_2 =
-        i >= 2 ? out.motions[i - 2] : (i == 1 ? anchor.H_last : anchor.H_prev);
-    double* H_1 = i >= 1 ? out.motions[i - 1] : anchor.H_last;
-    add(Module::kPrediction,
-        ObjectSmoothingFactor::Create(anchor.L_e, sqrt_info),
-        nullptr,
-        {H_2, H_1, out.motions[i]});
+    out.smoothing_factors.push_back(
+        AddSmoothingFactor(anchor, sqrt_info, out, i, add));
     ++out.num_smoothing;
     if (esdf != nullptr) {
       add(Module::kPrediction,

@@ -16,13 +16,20 @@
 //                     hinge max(0, d_os - esdf(t(H_t L_e))) on the CoM, with
 //                     d_os = object radius + margin, so that predicted
 //                     objects slide along walls instead of through them.
+//   turn end          map-aware turns (prediction/map_aware_roll_out.h):
+//                     where the constant-twist roll-out of a turning object
+//                     runs into the static map, the smoothing factor of the
+//                     frame at which the object's heading first has a free
+//                     straight run is a TurnEndSmoothingFactor (the object
+//                     stops turning there); in free space nothing changes.
 // The cooperative (C-DynoJEPP) dynamic obstacle factors are added by the
 // joint step (pipeline/dynojepp_system.h), also owned by prediction.
 //
 // Initial values: the warm start (the previous step's prediction for the same
 // frames and the same L_e) where available, else the last frame-to-frame
 // motion W = H_f H_{f-1}^{-1} rolled forward, H_{t+1} = W H_t (that is the
-// smoothing factors' optimum: L_{t+1} = L_t (L_{t-1}^{-1} L_t)).
+// smoothing factors' optimum: L_{t+1} = L_t (L_{t-1}^{-1} L_t)), or with a
+// turn end its map-aware roll-out (PredictionRollOut).
 //
 // Conservative anchors (issue #6): an object whose motion estimate is not
 // trusted yet (a fresh or degenerate track, prediction/track_gate.h) is
@@ -36,6 +43,7 @@
 #ifndef DYNOJEPP_PREDICTION_OBJECT_PREDICTOR_H_
 #define DYNOJEPP_PREDICTION_OBJECT_PREDICTOR_H_
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -81,6 +89,15 @@ struct PredictionConfig {
   // factors, for the unmodelled error of a motion from two or three frames.
   double max_untrusted_step = 0.2;
   double untrusted_radius_inflation = 0.15;
+  // Map-aware turns (file comment; needs an Esdf). False: the paper's
+  // constant-twist smoothing chain everywhere.
+  bool map_aware_turns = true;
+  // A constant-twist roll-out turning by more than this over the horizon
+  // (rad) is treated as implausible too (map_aware_roll_out.h).
+  double max_predicted_turn = M_PI;
+  // Free straight runs longer than this (m) count as equal when choosing
+  // where a turn ends (map_aware_roll_out.h).
+  double max_free_run = 10.0;
 };
 
 // The two last estimated motions of an object (blocks already in the
@@ -104,8 +121,15 @@ struct ObjectPredictionBlocks {
   SE3d L_e;
   int64_t first_frame = 0;       // f + 1
   std::vector<double*> motions;  // H_{f+1}, ..., H_{last_frame}
-  int num_smoothing = 0;
+  int num_smoothing = 0;         // including the turn-end factor
   int num_static_obstacle = 0;
+  // Index i of motions whose smoothing factor is a TurnEndSmoothingFactor
+  // (map_aware_roll_out.h), or -1.
+  int turn_end = -1;
+  // The smoothing factor of each motion, and the d_os of the clearance
+  // check and the static obstacle factors (RefreshPrediction).
+  std::vector<ceres::ResidualBlockId> smoothing_factors;
+  double d_os = 0.0;
 
   // H_t (nullptr if t is not predicted).
   double* Motion(int64_t t) const {
@@ -149,6 +173,25 @@ SE3d ConservativePreviousMotion(const PredictionConfig& config,
 // No-op for an anchor that is not conservative.
 void RefreshConservativeAnchor(const PredictionConfig& config,
                                const PredictionAnchor& anchor);
+
+// After an estimation stage has solved the anchor's H_{f-1}, H_f (and
+// RefreshConservativeAnchor has run): re-decides the map-aware turn end from
+// the solved values (the one decided in AddObjectPrediction was made from
+// the unsolved ones), swapping the smoothing factors concerned through
+// `add`, and re-initialises the predicted motions with PredictionRollOut.
+// Without an Esdf or with map_aware_turns off it only re-initialises.
+void RefreshPrediction(const PredictionConfig& config,
+                       const Esdf* esdf,
+                       const PredictionAnchor& anchor,
+                       Window* window,
+                       const AddFactorFn& add,
+                       ObjectPredictionBlocks* blocks);
+
+// The roll-out that is the optimum of `blocks`' smoothing chain (constant
+// twist, or turning until blocks.turn_end) from the current values of the
+// anchor's H_{f-1}, H_f: initial values after an estimation stage.
+std::vector<SE3d> PredictionRollOut(const PredictionAnchor& anchor,
+                                    const ObjectPredictionBlocks& blocks);
 
 // The constant-velocity roll-out of the initialisation: H_{f+i} = W^i H_f,
 // W = H_f H_{f-1}^{-1}, i = 1..n.
