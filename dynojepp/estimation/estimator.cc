@@ -632,15 +632,18 @@ bool Estimator::ObjectGroups(const std::vector<Key>& marg,
   if (!window_.Has(X_next) || window_.IsConstant(X_next)) return false;
   std::map<int64_t, Marginalizer::Group> by_object;  // -1: ego
   for (const Key& key : marg) by_object[object_of(key)].keys.push_back(key);
-  std::set<ceres::ResidualBlockId> touching;
+  // In insertion order (never by address): the groups' factor lists below
+  // keep this order.
+  std::vector<ceres::ResidualBlockId> touching;
   for (const Key& key : marg) {
     for (ceres::ResidualBlockId id : window_.FactorsOf(key)) {
       const FactorInfo* info = window_.Factor(id);
       if (info != nullptr && info->owner == Module::kEstimation &&
           !info->directed)
-        touching.insert(id);
+        touching.push_back(id);
     }
   }
+  window_.SortByInsertion(&touching);
   for (ceres::ResidualBlockId id : touching) {
     std::set<int64_t> objects;
     for (const Key& key : window_.Factor(id)->keys) {

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "dynojepp/graph/directed_cost_function.h"
 
@@ -12,22 +14,31 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
   std::vector<ceres::ResidualBlockId> residual_blocks;
   problem.GetResidualBlocks(&residual_blocks);
   std::vector<double*> blocks;
+  // Per bound factor, the index into sources_ of each of its blocks (-1: not
+  // a source); the pointers are filled in once sources_ stops growing.
+  std::vector<std::pair<const DirectedCostFunction*, std::vector<int>>> found;
   for (ceres::ResidualBlockId id : residual_blocks) {
     const auto* directed = dynamic_cast<const DirectedCostFunction*>(
         problem.GetCostFunctionForResidualBlock(id));
     if (directed == nullptr || directed->snapshot() != this) continue;
     problem.GetParameterBlocksForResidualBlock(id, &blocks);
-    std::vector<const double*> frozen(blocks.size(), nullptr);
+    std::vector<int> index(blocks.size(), -1);
     for (int source : directed->source_blocks()) {
       const double* live = blocks[source];
-      auto it = frozen_.find(live);
-      if (it == frozen_.end()) {
-        it = frozen_
-                 .emplace(live,
-                          std::vector<double>(problem.ParameterBlockSize(live)))
-                 .first;
+      auto it = source_index_.find(live);
+      if (it == source_index_.end()) {
+        it = source_index_.emplace(live, sources_.size()).first;
+        sources_.push_back(
+            {live, std::vector<double>(problem.ParameterBlockSize(live))});
       }
-      frozen[source] = it->second.data();
+      index[source] = static_cast<int>(it->second);
+    }
+    found.emplace_back(directed, std::move(index));
+  }
+  for (const auto& [directed, index] : found) {
+    std::vector<const double*> frozen(index.size(), nullptr);
+    for (size_t i = 0; i < index.size(); ++i) {
+      if (index[i] >= 0) frozen[i] = sources_[index[i]].frozen.data();
     }
     const auto [entry, inserted] = by_factor_.emplace(directed, frozen);
     if (!inserted && entry->second != frozen) {
@@ -47,7 +58,8 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
 
 void SourceSnapshot::Disengage() {
   engaged_ = false;
-  frozen_.clear();
+  sources_.clear();
+  source_index_.clear();
   by_factor_.clear();
 }
 
@@ -72,9 +84,9 @@ double SourceSnapshot::Refreeze() {
 
 double SourceSnapshot::MaxDisplacement() const {
   double change = 0.0;
-  for (const auto& [live, values] : frozen_) {
-    for (size_t i = 0; i < values.size(); ++i) {
-      change = std::max(change, std::abs(live[i] - values[i]));
+  for (const Source& s : sources_) {
+    for (size_t i = 0; i < s.frozen.size(); ++i) {
+      change = std::max(change, std::abs(s.live[i] - s.frozen[i]));
     }
   }
   return change;
@@ -82,22 +94,22 @@ double SourceSnapshot::MaxDisplacement() const {
 
 void SourceSnapshot::CopyLive(std::vector<double>* out) const {
   out->clear();
-  for (const auto& [live, values] : frozen_) {
-    out->insert(out->end(), live, live + values.size());
+  for (const Source& s : sources_) {
+    out->insert(out->end(), s.live, s.live + s.frozen.size());
   }
 }
 
 double SourceSnapshot::MaxAbsSource() const {
   double m = 0.0;
-  for (const auto& entry : frozen_) {
-    for (double v : entry.second) m = std::max(m, std::abs(v));
+  for (const Source& s : sources_) {
+    for (double v : s.frozen) m = std::max(m, std::abs(v));
   }
   return m;
 }
 
 void SourceSnapshot::TakeSnapshot() {
-  for (auto& [live, values] : frozen_) {
-    std::copy(live, live + values.size(), values.begin());
+  for (Source& s : sources_) {
+    std::copy(s.live, s.live + s.frozen.size(), s.frozen.begin());
   }
   ++num_snapshots_;
 }

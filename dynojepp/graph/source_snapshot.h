@@ -79,8 +79,8 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   double MaxAbsSource() const;
   // The largest |live - frozen| over the source coordinates.
   double MaxDisplacement() const;
-  // The live source values, concatenated in a fixed order (stable between
-  // Engage() calls).
+  // The live source values, concatenated in a fixed order (the order in which
+  // Engage() met the blocks; stable between Engage() calls).
   void CopyLive(std::vector<double>* out) const;
 
   void PrepareForEvaluation(bool evaluate_jacobians,
@@ -96,7 +96,7 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   // that took a snapshot (linearisation points). For diagnostics and tests.
   int num_callbacks() const { return num_callbacks_; }
   int num_snapshots() const { return num_snapshots_; }
-  int num_tracked_blocks() const { return static_cast<int>(frozen_.size()); }
+  int num_tracked_blocks() const { return static_cast<int>(sources_.size()); }
 
  private:
   void TakeSnapshot();
@@ -105,8 +105,16 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   bool refresh_at_linearisation_ = false;
   int num_callbacks_ = 0;
   int num_snapshots_ = 0;
-  // Frozen copies keyed by the user's block (node-based: stable addresses).
-  std::unordered_map<const double*, std::vector<double>> frozen_;
+  // The source blocks in the order Engage() met them (the problem's residual
+  // order, never their addresses) with their frozen copies, and the index of
+  // each block in that list. Every pass over the sources goes through the
+  // list, so CopyLive() and the reductions do not depend on the heap.
+  struct Source {
+    const double* live = nullptr;
+    std::vector<double> frozen;
+  };
+  std::vector<Source> sources_;
+  std::unordered_map<const double*, size_t> source_index_;
   std::unordered_map<const DirectedCostFunction*, std::vector<const double*>>
       by_factor_;
 };

@@ -82,9 +82,16 @@ bool Window::RemoveBlock(const Key& key) {
   auto it = blocks_.find(key);
   if (it == blocks_.end()) return false;
   double* data = it->second.info.data;
-  std::vector<ceres::ResidualBlockId> ids;
-  problem_->GetResidualBlocksForParameterBlock(data, &ids);
-  for (ceres::ResidualBlockId id : ids) factors_.erase(id);
+  // Remove the touching factors one by one in insertion order before the
+  // block: Problem::RemoveParameterBlock would remove them in the hash order
+  // of the block's residual set (enable_fast_removal), i.e. by address, and
+  // each removal moves the program's last residual block into the freed
+  // slot, so the residual order of every later solve (and the order in which
+  // the costs are freed, hence later heap addresses) would depend on the
+  // memory layout.
+  for (ceres::ResidualBlockId id : FactorsOf(key)) RemoveFactor(id);
+  // Factors unknown to the window (added to the problem directly) are still
+  // removed by Ceres, in its order.
   problem_->RemoveParameterBlock(data);
   key_of_data_.erase(data);
   blocks_.erase(it);

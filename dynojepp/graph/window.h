@@ -108,7 +108,8 @@ class Window {
                            int size,
                            double* data,
                            const ceres::Manifold* manifold = nullptr);
-  // Removes the block and every factor that touches it. False if unknown.
+  // Removes the block and every factor that touches it (the factors first,
+  // in insertion order). False if unknown.
   bool RemoveBlock(const Key& key);
 
   bool Has(const Key& key) const;
@@ -167,6 +168,9 @@ class Window {
 
   std::unique_ptr<ceres::Problem> problem_;
   std::map<Key, Block> blocks_;
+  // Lookup only: nothing that reaches a solve, a marginalisation or a
+  // removal iterates these two (their order is the heap's); lists are
+  // returned by key or insertion order.
   std::unordered_map<const double*, Key> key_of_data_;
   std::unordered_map<ceres::ResidualBlockId, FactorInfo> factors_;
   int64_t next_sequence_ = 0;
