@@ -156,5 +156,13 @@ TEST(Reproducibility, DirectedRunIsBitwiseIndependentOfTheHeap) {
   ExpectBitwiseEqualRuns("directed", 0.0);
 }
 
+TEST(Reproducibility, DecoupledRunIsBitwiseIndependentOfTheHeap) {
+  ExpectBitwiseEqualRuns("decoupled", 0.0);
+}
+
+TEST(Reproducibility, UndirectedRunIsBitwiseIndependentOfTheHeap) {
+  ExpectBitwiseEqualRuns("undirected", 0.0);
+}
+
 }  // namespace
 }  // namespace dynojepp
