@@ -89,18 +89,15 @@ TEST(RunScenario, RouteRunIsDeterministicAndWritesItsFiles) {
   EXPECT_GT(a.summary.me_steps, 0);
   EXPECT_TRUE(std::isfinite(a.summary.me_t));
   EXPECT_LT(a.summary.ate, 0.2);
-  // Not bit for bit within one process: Ceres orders parameter blocks by
-  // address in places, so summation orders (and the last bits) depend on the
-  // heap; the difference is at round-off level.
-  EXPECT_NEAR(a.summary.me_t, b.summary.me_t, 1e-9);
-  EXPECT_NEAR(a.summary.ate, b.summary.ate, 1e-9);
+  // Bit for bit, also within one process (no order depends on the heap;
+  // test/eval/reproducibility_test.cc perturbs it on purpose).
+  EXPECT_EQ(a.summary.me_t, b.summary.me_t);
+  EXPECT_EQ(a.summary.ate, b.summary.ate);
   EXPECT_EQ(a.record.steps.size(), b.record.steps.size());
   for (size_t k = 0; k < a.record.steps.size(); ++k) {
     ASSERT_TRUE(a.record.steps[k].T_world_body_est.has_value());
-    EXPECT_LT((a.record.steps[k].T_world_body_est->translation() -
-               b.record.steps[k].T_world_body_est->translation())
-                  .norm(),
-              1e-9);
+    EXPECT_EQ(a.record.steps[k].T_world_body_est->translation(),
+              b.record.steps[k].T_world_body_est->translation());
   }
   // Repetition 1 has other noise: its first ten estimates differ.
   EXPECT_GT((a.record.steps[9].T_world_body_est->translation() -
