@@ -20,9 +20,9 @@ struct ExperimentRunnerOptions {
   // If set, every job runs in a fresh child process of this executable,
   // called as `<exe> <isolate_args...> --job=<key> --job_csv=<file>` (it must
   // run that one job in-process and write its row to the file). Runs then do
-  // not depend on what the parent ran before: the joint step's solves are
-  // reproducible per process but not across runs sharing a heap (some block
-  // and factor sets are ordered by address), see README.
+  // not depend on what the parent ran before (the joint step is bitwise
+  // reproducible also in one process, test/eval/reproducibility_test.cc;
+  // isolation guards against any state a future change might share).
   std::string isolate_executable;
   std::vector<std::string> isolate_args;
   // Called after each job: (index in the list, list size, row).

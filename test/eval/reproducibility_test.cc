@@ -139,8 +139,8 @@ void ExpectBitwiseEqualRuns(const std::string& config, double weight) {
     size_t i = 0;
     while (i < x.size() && x[i] == y[i]) ++i;
     ASSERT_EQ(i, x.size()) << config << ": step " << k << " is the first "
-                           << "that differs (value " << i << " of "
-                           << x.size() << ")";
+                           << "that differs (value " << i << " of " << x.size()
+                           << ")";
     ASSERT_EQ(first[k].iterations, second[k].iterations) << "step " << k;
     ASSERT_EQ(first[k].status, second[k].status) << "step " << k;
   }
