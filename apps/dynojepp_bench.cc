@@ -64,7 +64,12 @@ DEFINE_string(ablations,
               "tolerance), dense / sparse (one prior / one per object), "
               "estitersK, preditersK, planitersK (stage iteration caps), "
               "estftolX, {est,pred,plan}ls_TYPE (stage linear solver, e.g. "
-              "planls_dense_qr), nocaps (no stage overrides), old (dense + "
+              "planls_dense_qr), prec_TYPE (preconditioner of the iterative "
+              "solvers, e.g. prec_schur_jacobi), explicitschur "
+              "(use_explicit_schur_complement), etaX (CG forcing "
+              "sequence), gtolX (LM gradient tolerance), eigensparse "
+              "(EIGEN_SPARSE), nojacobi (no Jacobi "
+              "scaling), nocaps (no stage overrides), old (dense + "
               "nocaps: the defaults before session 3)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 DEFINE_string(variant,
@@ -164,6 +169,24 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
        : part[1] == 'l' ? c->planning_stage
                         : c->prediction_stage)
           .linear_solver = type;
+    } else if (part.rfind("prec_", 0) == 0) {
+      // Preconditioner of the iterative linear solvers (prec_schur_jacobi).
+      std::string name = part.substr(5);
+      for (char& ch : name) ch = static_cast<char>(std::toupper(ch));
+      if (!ceres::StringToPreconditionerType(name,
+                                             &c->solver.preconditioner_type)) {
+        return false;
+      }
+    } else if (part == "explicitschur") {
+      c->solver.use_explicit_schur_complement = true;
+    } else if (part.rfind("eta", 0) == 0) {
+      c->solver.eta = std::stod(part.substr(3));
+    } else if (part == "eigensparse") {
+      c->solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    } else if (part.rfind("gtol", 0) == 0) {
+      c->solver.gradient_tolerance = std::stod(part.substr(4));
+    } else if (part == "nojacobi") {
+      c->solver.jacobi_scaling = false;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

@@ -65,6 +65,17 @@ DynoJeppConfig::DynoJeppConfig() {
   solver.num_threads = 1;
   solver.logging_type = ceres::SILENT;
   solver.minimizer_progress_to_stdout = false;
+  // Ceres' absolute default (1e-10) sits at round-off level for a stage that
+  // starts at its optimum (the prediction stage from the roll-out: gradient
+  // ~5e-10), which then rejected ~15 steps until the trust region collapsed.
+  solver.gradient_tolerance = 1e-8;
+  // The estimation stage (issue #8, README "Performance"): conjugate
+  // gradients on the implicit Schur complement with its block-diagonal
+  // preconditioner. Per LM iteration it avoids building, sorting and
+  // factoring the reduced system (SPARSE_SCHUR); same number of LM
+  // iterations on the bench. Only the iterative solvers read these.
+  solver.preconditioner_type = ceres::SCHUR_JACOBI;
+  estimation_stage.linear_solver = ceres::ITERATIVE_SCHUR;
 }
 
 DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
