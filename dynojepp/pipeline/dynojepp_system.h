@@ -135,7 +135,8 @@ struct DynoJeppConfig {
   bool prediction_uses_estimator_smoothing = true;
 
   // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
-  // 30 iterations, one thread, silent).
+  // 30 iterations, gradient tolerance 1e-8, SCHUR_JACOBI for the iterative
+  // solvers, one thread, silent).
   ceres::Solver::Options solver;
   // Overrides of `solver` for the stages of a staged solve (kModuleSweep's
   // estimation / prediction / planning stages; decoupled's estimation stage
@@ -143,7 +144,7 @@ struct DynoJeppConfig {
   // linear solver both modules agree on). Zero / unset: `solver`'s. The
   // iteration cap is min(cap, solver.max_num_iterations), so a caller that
   // lowers solver.max_num_iterations (fault injection) still caps every
-  // stage. Defaults: see the constructor.
+  // stage. Defaults: see the constructor (estimation: ITERATIVE_SCHUR).
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
