@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 
 #include "dynojepp/estimation/keys.h"
 #include "dynojepp/factors/dynamic_obstacle_factor.h"
+#include "dynojepp/factors/limit_factor.h"
 #include "dynojepp/factors/static_obstacle_factor.h"
 #include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/geometry/se2.h"
@@ -32,6 +34,26 @@ bool AllFinite(const double* d, int n) {
     if (!std::isfinite(d[i])) return false;
   }
   return true;
+}
+
+// The braking roll-out from (pose, velocity): a = BrakingAcceleration
+// until stopped, then standing; N poses x_{k+1..k+N}.
+void BrakingRollOut(const MpcConfig& mpc,
+                    const Eigen::Vector3d& pose,
+                    const Eigen::Vector2d& velocity,
+                    std::vector<Eigen::Vector3d>* poses,
+                    std::vector<Eigen::Vector2d>* velocities,
+                    std::vector<Eigen::Vector2d>* accelerations) {
+  Eigen::Vector2d v = velocity;
+  Eigen::Vector3d x = pose;
+  for (int i = 0; i < mpc.horizon; ++i) {
+    const Eigen::Vector2d a = BrakingAcceleration(mpc, v);
+    v += a * mpc.dt;
+    if (x.allFinite()) x = UnicyclePropagate(x, v, mpc.dt);
+    poses->push_back(x);
+    velocities->push_back(v);
+    accelerations->push_back(a);
+  }
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -131,18 +153,14 @@ StepResult DynoJeppSystem::Brake(StepResult result,
     previous_acceleration_.setZero();
     return result;
   }
-  Eigen::Vector2d v = velocity;
-  Eigen::Vector3d x = pose;
-  for (int i = 0; i < mpc.horizon; ++i) {
-    const Eigen::Vector2d a = BrakingAcceleration(mpc, v);
-    if (i == 0) result.acceleration = a;
-    v += a * mpc.dt;
-    if (i == 0) result.velocity = v;
-    if (x.allFinite()) x = UnicyclePropagate(x, v, mpc.dt);
-    result.plan_poses.push_back(x);
-    result.plan_velocities.push_back(v);
-    result.plan_accelerations.push_back(a);
-  }
+  BrakingRollOut(mpc,
+                 pose,
+                 velocity,
+                 &result.plan_poses,
+                 &result.plan_velocities,
+                 &result.plan_accelerations);
+  result.acceleration = result.plan_accelerations.front();
+  result.velocity = result.plan_velocities.front();
   if (pose.allFinite()) {
     result.min_plan_clearance = MinClearanceAlong(
         *esdf_, pose, result.plan_poses, esdf_->resolution() / 2);
@@ -451,12 +469,13 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       o.motions.push_back(predicted[j].Motion(k + i));
     task.obstacles.push_back(std::move(o));
   }
-  AddMpcHorizon(mpc,
-                task,
-                {X_k, true, current_velocity_, current_acceleration_},
-                &horizon_,
-                &window.problem(),
-                add);
+  const MpcFactors planning_factors =
+      AddMpcHorizon(mpc,
+                    task,
+                    {X_k, true, current_velocity_, current_acceleration_},
+                    &horizon_,
+                    &window.problem(),
+                    add);
   const int after_planning = window.NumFactors();
   // C-DynoJEPP: the planned poses push the predictions (owned by
   // prediction, so directed planning -> prediction).
@@ -543,7 +562,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   // drives into a predicted object is solved once more, planning blocks
   // only, with extra (stiffer) dynamic obstacle factors added through the
   // same flow policy; the final check is with the static one below.
-  auto object_gap = [&]() {
+  auto object_gap_of = [&](const std::vector<Eigen::Vector3d>& plan) {
     std::vector<PredictedDisc> discs;
     for (size_t j = 0; j < predicted.size(); ++j) {
       PredictedDisc disc;
@@ -556,28 +575,57 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       }
       discs.push_back(std::move(disc));
     }
+    return MinObjectGap(
+        plan, discs, config_.robot_radius, config_.dynamic_check_steps);
+  };
+  auto horizon_plan = [&]() {
     std::vector<Eigen::Vector3d> plan;
     for (int i = 0; i < n; ++i) {
       const auto& p = horizon_.poses[i];
       plan.emplace_back(p[0], p[1], p[2]);
     }
-    return MinObjectGap(
-        plan, discs, config_.robot_radius, config_.dynamic_check_steps);
+    return plan;
+  };
+  // The plan as executed: the planned velocities, clamped to the limits
+  // (as the command is), rolled out by Eq. 8 from X_k. The checks take the
+  // worse of it and the planned poses: the motion model's pose rows are
+  // soft, and measured (test/pipeline/reverse_escape_test.cc) the stiff
+  // retry factors slid a stopped forward-only plan 1.5 m backward, away
+  // from an oncoming object, with every planned v within -0.03 m/s: the
+  // plan passed the check while the robot stood still and was driven into.
+  Eigen::Vector2d check_velocity_min = mpc.velocity_min;
+  auto executed_plan = [&]() {
+    std::vector<Eigen::Vector3d> plan;
+    Eigen::Vector3d x = ToPlanar(SE3d::FromArray(X_k));
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector2d v(horizon_.velocities[i][0], horizon_.velocities[i][1]);
+      for (int c = 0; c < 2; ++c)
+        v[c] = std::clamp(v[c], check_velocity_min[c], mpc.velocity_max[c]);
+      x = UnicyclePropagate(x, v, mpc.dt);
+      plan.push_back(x);
+    }
+    return plan;
+  };
+  auto object_gap = [&]() {
+    const PlanObjectGap planned = object_gap_of(horizon_plan());
+    const PlanObjectGap executed = object_gap_of(executed_plan());
+    return executed.gap < planned.gap ? executed : planned;
   };
   const double static_threshold =
       config_.static_footprint_check
           ? FootprintClearance(config_.robot_radius, esdf_->resolution()) +
                 config_.static_collision_margin
           : mpc.collision_clearance;
-  auto plan_clearance = [&]() {
-    std::vector<Eigen::Vector3d> plan;
-    for (int i = 0; i < n; ++i) {
-      const auto& p = horizon_.poses[i];
-      plan.emplace_back(p[0], p[1], p[2]);
-    }
+  auto clearance_of = [&](const std::vector<Eigen::Vector3d>& plan) {
     return MinClearanceAlong(
         *esdf_, ToPlanar(SE3d::FromArray(X_k)), plan, esdf_->resolution() / 2);
   };
+  auto plan_clearance = [&]() {
+    return std::min(clearance_of(horizon_plan()),
+                    clearance_of(executed_plan()));
+  };
+  // The executed roll-out's clearance, for the final check (step 6).
+  double executed_clearance = std::numeric_limits<double>::infinity();
   const bool stages_usable =
       std::all_of(stages.begin(), stages.end(), [](const SolveReport& r) {
         return r.usable();
@@ -622,6 +670,57 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       if (stage({Module::kPlanning}, 1) && check_objects)
         result.object_gap = object_gap();
     }
+    // The reverse escape (DynoJeppConfig::reverse_escape_speed): the plan
+    // still fails a check and braking would meet a predicted object too.
+    const bool plan_fails =
+        (check_objects &&
+         result.object_gap.gap < config_.dynamic_collision_margin) ||
+        plan_clearance() < static_threshold;
+    if (plan_fails && check_objects && config_.reverse_escape_speed > 0.0 &&
+        stages.back().usable()) {
+      const Eigen::Vector3d x_k = ToPlanar(SE3d::FromArray(X_k));
+      std::vector<Eigen::Vector3d> brake_poses;
+      std::vector<Eigen::Vector2d> brake_v, brake_a;
+      BrakingRollOut(
+          mpc, x_k, input.velocity, &brake_poses, &brake_v, &brake_a);
+      if (object_gap_of(brake_poses).gap < config_.dynamic_collision_margin) {
+        // The velocity limits with v_min = -reverse_escape_speed.
+        Eigen::Vector2d v_min = mpc.velocity_min;
+        v_min[0] = std::min(v_min[0], -config_.reverse_escape_speed);
+        for (ceres::ResidualBlockId id : planning_factors.velocity_limits)
+          window.RemoveFactor(id);
+        for (int i = 0; i < n; ++i) {
+          add(Module::kPlanning,
+              LimitFactor::Create(v_min, mpc.velocity_max, mpc.limit_weight),
+              nullptr,
+              {horizon_.velocities[i].data()});
+        }
+        // Warm start: brake into reverse at the largest deceleration, no
+        // turning (a forward plan already failed the checks).
+        Eigen::Vector2d v = input.velocity;
+        Eigen::Vector3d x = x_k;
+        for (int i = 0; i < n; ++i) {
+          const double v_next =
+              std::max(v[0] + mpc.acceleration_min[0] * mpc.dt, v_min[0]);
+          const Eigen::Vector2d a((v_next - v[0]) / mpc.dt, -v[1] / mpc.dt);
+          v = Eigen::Vector2d(v_next, 0.0);
+          x = UnicyclePropagate(x, v, mpc.dt);
+          horizon_.poses[i] = {x[0], x[1], x[2]};
+          horizon_.velocities[i] = {v[0], v[1]};
+          horizon_.accelerations[i] = {a[0], a[1]};
+        }
+        result.reverse_escape_tried = true;
+        check_velocity_min = v_min;
+        if (stage({Module::kPlanning}, 1)) {
+          result.object_gap = object_gap();
+          result.reverse_escape =
+              result.object_gap.gap >= config_.dynamic_collision_margin &&
+              plan_clearance() >= static_threshold;
+        }
+        if (!result.reverse_escape) check_velocity_min = mpc.velocity_min;
+      }
+    }
+    executed_clearance = clearance_of(executed_plan());
   }
 
   result.solve = stages.front();
@@ -742,13 +841,20 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     result.plan_accelerations[i] = Eigen::Vector2d(
         horizon_.accelerations[i][0], horizon_.accelerations[i][1]);
   }
-  result.min_plan_clearance = MinClearanceAlong(
-      *esdf_, result.ego_planar, result.plan_poses, esdf_->resolution() / 2);
+  result.min_plan_clearance =
+      std::min(MinClearanceAlong(*esdf_,
+                                 result.ego_planar,
+                                 result.plan_poses,
+                                 esdf_->resolution() / 2),
+               executed_clearance);
   if (result.min_plan_clearance < static_threshold) {
     std::ostringstream s;
     s << "plan collides: clearance " << result.min_plan_clearance << " m < "
       << static_threshold << " m"
-      << (result.dynamic_retry ? " (after the retry)" : "");
+      << (result.reverse_escape_tried ? " (after the retry and the reverse "
+                                        "escape)"
+          : result.dynamic_retry      ? " (after the retry)"
+                                      : "");
     previous_predictions_.clear();
     return fail(result.ego_planar, s.str());
   }
@@ -759,19 +865,26 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     s << "plan meets predicted object " << predicted[g.object].object
       << " at frame " << k + 1 + g.step << ": gap " << g.gap << " m < "
       << config_.dynamic_collision_margin << " m"
-      << (result.dynamic_retry ? " (after the retry)" : "");
+      << (result.reverse_escape_tried ? " (after the retry and the reverse "
+                                        "escape)"
+          : result.dynamic_retry      ? " (after the retry)"
+                                      : "");
     previous_predictions_.clear();
     return fail(result.ego_planar, s.str());
   }
 
-  // The command, clamped to the limits (as MpcPlanner::Plan).
+  // The command, clamped to the limits (as MpcPlanner::Plan; the lowered
+  // v_min of the reverse escape).
+  Eigen::Vector2d velocity_min = mpc.velocity_min;
+  if (result.reverse_escape) {
+    velocity_min[0] = std::min(velocity_min[0], -config_.reverse_escape_speed);
+  }
   for (int i = 0; i < 2; ++i) {
     const double a = std::clamp(result.plan_accelerations[0][i],
                                 mpc.acceleration_min[i],
                                 mpc.acceleration_max[i]);
-    const double v_next = std::clamp(input.velocity[i] + a * mpc.dt,
-                                     mpc.velocity_min[i],
-                                     mpc.velocity_max[i]);
+    const double v_next = std::clamp(
+        input.velocity[i] + a * mpc.dt, velocity_min[i], mpc.velocity_max[i]);
     result.acceleration[i] = std::clamp((v_next - input.velocity[i]) / mpc.dt,
                                         mpc.acceleration_min[i],
                                         mpc.acceleration_max[i]);

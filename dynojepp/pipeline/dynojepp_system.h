@@ -148,6 +148,19 @@ struct DynoJeppConfig {
   bool static_footprint_check = true;
   double static_collision_margin = 0.02;  // m
   double static_retry_weight = 300.0;
+  // The reverse escape (m/s; <= 0: off). The MPC is forward only
+  // (MpcConfig::velocity_min, the camera looks forward), so a robot that
+  // stops in an aisle in front of an object that does not yield is driven
+  // into (session-4 sweep: 9 of 18 object collisions with the ego stopped).
+  // When the plan still fails a check after the retry and the braking
+  // roll-out (a = BrakingAcceleration until stopped, then standing) would
+  // also come within dynamic_collision_margin of a predicted object, the
+  // planning stage is solved once more with the velocity limits' v_min
+  // lowered to -reverse_escape_speed (warm-started from a roll-out that
+  // brakes into reverse); the escape plan is executed if it passes both
+  // plan checks (the object gap and the static footprint check), else the
+  // step brakes as before. The command is clamped to the lowered limit.
+  double reverse_escape_speed = 0.3;
   // Copy estimator.smoothing_covariance into prediction (the same covariance
   // in both modules).
   bool prediction_uses_estimator_smoothing = true;
@@ -234,6 +247,11 @@ struct StepResult {
   // the object or the static check).
   PlanObjectGap object_gap;
   bool dynamic_retry = false;
+  // The executed plan is the reverse escape (DynoJeppConfig::
+  // reverse_escape_speed): braking would have met a predicted object.
+  // reverse_escape_tried: the escape was solved (executed or not).
+  bool reverse_escape = false;
+  bool reverse_escape_tried = false;
   // The goal factor aimed at the carrot's bearing (MpcConfig::
   // turn_toward_goal_angle: the carrot was behind the robot).
   bool turn_toward_goal = false;

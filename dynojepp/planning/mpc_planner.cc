@@ -83,6 +83,7 @@ MpcFactors AddMpcHorizon(const MpcConfig& config,
     push(LimitFactor::Create(
              config.velocity_min, config.velocity_max, config.limit_weight),
          {v_next});
+    factors.velocity_limits.push_back(factors.all.back());
     push(LimitFactor::Create(config.acceleration_min,
                              config.acceleration_max,
                              config.limit_weight),

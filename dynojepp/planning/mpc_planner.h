@@ -163,6 +163,9 @@ struct MpcTask {
 // What AddMpcHorizon added, for callers that remove or inspect factors.
 struct MpcFactors {
   std::vector<ceres::ResidualBlockId> all;
+  // The velocity limit factors, v_{k+1..k+N} (a caller may replace them,
+  // e.g. to allow reversing: DynoJeppConfig::reverse_escape_speed).
+  std::vector<ceres::ResidualBlockId> velocity_limits;
   int num_motion = 0;
   int num_static_obstacle = 0;
   int num_dynamic_obstacle = 0;
