@@ -107,7 +107,10 @@ int main(int argc, char** argv) {
           gt.ego_pose.theta,
           r.min_plan_clearance,
           r.object_gap.gap,
-          r.dynamic_retry ? " (retry)" : "",
+          r.reverse_escape         ? " (retry, reverse escape)"
+          : r.reverse_escape_tried ? " (retry, reverse escape failed)"
+          : r.dynamic_retry        ? " (retry)"
+                                   : "",
           r.local_goal[0],
           r.local_goal[1],
           r.goal_is_final ? " final" : "");
