@@ -608,6 +608,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   };
   auto object_gap = [&]() {
     const PlanObjectGap planned = object_gap_of(horizon_plan());
+    if (!config_.check_executed_rollout) return planned;
     const PlanObjectGap executed = object_gap_of(executed_plan());
     return executed.gap < planned.gap ? executed : planned;
   };
@@ -621,8 +622,10 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         *esdf_, ToPlanar(SE3d::FromArray(X_k)), plan, esdf_->resolution() / 2);
   };
   auto plan_clearance = [&]() {
-    return std::min(clearance_of(horizon_plan()),
-                    clearance_of(executed_plan()));
+    const double planned = clearance_of(horizon_plan());
+    return config_.check_executed_rollout
+               ? std::min(planned, clearance_of(executed_plan()))
+               : planned;
   };
   // The executed roll-out's clearance, for the final check (step 6).
   double executed_clearance = std::numeric_limits<double>::infinity();
@@ -677,6 +680,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
          result.object_gap.gap < config_.dynamic_collision_margin) ||
         plan_clearance() < static_threshold;
     if (plan_fails && check_objects && config_.reverse_escape_speed > 0.0 &&
+        input.velocity[0] <= config_.reverse_escape_max_speed &&
         stages.back().usable()) {
       const Eigen::Vector3d x_k = ToPlanar(SE3d::FromArray(X_k));
       std::vector<Eigen::Vector3d> brake_poses;
@@ -720,7 +724,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         if (!result.reverse_escape) check_velocity_min = mpc.velocity_min;
       }
     }
-    executed_clearance = clearance_of(executed_plan());
+    if (config_.check_executed_rollout)
+      executed_clearance = clearance_of(executed_plan());
   }
 
   result.solve = stages.front();

@@ -160,7 +160,21 @@ struct DynoJeppConfig {
   // brakes into reverse); the escape plan is executed if it passes both
   // plan checks (the object gap and the static footprint check), else the
   // step brakes as before. The command is clamped to the lowered limit.
-  double reverse_escape_speed = 0.3;
+  // Off by default: measured in the randomised sweep (session 4, 200 runs,
+  // data/results/sweep_random200_directed_s4_escape.md) the escape with the
+  // executed roll-out check below cut success from 176 to 159 (object
+  // collisions 18 -> 35; the escape also fired while driving forward
+  // at 0.45 m/s). Only while v_k <= reverse_escape_max_speed (m/s): a
+  // (nearly) stopped or already reversing robot.
+  double reverse_escape_speed = 0.0;
+  double reverse_escape_max_speed = 0.1;
+  // The plan checks also take the executed roll-out (the planned velocities
+  // clamped to the limits, Eq. 8 from X_k): the motion model's pose rows are
+  // soft, and the stiff retry factors can slide a stopped forward-only plan
+  // backward (measured 1.5 m, every planned v within -0.03 m/s): the plan
+  // passes the check while the robot stands still. Off by default (see
+  // above).
+  bool check_executed_rollout = false;
   // Copy estimator.smoothing_covariance into prediction (the same covariance
   // in both modules).
   bool prediction_uses_estimator_smoothing = true;

@@ -66,6 +66,7 @@ AisleRun RunAisle(double reverse_escape_speed) {
   run.config = SimDynoJeppConfig(scenario.config, map.resolution);
   run.config.estimator.window_size = 10;
   run.config.reverse_escape_speed = reverse_escape_speed;
+  run.config.check_executed_rollout = true;
   sim::Simulator simulator(scenario.config, map);
   DynoJeppController controller(run.config, scenario.config, &esdf);
   controller.set_keep_all_results(true);
