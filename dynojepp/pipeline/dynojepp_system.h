@@ -148,6 +148,33 @@ struct DynoJeppConfig {
   bool static_footprint_check = true;
   double static_collision_margin = 0.02;  // m
   double static_retry_weight = 300.0;
+  // The reverse escape (m/s; <= 0: off). The MPC is forward only
+  // (MpcConfig::velocity_min, the camera looks forward), so a robot that
+  // stops in an aisle in front of an object that does not yield is driven
+  // into (session-4 sweep: 9 of 18 object collisions with the ego stopped).
+  // When the plan still fails a check after the retry and the braking
+  // roll-out (a = BrakingAcceleration until stopped, then standing) would
+  // also come within dynamic_collision_margin of a predicted object, the
+  // planning stage is solved once more with the velocity limits' v_min
+  // lowered to -reverse_escape_speed (warm-started from a roll-out that
+  // brakes into reverse); the escape plan is executed if it passes both
+  // plan checks (the object gap and the static footprint check), else the
+  // step brakes as before. The command is clamped to the lowered limit.
+  // Off by default: measured in the randomised sweep (session 4, 200 runs,
+  // data/results/sweep_random200_directed_s4_escape.md) the escape with the
+  // executed roll-out check below cut success from 176 to 159 (object
+  // collisions 18 -> 35; the escape also fired while driving forward
+  // at 0.45 m/s). Only while v_k <= reverse_escape_max_speed (m/s): a
+  // (nearly) stopped or already reversing robot.
+  double reverse_escape_speed = 0.0;
+  double reverse_escape_max_speed = 0.1;
+  // The plan checks also take the executed roll-out (the planned velocities
+  // clamped to the limits, Eq. 8 from X_k): the motion model's pose rows are
+  // soft, and the stiff retry factors can slide a stopped forward-only plan
+  // backward (measured 1.5 m, every planned v within -0.03 m/s): the plan
+  // passes the check while the robot stands still. Off by default (see
+  // above).
+  bool check_executed_rollout = false;
   // Copy estimator.smoothing_covariance into prediction (the same covariance
   // in both modules).
   bool prediction_uses_estimator_smoothing = true;
@@ -235,6 +262,11 @@ struct StepResult {
   // the object or the static check).
   PlanObjectGap object_gap;
   bool dynamic_retry = false;
+  // The executed plan is the reverse escape (DynoJeppConfig::
+  // reverse_escape_speed): braking would have met a predicted object.
+  // reverse_escape_tried: the escape was solved (executed or not).
+  bool reverse_escape = false;
+  bool reverse_escape_tried = false;
   // The goal factor aimed at the carrot's bearing (MpcConfig::
   // turn_toward_goal_angle: the carrot was behind the robot).
   bool turn_toward_goal = false;
