@@ -7,6 +7,7 @@
 #include "dynojepp/factors/static_obstacle_factor.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/prediction/map_aware_roll_out.h"
+#include "dynojepp/prediction/planar_motion_manifold.h"
 #include "dynojepp/prediction/turn_end_smoothing_factor.h"
 
 namespace dynojepp {
@@ -198,12 +199,15 @@ ObjectPredictionBlocks AddObjectPrediction(
     auto it = warm_start.find(t);
     const SE3d& init = it != warm_start.end() ? it->second : roll[i];
     init.ToArray(buffer);
-    out.motions.push_back(window->AddBlock(PredictedMotionKey(anchor.object, t),
-                                           Module::kPrediction,
-                                           t,
-                                           kPoseSize,
-                                           buffer,
-                                           SharedSE3Manifold()));
+    out.motions.push_back(window->AddBlock(
+        PredictedMotionKey(anchor.object, t),
+        Module::kPrediction,
+        t,
+        kPoseSize,
+        buffer,
+        config.planar_motion
+            ? static_cast<ceres::Manifold*>(SharedPlanarMotionManifold())
+            : SharedSE3Manifold()));
   }
   out.d_os = d_os;
   for (int i = 0; i < n; ++i) {

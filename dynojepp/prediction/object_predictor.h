@@ -98,6 +98,10 @@ struct PredictionConfig {
   // Free straight runs longer than this (m) count as equal when choosing
   // where a turn ends (map_aware_roll_out.h).
   double max_free_run = 10.0;
+  // Predicted motions change only in the plane (x, y, yaw;
+  // prediction/planar_motion_manifold.h says why); their z, roll and pitch
+  // stay at the roll-out's. False: the full SE(3) manifold.
+  bool planar_motion = true;
 };
 
 // The two last estimated motions of an object (blocks already in the

@@ -212,3 +212,75 @@ TEST(ObjectPredictorTest, RefusesEmptyOrDuplicatePredictions) {
 
 }  // namespace
 }  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// Issue #6 (exp03_reactive, k = 96-105): a tightly turning object (0.8 m/s,
+// 1.5 rad/s: a 0.53 m circle) next to a wall, its embedded frame far from
+// the world origin. Only the smoothing chain constrains the predicted z,
+// roll and pitch, and tilting the predicted circle out of the plane shrinks
+// its footprint on the map (in the closed loop, k = 99, the SE(3) solve run
+// to convergence tipped the chain over by 1.5 rad after 214 iterations).
+// Predicted motions stay in the plane of the roll-out, and this solve (on
+// the SE(3) manifold: NO_CONVERGENCE at 30 iterations, 10 rejected)
+// converges within the joint step's 30-iteration cap.
+TEST(ObjectPredictorTest, TurningObjectAtAWallStaysInThePlane) {
+  OccupancyGrid grid = MakeEmptyGrid(25.0, 10.0);
+  FillRectangle(&grid, 0.0, 8.2, 25.0, 10.0);  // a wall at y = 8.2
+  const Esdf esdf(grid);
+  const double dt = 0.1;
+  // The estimated motions are slightly out of the plane (0.02-0.03 rad, as
+  // in the closed loop), which is what lets the solve start tilting.
+  const SE3d tilt(Eigen::Quaterniond(Eigen::AngleAxisd(
+                      0.03, Eigen::Vector3d(1.0, 0.5, 0.0).normalized())),
+                  Eigen::Vector3d::Zero());
+  std::vector<SE3d> L;
+  for (int t = 0; t <= 3; ++t)
+    L.push_back(TruePose(Eigen::Vector3d(18.0, 7.3, M_PI), 0.8, -1.5, t * dt) *
+                tilt);
+  PredictionFixture s;
+  AddAnchors(L, 2, &s);
+  PredictionConfig config;
+  config.map_aware_turns = false;  // the plain constant-twist chain
+  const ObjectPredictionBlocks p = AddObjectPrediction(
+      config,
+      s.anchor,
+      32,
+      &esdf,
+      {},
+      &s.window,
+      MakeFlowAddFactorFn(FlowConfig::kDirected, &s.solver, &s.window));
+  ASSERT_EQ(p.motions.size(), 30u);
+  std::vector<SE3d> initial;
+  for (double* H : p.motions) initial.push_back(SE3d::FromArray(H));
+  ceres::Solver::Options o = s.solver.SolverOptions();
+  o.max_num_iterations = 30;  // the joint step's cap and tolerances
+  o.gradient_tolerance = 1e-8;
+  o.logging_type = ceres::SILENT;
+  const SolveReport r = s.solver.Solve(o, &s.window.problem());
+  ASSERT_TRUE(r.usable()) << r.message;
+  EXPECT_EQ(r.termination, ceres::CONVERGENCE) << r.BriefReport();
+  // z and the tilt of each predicted pose L = H L_e against the roll-out's; and
+  // the x-y did move (the wall pushed the chain).
+  double max_tilt = 0.0, max_z = 0.0, max_xy = 0.0;
+  for (size_t i = 0; i < p.motions.size(); ++i) {
+    const SE3d L_pred = SE3d::FromArray(p.motions[i]) * s.anchor.L_e;
+    const SE3d L_init = initial[i] * s.anchor.L_e;
+    const Eigen::Vector3d up = L_pred.rotation() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up0 = L_init.rotation() * Eigen::Vector3d::UnitZ();
+    // (The tilt from the world z axis; a yaw change turns the up vector.)
+    max_tilt = std::max(max_tilt,
+                        std::abs(std::acos(std::min(1.0, up.z())) -
+                                 std::acos(std::min(1.0, up0.z()))));
+    const Eigen::Vector3d d = L_pred.translation() - L_init.translation();
+    max_z = std::max(max_z, std::abs(d.z()));
+    max_xy = std::max(max_xy, d.head<2>().norm());
+  }
+  EXPECT_LT(max_tilt, 1e-6);
+  EXPECT_LT(max_z, 1e-9);
+  EXPECT_GT(max_xy, 0.05);
+}
+
+}  // namespace
+}  // namespace dynojepp
