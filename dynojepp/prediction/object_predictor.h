@@ -98,10 +98,14 @@ struct PredictionConfig {
   // Free straight runs longer than this (m) count as equal when choosing
   // where a turn ends (map_aware_roll_out.h).
   double max_free_run = 10.0;
-  // Predicted motions change only in the plane (x, y, yaw;
-  // prediction/planar_motion_manifold.h says why); their z, roll and pitch
-  // stay at the roll-out's. False: the full SE(3) manifold.
-  bool planar_motion = true;
+  // True: predicted motions change only in the plane (x, y, yaw;
+  // prediction/planar_motion_manifold.h says why), their z, roll and pitch
+  // stay at the roll-out's. Off by default (README "Why the prediction
+  // stage stops at its cap"): it removes the tilt but not the
+  // non-convergence, and the Table II directed run of exp04_crossing (seed
+  // 1) ended in an object collision with it. False: the full SE(3)
+  // manifold (the paper's).
+  bool planar_motion = false;
 };
 
 // The two last estimated motions of an object (blocks already in the

@@ -243,6 +243,7 @@ TEST(ObjectPredictorTest, TurningObjectAtAWallStaysInThePlane) {
   AddAnchors(L, 2, &s);
   PredictionConfig config;
   config.map_aware_turns = false;  // the plain constant-twist chain
+  config.planar_motion = true;
   const ObjectPredictionBlocks p = AddObjectPrediction(
       config,
       s.anchor,
