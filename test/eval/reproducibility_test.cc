@@ -9,44 +9,17 @@
 // bitwise equal.
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <random>
-#include <regex>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "dynojepp/eval/run_scenario.h"
 #include "gtest/gtest.h"
+#include "short_scenario.h"
 
 namespace dynojepp {
 namespace {
-
-// exp03_reactive (the C-DynoJEPP experiment) cut to `steps` steps, with the
-// map path made absolute. The cart is first seen at about k = 30; from then
-// on the cooperative config adds planning -> prediction factors.
-std::string ReactiveScenario(int steps) {
-  const std::string source = DYNOJEPP_SOURCE_DIR;
-  std::ifstream in(source + "/data/scenarios/exp03_reactive.yaml");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string text = buffer.str();
-  text = std::regex_replace(text,
-                            std::regex("max_steps: [0-9]+"),
-                            "max_steps: " + std::to_string(steps));
-  text = std::regex_replace(text,
-                            std::regex("map: \\.\\./maps/warehouse.yaml"),
-                            "map: " + source + "/data/maps/warehouse.yaml");
-  const std::string dir =
-      ::testing::TempDir() + "/reproducibility_test/" +
-      ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/exp03_reactive_short.yaml";
-  std::ofstream(path) << text;
-  return path;
-}
 
 // Every double a step produced, in a fixed order, as raw bits.
 struct StepFingerprint {
@@ -120,7 +93,9 @@ std::vector<std::unique_ptr<char[]>> PerturbHeap(uint32_t seed) {
 
 void ExpectBitwiseEqualRuns(const std::string& config, double weight) {
   RunSpec spec;
-  spec.scenario = ReactiveScenario(70);
+  // The cart is first seen at about k = 30; from then on the cooperative
+  // config adds planning -> prediction factors.
+  spec.scenario = ShortScenario("exp03_reactive", 70, "exp03_reactive_short");
   spec.config = config;
   spec.cooperation_weight = weight;
   RunOutput a, b;

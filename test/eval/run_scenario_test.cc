@@ -2,9 +2,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <regex>
-#include <sstream>
 #include <string>
 
 #include "dynojepp/eval/experiment_runner.h"
@@ -13,36 +10,12 @@
 #include "dynojepp/io/tum_writer.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "short_scenario.h"
 
 namespace dynojepp {
 namespace {
 
 using ::testing::HasSubstr;
-
-// exp03 cut to `steps` steps, written to a scratch directory of the calling
-// test with the map path made absolute.
-std::string ShortScenario(int steps, const std::string& name = "exp03_short") {
-  const std::string source = DYNOJEPP_SOURCE_DIR;
-  std::ifstream in(source + "/data/scenarios/exp03_head_on.yaml");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string text = buffer.str();
-  text = std::regex_replace(text,
-                            std::regex("max_steps: [0-9]+"),
-                            "max_steps: " + std::to_string(steps));
-  text = std::regex_replace(text,
-                            std::regex("map: \\.\\./maps/warehouse.yaml"),
-                            "map: " + source + "/data/maps/warehouse.yaml");
-  // One directory per test: ctest runs the tests of this file in parallel
-  // processes, and a shared file would be rewritten under a running test.
-  const std::string dir =
-      ::testing::TempDir() + "/run_scenario_test/" +
-      ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/" + name + ".yaml";
-  std::ofstream(path) << text;
-  return path;
-}
 
 TEST(RunScenario, ResolvesNamesAndReportsBadInput) {
   const std::string dir = std::string(DYNOJEPP_SOURCE_DIR) + "/data/scenarios";
@@ -58,7 +31,7 @@ TEST(RunScenario, ResolvesNamesAndReportsBadInput) {
   std::string error;
   EXPECT_FALSE(RunScenario(spec, &out, &error));
   EXPECT_THAT(error, HasSubstr("no_such_scenario"));
-  spec.scenario = ShortScenario(5);
+  spec.scenario = ShortScenario("exp03_head_on", 5, "exp03_short");
   spec.config = "no_such_config";
   EXPECT_FALSE(RunScenario(spec, &out, &error));
   EXPECT_THAT(error, HasSubstr("unknown controller 'no_such_config'"));
@@ -74,13 +47,13 @@ TEST(RunScenario, ResolvesNamesAndReportsBadInput) {
 // about step 42.
 TEST(RunScenario, RouteRunIsDeterministicAndWritesItsFiles) {
   RunSpec spec;
-  spec.scenario = ShortScenario(55);
+  spec.scenario = ShortScenario("exp03_head_on", 55, "exp03_short");
   spec.config = "route";
   RunOutput a, b, c;
   std::string error;
   ASSERT_TRUE(RunScenario(spec, &a, &error)) << error;
   ASSERT_TRUE(RunScenario(spec, &b, &error)) << error;
-  spec.scenario = ShortScenario(10, "exp03_shorter");
+  spec.scenario = ShortScenario("exp03_head_on", 10, "exp03_shorter");
   spec.repetition = 1;
   ASSERT_TRUE(RunScenario(spec, &c, &error)) << error;
   EXPECT_EQ(a.summary.status, "timeout");
@@ -125,7 +98,7 @@ TEST(RunScenario, RouteRunIsDeterministicAndWritesItsFiles) {
 // and estimates through the telemetry.
 TEST(RunScenario, DynoJeppTelemetryIsFilled) {
   RunSpec spec;
-  spec.scenario = ShortScenario(6, "exp03_six");
+  spec.scenario = ShortScenario("exp03_head_on", 6, "exp03_six");
   spec.config = "directed";
   int steps = 0;
   spec.record.on_step = [&](const RunRecord&, const sim::StepTelemetry& t) {
@@ -146,7 +119,8 @@ TEST(RunScenario, DynoJeppTelemetryIsFilled) {
 }
 
 TEST(ExperimentRunner, RowsAndCsvOfTwoJobs) {
-  const std::string scenario = ShortScenario(10);
+  const std::string scenario =
+      ShortScenario("exp03_head_on", 10, "exp03_short");
   ExperimentRunnerOptions options;
   options.scenario_dir = "";
   options.csv_path = ::testing::TempDir() + "/run_scenario_test/rows.csv";
@@ -180,7 +154,7 @@ TEST(ExperimentRunner, RowsAndCsvOfTwoJobs) {
 // frame per step whose ground truth is the run's (to the writer's 17 digits).
 TEST(RunScenario, RecordDirSavesTheRunAsADataset) {
   RunSpec spec;
-  spec.scenario = ShortScenario(12, "exp03_recorded");
+  spec.scenario = ShortScenario("exp03_head_on", 12, "exp03_recorded");
   spec.config = "route";
   spec.record_dir = std::string(DYNOJEPP_BINARY_DIR) + "/test/recorded_run";
   std::filesystem::remove_all(spec.record_dir);
