@@ -12,6 +12,23 @@
 
 namespace dynojepp {
 
+// The body-frame increments D_{k-1} = L_{k-2}^{-1} * L_{k-1} and
+// D_k = L_{k-1}^{-1} * L_k of an object's poses L_i = H_i * L_e at three
+// consecutive frames (motion blocks as in the file comment).
+template <typename T>
+void ObjectIncrements(const T* motion_k2,
+                      const T* motion_k1,
+                      const T* motion_k,
+                      const SE3<T>& L_e,
+                      SE3<T>* D_k1,
+                      SE3<T>* D_k) {
+  const SE3<T> L_k2 = SE3<T>::FromArray(motion_k2) * L_e;
+  const SE3<T> L_k1 = SE3<T>::FromArray(motion_k1) * L_e;
+  const SE3<T> L_k = SE3<T>::FromArray(motion_k) * L_e;
+  *D_k1 = L_k2.inverse() * L_k1;
+  *D_k = L_k1.inverse() * L_k;
+}
+
 struct ObjectSmoothingFactor {
   ObjectSmoothingFactor(const SE3d& L_e, const Matrix6d& sqrt_info)
       : L_e_(L_e), sqrt_info_(sqrt_info) {}
@@ -21,12 +38,9 @@ struct ObjectSmoothingFactor {
                   const T* motion_k1,
                   const T* motion_k,
                   T* residual) const {
-    const SE3<T> L_e = L_e_.cast<T>();
-    const SE3<T> L_k2 = SE3<T>::FromArray(motion_k2) * L_e;
-    const SE3<T> L_k1 = SE3<T>::FromArray(motion_k1) * L_e;
-    const SE3<T> L_k = SE3<T>::FromArray(motion_k) * L_e;
-    const SE3<T> D_k1 = L_k2.inverse() * L_k1;
-    const SE3<T> D_k = L_k1.inverse() * L_k;
+    SE3<T> D_k1, D_k;
+    ObjectIncrements(
+        motion_k2, motion_k1, motion_k, L_e_.cast<T>(), &D_k1, &D_k);
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r = sqrt_info_.cast<T>() * (D_k1.inverse() * D_k).Log();
     return true;

@@ -17,6 +17,7 @@
 #define DYNOJEPP_PREDICTION_TURN_END_SMOOTHING_FACTOR_H_
 
 #include "ceres/cost_function.h"
+#include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/geometry/se3.h"
 
 namespace dynojepp {
@@ -38,12 +39,9 @@ struct TurnEndSmoothingFactor {
                   const T* motion_k1,
                   const T* motion_k,
                   T* residual) const {
-    const SE3<T> L_e = L_e_.cast<T>();
-    const SE3<T> L_k2 = SE3<T>::FromArray(motion_k2) * L_e;
-    const SE3<T> L_k1 = SE3<T>::FromArray(motion_k1) * L_e;
-    const SE3<T> L_k = SE3<T>::FromArray(motion_k) * L_e;
-    const SE3<T> D_k1 = L_k2.inverse() * L_k1;
-    const SE3<T> D_k = L_k1.inverse() * L_k;
+    SE3<T> D_k1, D_k;
+    ObjectIncrements(
+        motion_k2, motion_k1, motion_k, L_e_.cast<T>(), &D_k1, &D_k);
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r = sqrt_info_.cast<T>() *
         (StraightenedIncrement(D_k1).inverse() * D_k).Log();
