@@ -887,11 +887,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   }
 
   // The command, clamped to the limits (as MpcPlanner::Plan; the lowered
-  // v_min of the reverse escape).
-  Eigen::Vector2d velocity_min = mpc.velocity_min;
-  if (result.reverse_escape) {
-    velocity_min[0] = std::min(velocity_min[0], -config_.reverse_escape_speed);
-  }
+  // v_min of an executed reverse escape, which the checks used too).
+  const Eigen::Vector2d& velocity_min = check_velocity_min;
   for (int i = 0; i < 2; ++i) {
     const double a = std::clamp(result.plan_accelerations[0][i],
                                 mpc.acceleration_min[i],
