@@ -88,12 +88,11 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
   EXPECT_EQ(r.frames, 125);
   EXPECT_GT(r.object_observations, 0);
 
-  // Same inputs, same single-threaded solver: the replayed estimates equal
-  // the in-loop ones up to floating-point rounding: the estimator is not
-  // bitwise reproducible across two instances in one process (measured over
-  // runs: poses <= 3.5e-12, frame-to-frame motions and object poses up to
-  // 7.5e-9 as tangent distance; README, "Recorded datasets"). Asserted
-  // within 1e-6.
+  // Same inputs (the recording writes 17 significant digits), same
+  // single-threaded solver, and the window removes factors in insertion
+  // order (Window::RemoveBlock; before that fix the two instances differed
+  // by up to 3.5e-12 in the poses and 7.5e-9 in the motions): the replayed
+  // estimates equal the in-loop ones bit for bit.
   double max_pose = 0.0, max_motion = 0.0, max_object = 0.0;
   const Estimator& e = in_loop.estimator();
   const std::map<int64_t, SE3d> trajectory = e.Trajectory();
@@ -124,18 +123,15 @@ TEST(ReplayTest, RecordThenReplayReproducesTheInLoopEstimates) {
       max_motion,
       max_object,
       r.frames_per_second());
-  EXPECT_LE(max_pose, 1e-6);
-  EXPECT_LE(max_motion, 1e-6);
-  EXPECT_LE(max_object, 1e-6);
+  EXPECT_EQ(max_pose, 0.0);
+  EXPECT_EQ(max_motion, 0.0);
+  EXPECT_EQ(max_object, 0.0);
 
-  // Metrics against the recorded ground truth (same numbers as the
-  // in-loop estimates give, up to the poses' agreement above: with the
-  // per-object marginalisation priors the two runs differ by ~1e-10, so the
-  // ATE by ~5e-12).
+  // Metrics against the recorded ground truth: the same numbers as the
+  // in-loop estimates give.
   ASSERT_TRUE(r.metrics);
-  EXPECT_NEAR(r.metrics->ate,
-              AbsoluteTrajectoryError(trajectory, r.gt_trajectory),
-              1e-9);
+  EXPECT_EQ(r.metrics->ate,
+            AbsoluteTrajectoryError(trajectory, r.gt_trajectory));
   EXPECT_LT(r.metrics->ate, 0.2);
   EXPECT_EQ(r.metrics->me.per_object.size(), 2u);
   EXPECT_FALSE(r.map_path.empty());
