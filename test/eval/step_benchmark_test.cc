@@ -1,11 +1,15 @@
 // The step benchmark's tooling (eval/step_benchmark.h): statistics and fits
 // against hand-computed values, the bench scene against its specification,
-// and the forked-child runner against the in-process one. No timing is
+// and the forked-child runner against the in-process one (in a re-executed
+// copy of the binary, so it is safe however the tests are run). No timing is
 // asserted (the machine is shared).
 #include "dynojepp/eval/step_benchmark.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "gtest/gtest.h"
@@ -95,7 +99,9 @@ TEST(StepBenchmark, RejectsBadSceneOptions) {
 // The child process runs the same computation and sends everything back.
 // (The step is not bitwise reproducible across processes - pointer-dependent
 // orderings - so iteration counts may differ and are not compared.)
-TEST(StepBenchmark, ChildRunMatchesInProcessRun) {
+// Checks a forked-child run against an in-process run of the same scene;
+// returns the mismatches, empty if they agree.
+std::string CompareChildAndInProcessRuns() {
   BenchSceneOptions so;
   so.frames = 7;
   so.num_objects = 1;
@@ -104,29 +110,53 @@ TEST(StepBenchmark, ChildRunMatchesInProcessRun) {
   BenchRunOptions ro;
   ro.window = 3;
   ro.horizon = 5;
-  // The child first: GNU OpenMP is not fork-safe, and a fork after this
-  // process's solves started CHOLMOD's OpenMP team deadlocks the child in
-  // libgomp (seen in CI). ctest runs every test in its own process.
   const BenchRunResult child = RunBenchInChild(scene, ro);
   const BenchRunResult here = RunBench(scene, ro);
-  EXPECT_EQ(here.steps, 4);
-  EXPECT_FALSE(here.in_child);
-  EXPECT_TRUE(child.in_child) << child.first_failure;
-  EXPECT_EQ(child.steps, here.steps);
-  EXPECT_EQ(child.failed_steps, here.failed_steps);
+  std::string bad;
+  auto expect = [&](bool ok, const std::string& what) {
+    if (!ok) bad += what + "\n";
+  };
+  expect(here.steps == 4, "here.steps == 4");
+  expect(!here.in_child, "!here.in_child");
+  expect(child.in_child, "child.in_child (" + child.first_failure + ")");
+  expect(child.steps == here.steps, "child.steps == here.steps");
+  expect(child.failed_steps == here.failed_steps,
+         "child.failed_steps == here.failed_steps");
   for (const BenchRunResult* r : {&here, &child}) {
-    ASSERT_EQ(r->step_ms.size(), 4u);
-    ASSERT_EQ(r->cpu_ms.size(), 4u);
-    ASSERT_EQ(r->iterations.size(), 4u);
-    ASSERT_EQ(r->rounds.size(), 4u);
+    const std::string who = r == &here ? "here" : "child";
+    if (r->step_ms.size() != 4u || r->cpu_ms.size() != 4u ||
+        r->iterations.size() != 4u || r->rounds.size() != 4u) {
+      expect(false, who + ": 4 entries per per-step series");
+      continue;
+    }
     for (size_t i = 0; i < 4; ++i) {
-      EXPECT_GT(r->step_ms[i], 0.0);
-      EXPECT_GT(r->iterations[i], 0);
-      EXPECT_GE(r->rounds[i], 1);
+      expect(r->step_ms[i] > 0.0, who + ": step_ms > 0");
+      expect(r->iterations[i] > 0, who + ": iterations > 0");
+      expect(r->rounds[i] >= 1, who + ": rounds >= 1");
     }
   }
-  EXPECT_GT(child.peak_rss_mb, 1.0);
-  EXPECT_GE(child.peak_rss_mb, child.start_rss_mb);
+  expect(child.peak_rss_mb > 1.0, "child.peak_rss_mb > 1");
+  expect(child.peak_rss_mb >= child.start_rss_mb,
+         "child.peak_rss_mb >= child.start_rss_mb");
+  return bad;
+}
+
+TEST(StepBenchmark, ChildRunMatchesInProcessRun) {
+  // GNU OpenMP is not fork-safe: a fork after this process's solves started
+  // CHOLMOD's OpenMP team deadlocks the child in libgomp. When the whole
+  // test binary runs in one process, earlier tests have done such solves,
+  // so the comparison runs in a freshly executed copy of this binary (the
+  // "threadsafe" death-test style re-executes it with only this test).
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        const std::string bad = CompareChildAndInProcessRuns();
+        std::fprintf(stderr, "%s", bad.empty() ? "agree\n" : bad.c_str());
+        std::fflush(stderr);
+        std::_Exit(bad.empty() ? 0 : 1);
+      },
+      testing::ExitedWithCode(0),
+      "agree");
 }
 
 TEST(StepBenchmark, ResultRoundTripIsExact) {
