@@ -62,6 +62,9 @@ DEFINE_string(ablations,
               "(point marginalisation), roundsK (DirectedSolver max_rounds), "
               "itersK (LM iterations per solve), ftolX (LM function "
               "tolerance), dense / sparse (one prior / one per object), "
+              "noalign (new frames from odometry / Umeyama, no alignment), "
+              "alignpose / noalignmotions (EstimatorOptions::align_new_pose "
+              "on / align_new_motions off), "
               "estitersK, preditersK, planitersK (stage iteration caps), "
               "estftolX, {est,pred,plan}ls_TYPE (stage linear solver, e.g. "
               "planls_dense_qr), prec_TYPE (preconditioner of the iterative "
@@ -141,6 +144,13 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->estimator.object_priors = dynojepp::ObjectPriors::kShared;
     } else if (part == "conditioned") {
       c->estimator.object_priors = dynojepp::ObjectPriors::kConditioned;
+    } else if (part == "noalign") {
+      c->estimator.align_new_pose = false;
+      c->estimator.align_new_motions = false;
+    } else if (part == "alignpose") {
+      c->estimator.align_new_pose = true;
+    } else if (part == "noalignmotions") {
+      c->estimator.align_new_motions = false;
     } else if (part == "nocaps") {
       c->estimation_stage = {};
       c->prediction_stage = {};

@@ -115,6 +115,14 @@ Status Estimator::ValidateOptions(const EstimatorOptions& o) {
   if (o.min_object_points < 1) {
     return Status::Error("options.min_object_points: must be >= 1");
   }
+  if (o.alignment.min_points < 3 || o.alignment.max_iterations < 0 ||
+      !(o.alignment.min_spread >= 0.0) ||
+      !std::isfinite(o.alignment.min_spread) ||
+      !(o.alignment.step_tolerance >= 0.0)) {
+    return Status::Error(
+        "options.alignment: min_points >= 3, max_iterations >= 0, finite "
+        "min_spread >= 0 and step_tolerance >= 0 required");
+  }
   {
     // EstimateObjectCentre validates its options before looking at points.
     const Result<ObjectCentreEstimate> probe = EstimateObjectCentre(
@@ -267,9 +275,37 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
   const int64_t prev = first ? -1 : frames_.back();
   const int64_t prev2 = frames_.size() >= 2 ? frames_[frames_.size() - 2] : -1;
 
-  // The robot pose.
-  const SE3d X_init = first ? options_.initial_pose
-                            : poses_.at(prev) * in.odometry->T_prev_curr;
+  // Measurements in the body frame.
+  const Eigen::Matrix3d R_bc =
+      options_.T_body_camera.rotation().toRotationMatrix();
+  auto to_body =
+      [&](const PointObservation& p, Eigen::Vector3d* z, Eigen::Matrix3d* S) {
+        *z = options_.T_body_camera * p.p_camera;
+        const Eigen::Matrix3d cov = R_bc * p.covariance * R_bc.transpose();
+        *S = SqrtInfo<3>(Eigen::Matrix3d(0.5 * (cov + cov.transpose())));
+      };
+  PoseAlignmentOptions alignment = options_.alignment;
+  alignment.huber_threshold = options_.huber_threshold;
+
+  // The robot pose: the odometry prediction, aligned to the static points
+  // already in the window with the odometry as prior (pose_alignment.h).
+  SE3d X_init = first ? options_.initial_pose
+                      : poses_.at(prev) * in.odometry->T_prev_curr;
+  if (!first && options_.align_new_pose) {
+    std::vector<AlignmentPoint> known;
+    for (const PointObservation& p : in.points) {
+      if (p.object_id != kStaticObject) continue;
+      const double* m = window_.Data(StaticPointKey(p.track_id));
+      if (m == nullptr) continue;
+      AlignmentPoint a;
+      a.m_world = Eigen::Vector3d(m[0], m[1], m[2]);
+      to_body(p, &a.z_body, &a.sqrt_info);
+      known.push_back(a);
+    }
+    const PoseAlignment aligned = AlignPose(
+        known, X_init, SqrtInfo<6>(in.odometry->covariance), alignment);
+    X_init = aligned.T_world_body;
+  }
   double buffer[7];
   X_init.ToArray(buffer);
   window_.AddBlock(
@@ -304,15 +340,6 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
                       k);
   }
 
-  // Measurements in the body frame.
-  const Eigen::Matrix3d R_bc =
-      options_.T_body_camera.rotation().toRotationMatrix();
-  auto to_body =
-      [&](const PointObservation& p, Eigen::Vector3d* z, Eigen::Matrix3d* S) {
-        *z = options_.T_body_camera * p.p_camera;
-        const Eigen::Matrix3d cov = R_bc * p.covariance * R_bc.transpose();
-        *S = SqrtInfo<3>(Eigen::Matrix3d(0.5 * (cov + cov.transpose())));
-      };
   auto huber = [&]() { return new ceres::HuberLoss(options_.huber_threshold); };
 
   std::map<int64_t, std::vector<size_t>> by_object;
@@ -384,6 +411,25 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
           const Eigen::Matrix4d T = Eigen::umeyama(s, d, false);
           if (T.allFinite()) H_init = FromMatrix(T);
         }
+      }
+      if (options_.align_new_motions) {
+        // Umeyama weighs every point alike; refine with the points'
+        // information and the Huber loss of the hybrid motion factors:
+        // X^{-1} H (L_e m) - z = G^{-1} (L_e m) - z with G = H^{-1} X.
+        std::vector<AlignmentPoint> known;
+        for (size_t n = 0; n < indices.size(); ++n) {
+          const double* m = window_.Data(
+              DynamicPointKey(in.points[indices[n]].track_id, o.keyframe));
+          if (m == nullptr) continue;
+          AlignmentPoint a;
+          a.m_world = o.L_e * Eigen::Vector3d(m[0], m[1], m[2]);
+          a.z_body = z[n];
+          a.sqrt_info = S[n];
+          known.push_back(a);
+        }
+        const PoseAlignment aligned = AlignPose(
+            known, H_init.inverse() * X_init, Matrix6d::Zero(), alignment);
+        if (aligned.aligned) H_init = X_init * aligned.T_world_body.inverse();
       }
     }
     H_init.ToArray(buffer);

@@ -10,9 +10,12 @@
 //    observed points in the world) and motion H_e = I held by a tight prior;
 //    H_k per observed object and frame; m^W per static track; m^L per dynamic
 //    track and object keyframe;
-//  * initialises them: X_k = X_{k-1} Z; m^W = X_k z; H_k by aligning the
-//    object's known points (Umeyama, >= 3 points) or else by rolling the
-//    previous frame-to-frame motion forward; m^L = L_e^{-1} H_k^{-1} X_k z;
+//  * initialises them: X_k = X_{k-1} Z (optionally aligned to the static
+//    points already in the window, EstimatorOptions::align_new_pose);
+//    m^W = X_k z; H_k by aligning the object's known points (Umeyama, >= 3
+//    points, refined: align_new_motions) or else by rolling the previous
+//    frame-to-frame motion forward;
+//    m^L = L_e^{-1} H_k^{-1} X_k z;
 //  * adds the factors (factors/*: static point and hybrid motion with a
 //    Huber loss, odometry, object smoothing (Eq. 7) over consecutive motions,
 //    global pose, priors), solves, and marginalises the oldest frame when the
@@ -39,6 +42,7 @@
 #include "Eigen/Core"
 #include "ceres/solver.h"
 #include "dynojepp/estimation/object_centre.h"
+#include "dynojepp/estimation/pose_alignment.h"
 #include "dynojepp/estimation/status.h"
 #include "dynojepp/geometry/se3.h"
 #include "dynojepp/graph/marginalizer.h"
@@ -160,6 +164,21 @@ struct EstimatorOptions {
           .asDiagonal();
   // Huber threshold on whitened point residuals (ceres::HuberLoss(a)).
   double huber_threshold = 2.0;
+  // New-frame initialisation (issue #8, README "Performance").
+  // align_new_pose: X_k is the odometry prediction aligned to the static
+  // points already in the window (AlignPose, pose_alignment.h: their current
+  // estimates against this frame's measurements, with the Huber loss above
+  // and the odometry as prior); false: X_k = X_{k-1} Z.
+  // align_new_motions: each object's H_k (Umeyama on the object's known
+  // points, from X_k) is refined by AlignPose with the points' information
+  // and the Huber loss (Umeyama weighs every point alike); false: Umeyama.
+  // New points are placed from the result. Either falls back to the
+  // unaligned value when it does not apply (too few points, degenerate
+  // spread).
+  bool align_new_pose = false;
+  bool align_new_motions = true;
+  // Its settings (huber_threshold is taken from the option above).
+  PoseAlignmentOptions alignment;
   // An object needs this many points in a frame to get a motion there (fewer
   // are ignored for that frame): H_k has 6 degrees of freedom.
   int min_object_points = 3;

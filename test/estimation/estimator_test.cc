@@ -428,3 +428,81 @@ TEST(Estimator, DirectedPredictionFactorsInTheWindowDoNotChangeTheEstimate) {
 
 }  // namespace
 }  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+struct StartErrors {
+  double pose_t = 0.0, pose_r = 0.0;      // mean |X_init vs X_solved|
+  double motion_t = 0.0, motion_r = 0.0;  // mean |H_init vs H_solved|
+  int iterations = 0;
+};
+
+// The new frame's initial values (read back after AddMeasurements) against
+// the values the window solve gives them.
+StartErrors StartErrorsOf(const SyntheticScene& scene, bool align) {
+  EstimatorOptions options;
+  options.window_size = 10;
+  options.align_new_pose = align;
+  options.align_new_motions = align;
+  Estimator est(options);
+  StartErrors e;
+  int poses = 0, motions = 0;
+  for (const FrameInput& in : scene.frames) {
+    EXPECT_TRUE(est.AddMeasurements(in).ok());
+    const SE3d X0 = *est.Pose(in.frame);
+    std::map<int64_t, SE3d> H0;
+    for (int64_t object : est.Objects()) {
+      const Result<SE3d> H = est.Motion(object, in.frame);
+      if (H.ok()) H0[object] = *H;
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(options.solver, &est.window().problem(), &summary);
+    e.iterations += static_cast<int>(summary.iterations.size()) - 1;
+    EXPECT_TRUE(est.FinishFrame().ok());
+    if (in.frame < 3) continue;
+    const Vector6d dx = (X0.inverse() * *est.Pose(in.frame)).Log();
+    e.pose_t += dx.head<3>().norm();
+    e.pose_r += dx.tail<3>().norm();
+    ++poses;
+    for (const auto& [object, H] : H0) {
+      const Vector6d dh = (H.inverse() * *est.Motion(object, in.frame)).Log();
+      if (dh.norm() == 0.0) continue;  // a keyframe (H = I, held by a prior)
+      e.motion_t += dh.head<3>().norm();
+      e.motion_r += dh.tail<3>().norm();
+      ++motions;
+    }
+  }
+  e.pose_t /= poses;
+  e.pose_r /= poses;
+  e.motion_t /= std::max(1, motions);
+  e.motion_r /= std::max(1, motions);
+  return e;
+}
+
+// Issue 8: aligning the new frame to the points already in the window
+// starts it much nearer the solved estimate than the odometry prediction
+// (and the Umeyama fit from it) does, so the window solve has less to do.
+TEST(Estimator, NewFrameAlignmentStartsNearerTheSolvedEstimate) {
+  SyntheticSceneOptions so;
+  so.frames = 40;
+  so.odometry_sigma_t = 0.03;
+  so.odometry_sigma_r = 0.01;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  const StartErrors aligned = StartErrorsOf(scene, true);
+  const StartErrors odometry = StartErrorsOf(scene, false);
+  std::cout << "start error vs solved: pose " << aligned.pose_t << " m "
+            << aligned.pose_r << " rad (odometry " << odometry.pose_t << " m "
+            << odometry.pose_r << " rad); motion " << aligned.motion_t << " m "
+            << aligned.motion_r << " rad (" << odometry.motion_t << " m "
+            << odometry.motion_r << " rad); LM iterations "
+            << aligned.iterations << " (" << odometry.iterations << ")\n";
+  EXPECT_LT(aligned.pose_t, 0.3 * odometry.pose_t);
+  EXPECT_LT(aligned.pose_r, 0.3 * odometry.pose_r);
+  EXPECT_LT(aligned.motion_t, 0.7 * odometry.motion_t);
+  EXPECT_LT(aligned.motion_r, 0.7 * odometry.motion_r);
+  EXPECT_LE(aligned.iterations, odometry.iterations);
+}
+
+}  // namespace
+}  // namespace dynojepp
