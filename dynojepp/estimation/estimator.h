@@ -10,8 +10,8 @@
 //    observed points in the world) and motion H_e = I held by a tight prior;
 //    H_k per observed object and frame; m^W per static track; m^L per dynamic
 //    track and object keyframe;
-//  * initialises them: X_k = X_{k-1} Z (optionally aligned to the static
-//    points already in the window, EstimatorOptions::align_new_pose);
+//  * initialises them: X_k = X_{k-1} Z aligned to the static points already
+//    in the window (EstimatorOptions::align_new_pose);
 //    m^W = X_k z; H_k by aligning the object's known points (Umeyama, >= 3
 //    points, refined: align_new_motions) or else by rolling the previous
 //    frame-to-frame motion forward;
@@ -175,7 +175,7 @@ struct EstimatorOptions {
   // New points are placed from the result. Either falls back to the
   // unaligned value when it does not apply (too few points, degenerate
   // spread).
-  bool align_new_pose = false;
+  bool align_new_pose = true;
   bool align_new_motions = true;
   // Its settings (huber_threshold is taken from the option above).
   PoseAlignmentOptions alignment;

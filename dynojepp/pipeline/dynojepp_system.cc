@@ -369,7 +369,20 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   if (!added.ok()) return fail(last_pose, "estimation: " + added.message());
   track_gate_.Observe(input.frame);
   double* X_k = window.Data(PoseKey(k));
-  const Eigen::Vector3d pose_init = ToPlanar(SE3d::FromArray(X_k));
+  // The pre-solve pose of the planning heuristics below (path progress,
+  // local goal, warm start): the odometry prediction X_{k-1} Z, not the
+  // estimator's initial X_k, which EstimatorOptions::align_new_pose moves
+  // towards the static points. Measured (issue #8): with the aligned X_k
+  // here, test/pipeline's closed-loop exp03 drove 6 cm further by step 99
+  // and then stalled (every plan 2-10 mm short of the static clearance after
+  // the retry); with the odometry prediction the run is healthy.
+  Eigen::Vector3d pose_init = ToPlanar(SE3d::FromArray(X_k));
+  if (input.frame.odometry && estimator_.Frames().size() >= 2) {
+    const std::vector<int64_t> frames = estimator_.Frames();
+    const Result<SE3d> X_prev = estimator_.Pose(frames[frames.size() - 2]);
+    if (X_prev.ok())
+      pose_init = ToPlanar(X_prev.value() * input.frame.odometry->T_prev_curr);
+  }
 
   auto finish_frame = [&]() {
     window.RemoveModule(Module::kPlanning);
