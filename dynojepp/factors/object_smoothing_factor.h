@@ -4,6 +4,16 @@
 //   r = sqrt_info * Log(D_{k-1}^{-1} * D_k)                          [6]
 // Blocks: H_{k-2} [7], H_{k-1} [7], H_k [7] (^W_e H motions of one object,
 //         geometry/se3.h). L_e (the object's embedded frame) is stored.
+//
+// Create() returns analytic Jacobians (issue #8). With E = D_{k-1}^{-1} D_k
+// = L_e^{-1} H_{k-1}^{-1} H_{k-2} H_{k-1}^{-1} H_k L_e, xi = Log(E), the
+// motions perturbed on the right (H Exp([rho; phi])), Ad the SE(3) adjoint
+// and J_r^{-1} the inverse right Jacobian of SE(3):
+//   dr/dH_k     = S J_r^{-1}(xi) Ad(L_e^{-1}),
+//   dr/dH_{k-2} = S J_r^{-1}(xi) Ad(D_k^{-1}) Ad(L_e^{-1}),
+//   dr/dH_{k-1} = -S J_r^{-1}(xi) (Ad(E^{-1}) + Ad(D_k^{-1})) Ad(L_e^{-1});
+// CreateAutoDiff() the autodiff reference of the functor below (compared in
+// test/factors/analytic_jacobian_test.cc).
 #ifndef DYNOJEPP_FACTORS_OBJECT_SMOOTHING_FACTOR_H_
 #define DYNOJEPP_FACTORS_OBJECT_SMOOTHING_FACTOR_H_
 
@@ -46,9 +56,13 @@ struct ObjectSmoothingFactor {
     return true;
   }
 
-  // An AutoDiffCostFunction<ObjectSmoothingFactor, 6, 7, 7, 7>.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h).
   static ceres::CostFunction* Create(const SE3d& L_e,
                                      const Matrix6d& sqrt_info);
+  // An AutoDiffCostFunction<ObjectSmoothingFactor, 6, 7, 7, 7>.
+  static ceres::CostFunction* CreateAutoDiff(const SE3d& L_e,
+                                             const Matrix6d& sqrt_info);
 
  private:
   SE3d L_e_;

@@ -10,6 +10,7 @@
 #include "ceres/autodiff_cost_function.h"
 #include "dynojepp/factors/hybrid_motion_factor.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
 #include "estimation_jacobian_check.h"
 #include "gtest/gtest.h"
@@ -110,6 +111,42 @@ TEST_P(AnalyticJacobianTest, HybridMotionMatchesAutoDiff) {
   }
 }
 
+// Random states set the residual xi = Log(E) directly, with rotation angles
+// on both sides of the small-angle branch of J_r^{-1} (|phi|^2 = 1e-2) and
+// up to 2.5 rad: H_k = H_{k-1} H_{k-2}^{-1} H_{k-1} L_e E L_e^{-1}.
+TEST_P(AnalyticJacobianTest, ObjectSmoothingMatchesAutoDiff) {
+  std::mt19937 rng(23);
+  const double angles[] = {0.0, 0.03, 0.0999, 0.1001, 1.0, 2.5};
+  for (int trial = 0; trial < 18; ++trial) {
+    const SE3d L_e = testing_util::RandomPose(&rng, GetParam());
+    const SE3d H0 = testing_util::RandomPose(&rng, GetParam());
+    const SE3d H1 = H0 * SE3d::Exp(testing_util::RandomTangent(
+                             &rng, testing_util::Scale(GetParam())));
+    Vector6d xi =
+        testing_util::RandomTangent(&rng, testing_util::Scale(GetParam()));
+    if (GetParam() == StateKind::kRandom) {
+      const double angle = angles[trial % 6];
+      const Eigen::Vector3d phi = xi.tail<3>();
+      xi.tail<3>() = angle * phi.normalized();
+    }
+    const SE3d H2 =
+        H1 * H0.inverse() * H1 * L_e * SE3d::Exp(xi) * L_e.inverse();
+    const Matrix6d S = testing_util::RandomSqrtInfo<6>(&rng, GetParam());
+    std::unique_ptr<ceres::CostFunction> analytic(
+        ObjectSmoothingFactor::Create(L_e, S));
+    std::unique_ptr<ceres::CostFunction> autodiff(
+        ObjectSmoothingFactor::CreateAutoDiff(L_e, S));
+    EXPECT_LT(CompareCosts(*analytic,
+                           *autodiff,
+                           {testing_util::PoseArray(H0),
+                            testing_util::PoseArray(H1),
+                            testing_util::PoseArray(H2)},
+                           {true, true, true}),
+              1e-12)
+        << "trial " << trial;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(States,
                          AnalyticJacobianTest,
                          ::testing::Values(StateKind::kIdentity,
@@ -129,7 +166,11 @@ TEST(JacobianMode, SwitchSelectsAutoDiff) {
       StaticPointFactor::Create(z, Eigen::Matrix3d::Identity()));
   std::unique_ptr<ceres::CostFunction> c(
       HybridMotionFactor::Create(z, Eigen::Matrix3d::Identity(), SE3d()));
+  std::unique_ptr<ceres::CostFunction> d(
+      ObjectSmoothingFactor::Create(SE3d(), Matrix6d::Identity()));
   SetUseAnalyticJacobians(true);
+  std::unique_ptr<ceres::CostFunction> e(
+      ObjectSmoothingFactor::Create(SE3d(), Matrix6d::Identity()));
   using StaticAutoDiff =
       ceres::AutoDiffCostFunction<StaticPointFactor, 3, 7, 3>;
   using HybridAutoDiff =
@@ -137,6 +178,10 @@ TEST(JacobianMode, SwitchSelectsAutoDiff) {
   EXPECT_EQ(dynamic_cast<StaticAutoDiff*>(a.get()), nullptr);
   EXPECT_NE(dynamic_cast<StaticAutoDiff*>(b.get()), nullptr);
   EXPECT_NE(dynamic_cast<HybridAutoDiff*>(c.get()), nullptr);
+  using SmoothingAutoDiff =
+      ceres::AutoDiffCostFunction<ObjectSmoothingFactor, 6, 7, 7, 7>;
+  EXPECT_NE(dynamic_cast<SmoothingAutoDiff*>(d.get()), nullptr);
+  EXPECT_EQ(dynamic_cast<SmoothingAutoDiff*>(e.get()), nullptr);
 }
 
 }  // namespace
