@@ -58,7 +58,7 @@ DEFINE_string(ablations,
               "",
               "variants of the reference directed/decoupled runs, comma "
               "separated, each a '+'-joined list of: base, autodiff (autodiff "
-              "Jacobians for the point factors), blanket, tracks, drop "
+              "Jacobians for the point and smoothing factors), blanket, tracks, drop "
               "(point marginalisation), roundsK (DirectedSolver max_rounds), "
               "itersK (LM iterations per solve), ftolX (LM function "
               "tolerance), dense / sparse (one prior / one per object), "
@@ -69,7 +69,8 @@ DEFINE_string(ablations,
               "(use_explicit_schur_complement), etaX (CG forcing "
               "sequence), gtolX (LM gradient tolerance), eigensparse "
               "(EIGEN_SPARSE), nojacobi (no Jacobi "
-              "scaling), nocaps (no stage overrides), old (dense + "
+              "scaling), truecost (Problem::Evaluate for every stage's "
+              "initial and final cost), nocaps (no stage overrides), old (dense + "
               "nocaps: the defaults before session 3)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 DEFINE_string(variant,
@@ -185,6 +186,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     } else if (part.rfind("gtol", 0) == 0) {
       c->solver.gradient_tolerance = std::stod(part.substr(4));
+    } else if (part == "truecost") {
+      c->evaluate_true_costs = true;
     } else if (part == "nojacobi") {
       c->solver.jacobi_scaling = false;
     } else if (part.rfind("rounds", 0) == 0) {

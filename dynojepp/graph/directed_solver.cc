@@ -150,18 +150,25 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
         "callback of the frozen-at-linearisation policy";
     return report;
   }
-  const int callbacks_before = snapshot_.num_callbacks();
-  if (!TrueCost(problem, &report.initial_cost)) {
-    report.message = "the initial cost could not be evaluated";
-    return report;
-  }
-  if (per_linearisation && snapshot_.num_callbacks() == callbacks_before) {
-    report.message =
-        "the problem was not built with "
-        "DirectedSolver::ProblemOptions() (no evaluation "
-        "callback), so the frozen-at-linearisation policy cannot "
-        "work";
-    return report;
+  // The true costs come from Ceres' own summary where that is the same
+  // number (README "Performance"); the per-linearisation policy always
+  // evaluates the initial cost, which also proves the callback is installed.
+  const bool evaluate_initial = evaluate_true_costs_ || per_linearisation;
+  if (evaluate_initial) {
+    const int callbacks_before = snapshot_.num_callbacks();
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.initial_cost)) {
+      report.message = "the initial cost could not be evaluated";
+      return report;
+    }
+    if (per_linearisation && snapshot_.num_callbacks() == callbacks_before) {
+      report.message =
+          "the problem was not built with "
+          "DirectedSolver::ProblemOptions() (no evaluation "
+          "callback), so the frozen-at-linearisation policy cannot "
+          "work";
+      return report;
+    }
   }
 
   ceres::Solver::Options solver_options = options;
@@ -175,6 +182,11 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   const int rounds = per_solve ? std::max(1, max_rounds) : 1;
   const double tolerance_scale = solver_options.parameter_tolerance;
   double radius = solver_options.initial_trust_region_radius;
+  bool have_initial = evaluate_initial;
+  // Whether Ceres' final cost of the last round is the true final cost (see
+  // the comment after the loop).
+  bool ceres_final_is_true = false;
+  double ceres_final = 0.0;
   for (int round = 0; round < rounds; ++round) {
     const double tolerance =
         tolerance_scale * (snapshot_.MaxAbsSource() + tolerance_scale);
@@ -192,6 +204,18 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     ceres::Solver::Summary summary;
     ceres::Solve(round_options, problem, &summary);
     ++report.rounds;
+    // Ceres' initial cost (minimiser cost of the first iterate + the cost of
+    // the residual blocks it removed as fixed) is the true cost on entry: the
+    // sources are frozen at their live values and nothing has moved yet. -1
+    // if Ceres did not get that far.
+    if (!have_initial && summary.initial_cost >= 0.0) {
+      report.initial_cost = summary.initial_cost;
+      have_initial = true;
+    }
+    ceres_final = summary.final_cost;
+    ceres_final_is_true = summary.final_cost >= 0.0 &&
+                          !solver_options.use_nonmonotonic_steps &&
+                          !per_linearisation;
     // Ceres leaves the counts at -1 when it returns before iterating (no
     // variable parameter block).
     report.successful_steps += std::max(0, summary.num_successful_steps);
@@ -216,14 +240,37 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     // graph the upstream blocks do not depend on the downstream ones, so the
     // last round normally only moves the downstream blocks.
     const double change = snapshot_.Refreeze();
+    // Frozen sources that moved in this round: Ceres' final cost read the
+    // old frozen values, not the live ones.
+    if (change != 0.0) ceres_final_is_true = false;
     if (change <= tolerance && !(settled && settled->terminated())) break;
   }
   if (UsesSnapshot()) snapshot_.Disengage();
 
   report.iterations = report.successful_steps + report.unsuccessful_steps;
-  if (!TrueCost(problem, &report.final_cost)) {
-    report.termination = ceres::FAILURE;
-    report.message += " (the final cost could not be evaluated)";
+  if (!have_initial) {
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.initial_cost)) {
+      report.message += " (the initial cost could not be evaluated)";
+    }
+  }
+  // Ceres' final cost is the minimum cost over its iterations (for monotonic
+  // LM: that of the iterate it returns) of the objective it saw. That is the
+  // true objective unless steps were non-monotonic, the sources were
+  // re-snapshotted at linearisations, or frozen sources moved in the last
+  // kFrozenPerSolve round (e.g. the one round of a stage whose sources are
+  // constant blocks never moves them). A FAILURE ends the loop before the
+  // refreeze, so it is evaluated as well.
+  if (!evaluate_true_costs_ && ceres_final_is_true &&
+      report.termination != ceres::FAILURE &&
+      report.termination != ceres::USER_FAILURE) {
+    report.final_cost = ceres_final;
+  } else {
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.final_cost)) {
+      report.termination = ceres::FAILURE;
+      report.message += " (the final cost could not be evaluated)";
+    }
   }
   report.time_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)

@@ -98,8 +98,12 @@ constexpr DirectedPolicy kDefaultDirectedPolicy =
 const char* DirectedPolicyName(DirectedPolicy policy);
 
 // What a solve did. Costs are of the true objective (directed factors reading
-// live sources), recomputed after the solve, so they are comparable across
-// policies.
+// live sources), so they are comparable across policies: taken from Ceres'
+// summary where it computed exactly that number (always the initial cost but
+// under kFrozenAtLinearisation; the final cost of monotonic solves whose
+// frozen sources did not move in the last round, e.g. every stage of a
+// module sweep), else recomputed with Problem::Evaluate. Equal to round-off
+// either way (test/graph/directed_solver_test.cc).
 struct SolveReport {
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int rounds = 0;      // ceres::Solve calls (kFrozenPerSolve re-solves)
@@ -110,6 +114,8 @@ struct SolveReport {
   std::string message;
   double initial_cost = 0.0;
   double final_cost = 0.0;
+  // Problem::Evaluate calls made for the two costs (0, 1 or 2).
+  int true_cost_evaluations = 0;
   double time_seconds = 0.0;
   // Ceres' own time breakdown, summed over the rounds (Solver::Summary):
   // preprocessing (program reduction, ordering, symbolic analysis), residual
@@ -139,6 +145,14 @@ class DirectedSolver {
   DirectedSolver& operator=(const DirectedSolver&) = delete;
 
   DirectedPolicy policy() const { return policy_; }
+
+  // true: evaluate both costs with Problem::Evaluate in every Solve (the
+  // behaviour before issue #8; a reference for tests and the bench's
+  // "truecost" ablation). Default false (see SolveReport).
+  void set_evaluate_true_costs(bool evaluate) {
+    evaluate_true_costs_ = evaluate;
+  }
+  bool evaluate_true_costs() const { return evaluate_true_costs_; }
 
   // `base` with the evaluation callback the policy needs. The Problem must be
   // constructed with these options and must not outlive this object.
@@ -175,6 +189,7 @@ class DirectedSolver {
 
   DirectedPolicy policy_;
   int max_rounds_;
+  bool evaluate_true_costs_ = false;
   SourceSnapshot snapshot_;
 };
 

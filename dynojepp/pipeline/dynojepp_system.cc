@@ -110,6 +110,7 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
       horizon_(config.mpc.horizon),
       previous_plan_(config.mpc.horizon),
       track_gate_(config.track_gate) {
+  solver_.set_evaluate_true_costs(config.evaluate_true_costs);
   if (esdf == nullptr) {
     throw std::invalid_argument("DynoJeppSystem: the Esdf must not be null");
   }

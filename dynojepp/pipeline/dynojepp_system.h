@@ -201,6 +201,10 @@ struct DynoJeppConfig {
   SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)
+  // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
+  // initial and final cost with Problem::Evaluate instead of taking them from
+  // Ceres where they are the same (bench ablation "truecost").
+  bool evaluate_true_costs = false;
 
   DynoJeppConfig();
 };

@@ -182,6 +182,83 @@ TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
   }
 }
 
+// The reported costs are the true objective (Problem::Evaluate with live
+// sources) before and after the solve, whether taken from Ceres' summary or
+// evaluated, for every policy, with default and tight tolerances.
+TEST(DirectedSolverTest, ReportedCostsAreTheTrueCosts) {
+  const DirectedPolicy policies[] = {DirectedPolicy::kPlainLM,
+                                     DirectedPolicy::kNonmonotonic,
+                                     DirectedPolicy::kFrozenAtLinearisation,
+                                     DirectedPolicy::kFrozenPerSolve};
+  for (const ToyGraph& graph : {MakeLineToyGraph(), MakePoseChainToyGraph()}) {
+    for (const DirectedPolicy policy : policies) {
+      for (const bool tight : {false, true}) {
+        ToyInstance instance(graph, Flow::kDirected, policy);
+        double initial = 0.0, final_cost = 0.0;
+        ASSERT_TRUE(
+            instance.problem().Evaluate(ceres::Problem::EvaluateOptions(),
+                                        &initial,
+                                        nullptr,
+                                        nullptr,
+                                        nullptr));
+        ceres::Solver::Options options =
+            tight ? TightSolverOptions() : ceres::Solver::Options();
+        const SolveReport report = instance.Solve(options);
+        ASSERT_TRUE(report.usable()) << report.message;
+        ASSERT_TRUE(
+            instance.problem().Evaluate(ceres::Problem::EvaluateOptions(),
+                                        &final_cost,
+                                        nullptr,
+                                        nullptr,
+                                        nullptr));
+        const std::string what = graph.name() + " " +
+                                 DirectedPolicyName(policy) +
+                                 (tight ? " tight" : " default");
+        EXPECT_NEAR(report.initial_cost, initial, 1e-12 * (1.0 + initial))
+            << what;
+        EXPECT_NEAR(report.final_cost, final_cost, 1e-12 * (1.0 + final_cost))
+            << what;
+        EXPECT_LE(report.true_cost_evaluations, 2) << what;
+      }
+    }
+  }
+}
+
+// A stage whose sources are constant blocks (each stage of the pipeline's
+// module sweep): one kFrozenPerSolve round, both costs from Ceres' summary
+// and no Problem::Evaluate; with set_evaluate_true_costs the same costs from
+// two evaluations.
+TEST(DirectedSolverTest, ConstantSourcesNeedNoCostEvaluation) {
+  for (const bool evaluate : {false, true}) {
+    DirectedSolver solver;
+    solver.set_evaluate_true_costs(evaluate);
+    double x1 = 2.0, x2 = 0.0;
+    ceres::Problem problem(solver.ProblemOptions());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{1.0}),
+        nullptr,
+        &x1);
+    problem.AddResidualBlock(
+        solver.MakeDirected(
+            new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
+        nullptr,
+        &x1,
+        &x2);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
+        nullptr,
+        &x2);
+    problem.SetParameterBlockConstant(&x1);
+    const SolveReport report = solver.Solve(TightSolverOptions(), &problem, 1);
+    ASSERT_TRUE(report.usable()) << report.message;
+    EXPECT_EQ(report.true_cost_evaluations, evaluate ? 2 : 0);
+    // cost = 0.5 ((x1 - 1)^2 + (x2 - x1 - 1)^2 + x2^2), x2 -> 1.5.
+    EXPECT_NEAR(report.initial_cost, 0.5 * (1.0 + 9.0), 1e-12);
+    EXPECT_NEAR(report.final_cost, 0.5 * (1.0 + 2.25 + 2.25), 1e-9);
+    EXPECT_NEAR(x2, 1.5, 1e-7);
+  }
+}
+
 // A stage with nothing variable (Ceres returns before iterating and leaves
 // its step counts at -1): the report counts zero steps, not negative ones.
 TEST(DirectedSolverTest, NothingVariableCountsNoSteps) {
@@ -199,6 +276,8 @@ TEST(DirectedSolverTest, NothingVariableCountsNoSteps) {
   EXPECT_EQ(report.unsuccessful_steps, 0);
   EXPECT_EQ(report.iterations, 0);
   EXPECT_EQ(x, 1.0);
+  EXPECT_EQ(report.initial_cost, 0.5);  // Ceres' fixed cost
+  EXPECT_EQ(report.final_cost, 0.5);
 }
 
 TEST(DirectedSolverTest, OptionsFollowThePolicy) {
