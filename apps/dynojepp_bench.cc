@@ -54,24 +54,25 @@ DEFINE_string(
     "Ceres sparse linear algebra library: SUITE_SPARSE, EIGEN_SPARSE, "
     "CX_SPARSE (empty: default)");
 DEFINE_double(function_tolerance, -1, "LM function tolerance (-1: default)");
-DEFINE_string(ablations,
-              "",
-              "variants of the reference directed/decoupled runs, comma "
-              "separated, each a '+'-joined list of: base, autodiff (autodiff "
-              "Jacobians for the point and smoothing factors), blanket, tracks, drop "
-              "(point marginalisation), roundsK (DirectedSolver max_rounds), "
-              "itersK (LM iterations per solve), ftolX (LM function "
-              "tolerance), dense / sparse (one prior / one per object), "
-              "estitersK, preditersK, planitersK (stage iteration caps), "
-              "estftolX, {est,pred,plan}ls_TYPE (stage linear solver, e.g. "
-              "planls_dense_qr), prec_TYPE (preconditioner of the iterative "
-              "solvers, e.g. prec_schur_jacobi), explicitschur "
-              "(use_explicit_schur_complement), etaX (CG forcing "
-              "sequence), gtolX (LM gradient tolerance), eigensparse "
-              "(EIGEN_SPARSE), nojacobi (no Jacobi "
-              "scaling), truecost (Problem::Evaluate for every stage's "
-              "initial and final cost), nocaps (no stage overrides), old (dense + "
-              "nocaps: the defaults before session 3)");
+DEFINE_string(
+    ablations,
+    "",
+    "variants of the reference directed/decoupled runs, comma "
+    "separated, each a '+'-joined list of: base, autodiff (autodiff "
+    "Jacobians for the point and smoothing factors), blanket, tracks, drop "
+    "(point marginalisation), roundsK (DirectedSolver max_rounds), "
+    "itersK (LM iterations per solve), ftolX (LM function "
+    "tolerance), dense / sparse (one prior / one per object), "
+    "estitersK, preditersK, planitersK (stage iteration caps), "
+    "estftolX, {est,pred,plan}ls_TYPE (stage linear solver, e.g. "
+    "planls_dense_qr), prec_TYPE (preconditioner of the iterative "
+    "solvers, e.g. prec_schur_jacobi), explicitschur "
+    "(use_explicit_schur_complement), etaX (CG forcing "
+    "sequence), gtolX (LM gradient tolerance), eigensparse "
+    "(EIGEN_SPARSE), nojacobi (no Jacobi "
+    "scaling), truecost (Problem::Evaluate for every stage's "
+    "initial and final cost), nocaps (no stage overrides), old (dense + "
+    "nocaps: the defaults before session 3)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 DEFINE_string(variant,
               "",
@@ -322,7 +323,8 @@ std::string TableRow(const Row& row) {
 std::string ProfileHeader() {
   return "| run | flow | step ms | estimation ms (iters) | prediction ms "
          "(iters) | planning ms (iters) | Ceres preprocess ms | evaluate ms | "
-         "linear solver ms | marginalise ms | rest of step ms |\n"
+         "linear solver ms (estimation CG iters) | marginalise ms | rest of "
+         "step ms |\n"
          "|---|---|---|---|---|---|---|---|---|---|---|\n";
 }
 
@@ -340,24 +342,26 @@ std::string ProfileRow(const Row& row) {
     rest.push_back(row.r.step_ms[i] - row.r.solve_ms[i] -
                    row.r.marginalize_ms[i]);
   char buf[512];
-  std::snprintf(buf,
-                sizeof(buf),
-                "| %s | %s | %.2f | %.2f (%.0f) | %.2f (%.0f) | %.2f (%.0f) | "
-                "%.2f | %.2f | %.2f | %.2f | %.2f |\n",
-                row.label.c_str(),
-                row.flow.c_str(),
-                dynojepp::Percentile(row.r.step_ms, 0.5),
-                med([](const P& p) { return p.stage_ms[0]; }),
-                med([](const P& p) { return double(p.stage_iterations[0]); }),
-                med([](const P& p) { return p.stage_ms[1]; }),
-                med([](const P& p) { return double(p.stage_iterations[1]); }),
-                med([](const P& p) { return p.stage_ms[2]; }),
-                med([](const P& p) { return double(p.stage_iterations[2]); }),
-                med([](const P& p) { return p.preprocessor_ms; }),
-                med([](const P& p) { return p.evaluation_ms; }),
-                med([](const P& p) { return p.linear_solver_ms; }),
-                dynojepp::Percentile(row.r.marginalize_ms, 0.5),
-                dynojepp::Percentile(rest, 0.5));
+  std::snprintf(
+      buf,
+      sizeof(buf),
+      "| %s | %s | %.2f | %.2f (%.0f) | %.2f (%.0f) | %.2f (%.0f) | "
+      "%.2f | %.2f | %.2f (%.0f) | %.2f | %.2f |\n",
+      row.label.c_str(),
+      row.flow.c_str(),
+      dynojepp::Percentile(row.r.step_ms, 0.5),
+      med([](const P& p) { return p.stage_ms[0]; }),
+      med([](const P& p) { return double(p.stage_iterations[0]); }),
+      med([](const P& p) { return p.stage_ms[1]; }),
+      med([](const P& p) { return double(p.stage_iterations[1]); }),
+      med([](const P& p) { return p.stage_ms[2]; }),
+      med([](const P& p) { return double(p.stage_iterations[2]); }),
+      med([](const P& p) { return p.preprocessor_ms; }),
+      med([](const P& p) { return p.evaluation_ms; }),
+      med([](const P& p) { return p.linear_solver_ms; }),
+      med([](const P& p) { return double(p.estimation_linear_iterations); }),
+      dynojepp::Percentile(row.r.marginalize_ms, 0.5),
+      dynojepp::Percentile(rest, 0.5));
   return buf;
 }
 
@@ -454,17 +458,22 @@ int main(int argc, char** argv) {
     std::snprintf(
         buf,
         sizeof(buf),
-        "## Point factors: one Evaluate with all Jacobians (CPU ns)\n\n"
+        "## Point and smoothing factors: one Evaluate with all Jacobians "
+        "(CPU ns)\n\n"
         "| factor | analytic | autodiff | autodiff / analytic |\n"
         "|---|---|---|---|\n"
         "| static point | %.0f | %.0f | %.2f |\n"
-        "| hybrid motion | %.0f | %.0f | %.2f |\n\n",
+        "| hybrid motion | %.0f | %.0f | %.2f |\n"
+        "| object smoothing | %.0f | %.0f | %.2f |\n\n",
         t.static_point_analytic_ns,
         t.static_point_autodiff_ns,
         t.static_point_autodiff_ns / t.static_point_analytic_ns,
         t.hybrid_motion_analytic_ns,
         t.hybrid_motion_autodiff_ns,
-        t.hybrid_motion_autodiff_ns / t.hybrid_motion_analytic_ns);
+        t.hybrid_motion_autodiff_ns / t.hybrid_motion_analytic_ns,
+        t.object_smoothing_analytic_ns,
+        t.object_smoothing_autodiff_ns,
+        t.object_smoothing_autodiff_ns / t.object_smoothing_analytic_ns);
     md << buf;
   }
 

@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include "dynojepp/factors/hybrid_motion_factor.h"
+#include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
 #include "dynojepp/map/synthetic_maps.h"
 #include "dynojepp/pipeline/sim_controller.h"
@@ -64,7 +65,7 @@ std::string SerializeBenchRunResult(const BenchRunResult& r) {
     for (int s = 0; s < StepProfile::kStages; ++s)
       os << p.stage_ms[s] << ' ' << p.stage_iterations[s] << ' ';
     os << p.preprocessor_ms << ' ' << p.evaluation_ms << ' '
-       << p.linear_solver_ms << '\n';
+       << p.linear_solver_ms << ' ' << p.estimation_linear_iterations << '\n';
   }
   os << r.first_failure;
   return os.str();
@@ -96,7 +97,8 @@ bool ParseBenchRunResult(const std::string& text, BenchRunResult* r) {
     for (int s = 0; s < StepProfile::kStages; ++s) {
       if (!(is >> p.stage_ms[s] >> p.stage_iterations[s])) return false;
     }
-    if (!(is >> p.preprocessor_ms >> p.evaluation_ms >> p.linear_solver_ms))
+    if (!(is >> p.preprocessor_ms >> p.evaluation_ms >> p.linear_solver_ms >>
+          p.estimation_linear_iterations))
       return false;
     r->profile.push_back(p);
   }
@@ -171,6 +173,14 @@ FactorEvaluationTimes TimeFactorEvaluations(int reps) {
   t.hybrid_motion_analytic_ns = EvaluateNs(*c, {X, H, m}, reps);
   c.reset(HybridMotionFactor::CreateAutoDiff(z, S, L_e));
   t.hybrid_motion_autodiff_ns = EvaluateNs(*c, {X, H, m}, reps);
+  // Three random motions (the large-angle branch of J_r^{-1}).
+  const std::vector<double> H1 = pose(), H2 = pose();
+  Matrix6d S6 = Matrix6d::Identity();
+  S6(0, 4) = 0.2;
+  c.reset(ObjectSmoothingFactor::Create(L_e, S6));
+  t.object_smoothing_analytic_ns = EvaluateNs(*c, {H, H1, H2}, reps);
+  c.reset(ObjectSmoothingFactor::CreateAutoDiff(L_e, S6));
+  t.object_smoothing_autodiff_ns = EvaluateNs(*c, {H, H1, H2}, reps);
   return t;
 }
 
@@ -312,6 +322,8 @@ BenchRunResult RunBench(const BenchScene& scene,
       p.preprocessor_ms += 1e3 * st.preprocessor_seconds;
       p.evaluation_ms += 1e3 * (st.residual_seconds + st.jacobian_seconds);
       p.linear_solver_ms += 1e3 * st.linear_solver_seconds;
+      if (slot == 0)
+        p.estimation_linear_iterations += st.linear_solver_iterations;
     }
     result.profile.push_back(p);
   }

@@ -83,6 +83,9 @@ struct StepProfile {
   double preprocessor_ms = 0.0;  // summed over the stages
   double evaluation_ms = 0.0;    // residuals + Jacobians
   double linear_solver_ms = 0.0;
+  // Linear-solver iterations (CG steps of the iterative solvers, 1 per LM
+  // iteration for the direct ones) of the estimation stage (stage 0).
+  int estimation_linear_iterations = 0;
 };
 
 struct BenchRunResult {
@@ -146,13 +149,16 @@ struct LineFit {
 LineFit FitLine(const std::vector<double>& x, const std::vector<double>& y);
 
 // Nanoseconds per CostFunction::Evaluate with residuals and all Jacobians
-// (thread CPU time over `reps` calls after a warm-up) of the point factors,
-// analytic (Create) and autodiff (CreateAutoDiff), at a random state.
+// (thread CPU time over `reps` calls after a warm-up) of the point factors
+// and the object smoothing factor, analytic (Create) and autodiff
+// (CreateAutoDiff), at a random state.
 struct FactorEvaluationTimes {
   double static_point_analytic_ns = 0.0;
   double static_point_autodiff_ns = 0.0;
   double hybrid_motion_analytic_ns = 0.0;
   double hybrid_motion_autodiff_ns = 0.0;
+  double object_smoothing_analytic_ns = 0.0;
+  double object_smoothing_autodiff_ns = 0.0;
 };
 FactorEvaluationTimes TimeFactorEvaluations(int reps = 200000);
 

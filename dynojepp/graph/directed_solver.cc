@@ -226,6 +226,8 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     report.residual_seconds += summary.residual_evaluation_time_in_seconds;
     report.jacobian_seconds += summary.jacobian_evaluation_time_in_seconds;
     report.linear_solver_seconds += summary.linear_solver_time_in_seconds;
+    for (const ceres::IterationSummary& it : summary.iterations)
+      report.linear_solver_iterations += it.linear_solver_iterations;
     if (!summary.iterations.empty()) {
       radius = std::clamp(summary.iterations.back().trust_region_radius,
                           solver_options.min_trust_region_radius * 1e3,

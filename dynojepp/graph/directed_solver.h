@@ -125,6 +125,10 @@ struct SolveReport {
   double residual_seconds = 0.0;
   double jacobian_seconds = 0.0;
   double linear_solver_seconds = 0.0;
+  // Linear-solver iterations summed over Ceres' iterations and the rounds
+  // (IterationSummary::linear_solver_iterations: CG steps for the iterative
+  // solvers, 1 for the direct ones).
+  int linear_solver_iterations = 0;
 
   // CONVERGENCE or NO_CONVERGENCE (iteration limit): the parameter blocks hold
   // the solver's last accepted iterate.

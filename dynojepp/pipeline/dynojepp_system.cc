@@ -294,14 +294,19 @@ bool DynoJeppSystem::StagedEstimation() const {
 SolveReport DynoJeppSystem::SolveStage(
     const std::vector<Module>& variable_modules, int max_rounds) {
   Window& window = estimator_.window();
-  std::vector<Key> frozen;
+  ceres::Problem& problem = window.problem();
+  // One map lookup per block (the block's data pointer is in its info),
+  // then Ceres directly: this runs over every block of the window for each
+  // stage.
+  std::vector<double*> frozen;
   for (const Key& key : window.Keys()) {
-    const Module m = window.Find(key)->module;
-    if (std::find(variable_modules.begin(), variable_modules.end(), m) ==
-            variable_modules.end() &&
-        !window.IsConstant(key)) {
-      window.SetConstant(key);
-      frozen.push_back(key);
+    const BlockInfo* info = window.Find(key);
+    if (std::find(variable_modules.begin(),
+                  variable_modules.end(),
+                  info->module) == variable_modules.end() &&
+        !problem.IsParameterBlockConstant(info->data)) {
+      problem.SetParameterBlockConstant(info->data);
+      frozen.push_back(info->data);
     }
   }
   ceres::Solver::Options options = config_.solver;
@@ -333,7 +338,7 @@ SolveReport DynoJeppSystem::SolveStage(
       solver_.Solve(options,
                     &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds);
-  for (const Key& key : frozen) window.SetVariable(key);
+  for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }
 
