@@ -18,6 +18,20 @@ bool TrueCost(ceres::Problem* problem, double* cost) {
   return problem->Evaluate(options, cost, nullptr, nullptr, nullptr);
 }
 
+// The summed cost (loss applied) of `ids` at the current parameter values.
+bool SumCosts(const ceres::Problem& problem,
+              const std::vector<ceres::ResidualBlockId>& ids,
+              double* cost) {
+  *cost = 0.0;
+  for (ceres::ResidualBlockId id : ids) {
+    double c = 0.0;
+    if (!problem.EvaluateResidualBlock(id, true, &c, nullptr, nullptr))
+      return false;
+    *cost += c;
+  }
+  return true;
+}
+
 // Ends a frozen-per-solve round early once the sources have settled away
 // from their frozen values: planning further against stale sources is wasted
 // work. "Settled": the last accepted step moved them by less than
@@ -187,6 +201,10 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   // the comment after the loop).
   bool ceres_final_is_true = false;
   double ceres_final = 0.0;
+  // The bound residual blocks whose sources moved in the last round, and
+  // their cost with the frozen sources (what Ceres' final cost contains).
+  std::vector<ceres::ResidualBlockId> moved;
+  double moved_frozen_cost = 0.0;
   for (int round = 0; round < rounds; ++round) {
     const double tolerance =
         tolerance_scale * (snapshot_.MaxAbsSource() + tolerance_scale);
@@ -241,13 +259,35 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     // moving (Ceres' own step-size criterion, on the sources). In a directed
     // graph the upstream blocks do not depend on the downstream ones, so the
     // last round normally only moves the downstream blocks.
-    const double change = snapshot_.Refreeze();
-    // Frozen sources that moved in this round: Ceres' final cost read the
-    // old frozen values, not the live ones.
-    if (change != 0.0) ceres_final_is_true = false;
-    if (change <= tolerance && !(settled && settled->terminated())) break;
+    const double change = snapshot_.MaxDisplacement();
+    const bool last =
+        round + 1 == rounds ||
+        (change <= tolerance && !(settled && settled->terminated()));
+    if (last) {
+      // Frozen sources that moved in this round: Ceres' final cost read the
+      // frozen values in the bound factors that have them. Their costs with
+      // the frozen values now, and with the live ones after Disengage(),
+      // correct it (cheaper than evaluating the whole problem).
+      if (change != 0.0 && !evaluate_true_costs_) {
+        moved = snapshot_.BoundBlocksWithMovedSources();
+        if (!SumCosts(*problem, moved, &moved_frozen_cost)) {
+          ceres_final_is_true = false;
+        }
+      }
+      break;
+    }
+    snapshot_.Refreeze();
   }
   if (UsesSnapshot()) snapshot_.Disengage();
+  if (!moved.empty() && ceres_final_is_true) {
+    double live = 0.0;
+    if (SumCosts(*problem, moved, &live)) {
+      ceres_final += live - moved_frozen_cost;
+      report.reevaluated_residual_blocks = static_cast<int>(moved.size());
+    } else {
+      ceres_final_is_true = false;
+    }
+  }
 
   report.iterations = report.successful_steps + report.unsuccessful_steps;
   if (!have_initial) {
@@ -258,11 +298,11 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   }
   // Ceres' final cost is the minimum cost over its iterations (for monotonic
   // LM: that of the iterate it returns) of the objective it saw. That is the
-  // true objective unless steps were non-monotonic, the sources were
-  // re-snapshotted at linearisations, or frozen sources moved in the last
-  // kFrozenPerSolve round (e.g. the one round of a stage whose sources are
-  // constant blocks never moves them). A FAILURE ends the loop before the
-  // refreeze, so it is evaluated as well.
+  // true objective (after the correction above for bound factors whose
+  // frozen sources moved in the last kFrozenPerSolve round) unless steps
+  // were non-monotonic or the sources were re-snapshotted at
+  // linearisations. A FAILURE ends the loop before the correction, so it is
+  // evaluated as well.
   if (!evaluate_true_costs_ && ceres_final_is_true &&
       report.termination != ceres::FAILURE &&
       report.termination != ceres::USER_FAILURE) {

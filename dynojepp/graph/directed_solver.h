@@ -99,11 +99,12 @@ const char* DirectedPolicyName(DirectedPolicy policy);
 
 // What a solve did. Costs are of the true objective (directed factors reading
 // live sources), so they are comparable across policies: taken from Ceres'
-// summary where it computed exactly that number (always the initial cost but
-// under kFrozenAtLinearisation; the final cost of monotonic solves whose
-// frozen sources did not move in the last round, e.g. every stage of a
-// module sweep), else recomputed with Problem::Evaluate. Equal to round-off
-// either way (test/graph/directed_solver_test.cc).
+// summary where it computed that number (the initial cost but under
+// kFrozenAtLinearisation; the final cost of monotonic kPlainLM and
+// kFrozenPerSolve solves, for the latter plus the change of the bound
+// factors whose frozen sources moved in the last round, re-evaluated one by
+// one), else recomputed with Problem::Evaluate. Equal to round-off either
+// way (test/graph/directed_solver_test.cc).
 struct SolveReport {
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int rounds = 0;      // ceres::Solve calls (kFrozenPerSolve re-solves)
@@ -114,8 +115,11 @@ struct SolveReport {
   std::string message;
   double initial_cost = 0.0;
   double final_cost = 0.0;
-  // Problem::Evaluate calls made for the two costs (0, 1 or 2).
+  // Problem::Evaluate calls made for the two costs (0, 1 or 2), and the
+  // residual blocks evaluated instead to correct Ceres' final cost for
+  // moved frozen sources.
   int true_cost_evaluations = 0;
+  int reevaluated_residual_blocks = 0;
   double time_seconds = 0.0;
   // Ceres' own time breakdown, summed over the rounds (Solver::Summary):
   // preprocessing (program reduction, ordering, symbolic analysis), residual

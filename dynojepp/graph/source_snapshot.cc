@@ -23,6 +23,7 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
     if (directed == nullptr || directed->snapshot() != this) continue;
     problem.GetParameterBlocksForResidualBlock(id, &blocks);
     std::vector<int> index(blocks.size(), -1);
+    std::vector<size_t> source_indices;
     for (int source : directed->source_blocks()) {
       const double* live = blocks[source];
       auto it = source_index_.find(live);
@@ -32,8 +33,10 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
             {live, std::vector<double>(problem.ParameterBlockSize(live))});
       }
       index[source] = static_cast<int>(it->second);
+      source_indices.push_back(it->second);
     }
     found.emplace_back(directed, std::move(index));
+    bound_.emplace_back(id, std::move(source_indices));
   }
   for (const auto& [directed, index] : found) {
     std::vector<const double*> frozen(index.size(), nullptr);
@@ -61,6 +64,7 @@ void SourceSnapshot::Disengage() {
   sources_.clear();
   source_index_.clear();
   by_factor_.clear();
+  bound_.clear();
 }
 
 void SourceSnapshot::PrepareForEvaluation(bool evaluate_jacobians,
@@ -90,6 +94,25 @@ double SourceSnapshot::MaxDisplacement() const {
     }
   }
   return change;
+}
+
+std::vector<ceres::ResidualBlockId>
+SourceSnapshot::BoundBlocksWithMovedSources() const {
+  std::vector<ceres::ResidualBlockId> ids;
+  if (!engaged_) return ids;
+  std::vector<char> moved(sources_.size(), 0);
+  for (size_t i = 0; i < sources_.size(); ++i) {
+    const Source& s = sources_[i];
+    moved[i] = !std::equal(s.frozen.begin(), s.frozen.end(), s.live);
+  }
+  for (const auto& [id, sources] : bound_) {
+    if (std::any_of(sources.begin(), sources.end(), [&](size_t i) {
+          return moved[i] != 0;
+        })) {
+      ids.push_back(id);
+    }
+  }
+  return ids;
 }
 
 void SourceSnapshot::CopyLive(std::vector<double>* out) const {

@@ -37,6 +37,7 @@
 
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "ceres/evaluation_callback.h"
@@ -79,6 +80,11 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   double MaxAbsSource() const;
   // The largest |live - frozen| over the source coordinates.
   double MaxDisplacement() const;
+  // While engaged: the residual blocks of the bound factors (in the
+  // problem's residual order) with at least one source whose live value
+  // differs from its frozen copy. DirectedSolver re-evaluates only these to
+  // turn Ceres' (frozen-source) final cost into the true one.
+  std::vector<ceres::ResidualBlockId> BoundBlocksWithMovedSources() const;
   // The live source values, concatenated in a fixed order (the order in which
   // Engage() met the blocks; stable between Engage() calls).
   void CopyLive(std::vector<double>* out) const;
@@ -117,6 +123,8 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   std::unordered_map<const double*, size_t> source_index_;
   std::unordered_map<const DirectedCostFunction*, std::vector<const double*>>
       by_factor_;
+  // Each bound residual block with the indices into sources_ of its sources.
+  std::vector<std::pair<ceres::ResidualBlockId, std::vector<size_t>>> bound_;
 };
 
 }  // namespace dynojepp

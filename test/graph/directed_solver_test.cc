@@ -259,6 +259,41 @@ TEST(DirectedSolverTest, ConstantSourcesNeedNoCostEvaluation) {
   }
 }
 
+// One kFrozenPerSolve round with a variable source: Ceres' final cost read
+// the frozen x1 = 0 in the directed factor; the report corrects it by
+// re-evaluating that one residual block (no Problem::Evaluate).
+TEST(DirectedSolverTest, MovedSourcesCorrectCeresFinalCost) {
+  DirectedSolver solver;
+  double x1 = 0.0, x2 = 0.0;
+  ceres::Problem problem(solver.ProblemOptions());
+  problem.AddResidualBlock(
+      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{2.0}),
+      nullptr,
+      &x1);
+  problem.AddResidualBlock(
+      solver.MakeDirected(
+          new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
+      nullptr,
+      &x1,
+      &x2);
+  problem.AddResidualBlock(
+      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
+      nullptr,
+      &x2);
+  const SolveReport report = solver.Solve(TightSolverOptions(), &problem, 1);
+  ASSERT_TRUE(report.usable()) << report.message;
+  EXPECT_EQ(report.true_cost_evaluations, 0);
+  EXPECT_EQ(report.reevaluated_residual_blocks, 1);
+  double cost = 0.0;
+  ASSERT_TRUE(problem.Evaluate(
+      ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr));
+  // x1 -> 2, x2 -> 0.5 (planned for the frozen x1 = 0): the true cost reads
+  // the live x1, 0.5 ((0.5 - 2 - 1)^2 + 0.5^2) = 3.25.
+  EXPECT_NEAR(cost, 3.25, 1e-6);
+  EXPECT_NEAR(report.final_cost, cost, 1e-12);
+  EXPECT_NEAR(report.initial_cost, 0.5 * (4.0 + 1.0), 1e-12);
+}
+
 // A stage with nothing variable (Ceres returns before iterating and leaves
 // its step counts at -1): the report counts zero steps, not negative ones.
 TEST(DirectedSolverTest, NothingVariableCountsNoSteps) {

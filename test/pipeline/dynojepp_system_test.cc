@@ -84,10 +84,13 @@ const Recording& DirectedRun() {
 
 // The same measurements through another config (open loop: its commands are
 // not executed).
-std::vector<StepResult> Replay(const Recording& rec, FlowConfig flow) {
-  DynoJeppSystem system(
-      TestConfig(rec.scenario.config, rec.map.resolution, flow),
-      rec.esdf.get());
+std::vector<StepResult> Replay(const Recording& rec,
+                               FlowConfig flow,
+                               bool evaluate_true_costs = false) {
+  DynoJeppConfig config =
+      TestConfig(rec.scenario.config, rec.map.resolution, flow);
+  config.evaluate_true_costs = evaluate_true_costs;
+  DynoJeppSystem system(config, rec.esdf.get());
   const auto& c = rec.scenario.config;
   EXPECT_TRUE(system
                   .SetGoal(Eigen::Vector2d(c.ego_start.x, c.ego_start.y),
@@ -224,6 +227,40 @@ TEST(DynoJeppSystemTest, DirectedEstimatesEqualEstimationOnly) {
   EXPECT_LT(diff, 1e-6);
 }
 
+// Every stage of the directed module sweep takes its initial and final cost
+// from Ceres' summary (no Problem::Evaluate; the estimation and prediction
+// stages move the sources of downstream directed factors, whose residual
+// blocks are re-evaluated to correct the final cost), and they are the true
+// costs: the same replay with both costs re-evaluated (the behaviour before
+// issue #8) solves identically and reports the same costs to round-off.
+TEST(DynoJeppSystemTest, StageCostsFromCeresAreTheTrueCosts) {
+  const Recording& rec = DirectedRun();
+  const std::vector<StepResult>& fast = rec.results;
+  const std::vector<StepResult> evaluated =
+      Replay(rec, FlowConfig::kDirected, /*evaluate_true_costs=*/true);
+  ASSERT_EQ(fast.size(), evaluated.size());
+  int stages = 0, corrected = 0;
+  for (size_t k = 0; k < fast.size(); ++k) {
+    ASSERT_EQ(fast[k].stages.size(), evaluated[k].stages.size()) << k;
+    for (size_t s = 0; s < fast[k].stages.size(); ++s) {
+      const SolveReport& a = fast[k].stages[s];
+      const SolveReport& b = evaluated[k].stages[s];
+      EXPECT_EQ(a.true_cost_evaluations, 0) << k << " " << s;
+      EXPECT_EQ(b.true_cost_evaluations, 2) << k << " " << s;
+      EXPECT_EQ(b.reevaluated_residual_blocks, 0) << k << " " << s;
+      corrected += a.reevaluated_residual_blocks > 0;
+      EXPECT_EQ(a.iterations, b.iterations) << k << " " << s;
+      EXPECT_NEAR(a.initial_cost, b.initial_cost, 1e-11 * (1 + b.initial_cost))
+          << k << " " << s;
+      EXPECT_NEAR(a.final_cost, b.final_cost, 1e-11 * (1 + b.final_cost))
+          << k << " " << s;
+      ++stages;
+    }
+  }
+  EXPECT_GT(stages, 2 * static_cast<int>(fast.size()));
+  EXPECT_GT(corrected, 0);
+}
+
 TEST(DynoJeppSystemTest, UndirectedPlanningMovesTheEstimate) {
   const double diff =
       MaxEstimateDifference(Replay(DirectedRun(), FlowConfig::kUndirected));
@@ -237,6 +274,9 @@ TEST(DynoJeppSystemTest, DecoupledAgreesWithDirectedOnEstimation) {
   for (const StepResult& r : decoupled) {
     EXPECT_TRUE(r.ok) << r.reason;
     EXPECT_TRUE(r.downstream_solve.has_value());
+    // Both stages' sources are constant: costs from Ceres' summaries.
+    for (const SolveReport& st : r.stages)
+      EXPECT_EQ(st.true_cost_evaluations, 0);
   }
   const double diff = MaxEstimateDifference(decoupled);
   std::cout << "decoupled vs estimation-only: max difference " << diff << "\n";
