@@ -2,12 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
 #include "dynojepp/graph/directed_cost_function.h"
 
 namespace dynojepp {
+
+// Engage() tests the exact type instead of a dynamic_cast.
+static_assert(std::is_final_v<DirectedCostFunction>);
 
 bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
   Disengage();
@@ -18,9 +23,14 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
   // a source); the pointers are filled in once sources_ stops growing.
   std::vector<std::pair<const DirectedCostFunction*, std::vector<int>>> found;
   for (ceres::ResidualBlockId id : residual_blocks) {
-    const auto* directed = dynamic_cast<const DirectedCostFunction*>(
-        problem.GetCostFunctionForResidualBlock(id));
-    if (directed == nullptr || directed->snapshot() != this) continue;
+    // DirectedCostFunction is final: an exact type test is the same as a
+    // dynamic_cast and cheaper (this runs over every residual block of the
+    // problem at every Solve).
+    const ceres::CostFunction* cost =
+        problem.GetCostFunctionForResidualBlock(id);
+    if (typeid(*cost) != typeid(DirectedCostFunction)) continue;
+    const auto* directed = static_cast<const DirectedCostFunction*>(cost);
+    if (directed->snapshot() != this) continue;
     problem.GetParameterBlocksForResidualBlock(id, &blocks);
     std::vector<int> index(blocks.size(), -1);
     std::vector<size_t> source_indices;
