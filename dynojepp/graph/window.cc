@@ -9,6 +9,11 @@
 
 namespace dynojepp {
 
+// by_owner_ has one slot per module.
+static_assert(static_cast<int>(Module::kEstimation) == 0 &&
+              static_cast<int>(Module::kPrediction) == 1 &&
+              static_cast<int>(Module::kPlanning) == 2);
+
 std::string KeyToString(const Key& key) {
   std::ostringstream s;
   s << key.symbol << "(" << key.i << "," << key.j << ")";
@@ -194,6 +199,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   factor.frame = frame;
   factor.sequence = next_sequence_++;
   factor.id = problem_->AddResidualBlock(cost, loss, blocks);
+  by_owner_[static_cast<int>(owner)].emplace(factor.sequence, factor.id);
   factors_.emplace(factor.id, factor);
   return factor.id;
 }
@@ -202,6 +208,7 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   auto it = factors_.find(id);
   if (it == factors_.end()) return false;
   problem_->RemoveResidualBlock(id);
+  by_owner_[static_cast<int>(it->second.owner)].erase(it->second.sequence);
   factors_.erase(it);
   return true;
 }
@@ -228,9 +235,10 @@ void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {
     const FactorInfo* f = Factor(id);
     keyed.emplace_back(f != nullptr ? f->sequence : unknown++, id);
   }
-  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
-    return a.first < b.first;
-  });
+  std::stable_sort(
+      keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+        return a.first < b.first;
+      });
   ids->clear();
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i > 0 && keyed[i].second == keyed[i - 1].second) continue;
@@ -240,11 +248,11 @@ void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {
 
 std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
     Module owner) const {
+  // Already in insertion order (what SortByInsertion would give).
   std::vector<ceres::ResidualBlockId> ids;
-  for (const auto& kv : factors_) {
-    if (kv.second.owner == owner) ids.push_back(kv.first);
-  }
-  SortByInsertion(&ids);
+  const auto& of_owner = by_owner_[static_cast<int>(owner)];
+  ids.reserve(of_owner.size());
+  for (const auto& kv : of_owner) ids.push_back(kv.second);
   return ids;
 }
 

@@ -173,6 +173,10 @@ class Window {
   // returned by key or insertion order.
   std::unordered_map<const double*, Key> key_of_data_;
   std::unordered_map<ceres::ResidualBlockId, FactorInfo> factors_;
+  // The same factors per owner module, by insertion sequence:
+  // FactorsOfModule() without a pass over every factor (RemoveModule runs
+  // twice per joint step).
+  std::map<int64_t, ceres::ResidualBlockId> by_owner_[3];
   int64_t next_sequence_ = 0;
 };
 

@@ -85,6 +85,43 @@ TEST(Window, FactorsAreTaggedAndRemovedWithTheirBlocks) {
   EXPECT_EQ(w.Factor(f0), nullptr);
 }
 
+// FactorsOfModule: each module's factors in insertion order, after
+// interleaved additions and removals (by factor and with a block); checked
+// against a brute-force filter of all factors sorted by sequence.
+TEST(Window, FactorsOfModuleInInsertionOrder) {
+  Window w;
+  const double zero = 0.0;
+  for (int i = 0; i < 6; ++i)
+    w.AddBlock({'x', i}, Module::kEstimation, i, 1, &zero);
+  const Module owners[] = {
+      Module::kPlanning, Module::kEstimation, Module::kPrediction};
+  std::vector<ceres::ResidualBlockId> all;
+  for (int i = 0; i < 30; ++i) {
+    all.push_back(
+        w.AddFactor(owners[(i * 7) % 3],
+                    MakeDifference(i),
+                    nullptr,
+                    std::vector<Key>{{'x', i % 6}, {'x', (i + 1) % 6}}));
+  }
+  EXPECT_TRUE(w.RemoveFactor(all[4]));
+  EXPECT_TRUE(w.RemoveFactor(all[17]));
+  ASSERT_TRUE(w.RemoveBlock({'x', 2}));  // factors 1, 2, 7, 8, 13, ...
+  for (const Module m : owners) {
+    std::vector<ceres::ResidualBlockId> expected;
+    for (ceres::ResidualBlockId id : all) {
+      const FactorInfo* f = w.Factor(id);
+      if (f != nullptr && f->owner == m) expected.push_back(id);
+    }
+    EXPECT_FALSE(expected.empty());
+    EXPECT_EQ(w.FactorsOfModule(m), expected) << ModuleName(m);
+  }
+  w.RemoveModule(Module::kPrediction);
+  EXPECT_TRUE(w.FactorsOfModule(Module::kPrediction).empty());
+  int left = 0;
+  for (const Module m : owners) left += w.FactorsOfModule(m).size();
+  EXPECT_EQ(left, w.NumFactors());
+}
+
 TEST(Window, ExternalBlocksStayOwnedByTheCaller) {
   Window w;
   double storage[2] = {1.0, 2.0};
