@@ -18,6 +18,20 @@ bool TrueCost(ceres::Problem* problem, double* cost) {
   return problem->Evaluate(options, cost, nullptr, nullptr, nullptr);
 }
 
+// The summed cost (loss applied) of `ids` at the current parameter values.
+bool SumCosts(const ceres::Problem& problem,
+              const std::vector<ceres::ResidualBlockId>& ids,
+              double* cost) {
+  *cost = 0.0;
+  for (ceres::ResidualBlockId id : ids) {
+    double c = 0.0;
+    if (!problem.EvaluateResidualBlock(id, true, &c, nullptr, nullptr))
+      return false;
+    *cost += c;
+  }
+  return true;
+}
+
 // Ends a frozen-per-solve round early once the sources have settled away
 // from their frozen values: planning further against stale sources is wasted
 // work. "Settled": the last accepted step moved them by less than
@@ -150,18 +164,25 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
         "callback of the frozen-at-linearisation policy";
     return report;
   }
-  const int callbacks_before = snapshot_.num_callbacks();
-  if (!TrueCost(problem, &report.initial_cost)) {
-    report.message = "the initial cost could not be evaluated";
-    return report;
-  }
-  if (per_linearisation && snapshot_.num_callbacks() == callbacks_before) {
-    report.message =
-        "the problem was not built with "
-        "DirectedSolver::ProblemOptions() (no evaluation "
-        "callback), so the frozen-at-linearisation policy cannot "
-        "work";
-    return report;
+  // The true costs come from Ceres' own summary where that is the same
+  // number (README "Performance"); the per-linearisation policy always
+  // evaluates the initial cost, which also proves the callback is installed.
+  const bool evaluate_initial = evaluate_true_costs_ || per_linearisation;
+  if (evaluate_initial) {
+    const int callbacks_before = snapshot_.num_callbacks();
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.initial_cost)) {
+      report.message = "the initial cost could not be evaluated";
+      return report;
+    }
+    if (per_linearisation && snapshot_.num_callbacks() == callbacks_before) {
+      report.message =
+          "the problem was not built with "
+          "DirectedSolver::ProblemOptions() (no evaluation "
+          "callback), so the frozen-at-linearisation policy cannot "
+          "work";
+      return report;
+    }
   }
 
   ceres::Solver::Options solver_options = options;
@@ -175,6 +196,15 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   const int rounds = per_solve ? std::max(1, max_rounds) : 1;
   const double tolerance_scale = solver_options.parameter_tolerance;
   double radius = solver_options.initial_trust_region_radius;
+  bool have_initial = evaluate_initial;
+  // Whether Ceres' final cost of the last round is the true final cost (see
+  // the comment after the loop).
+  bool ceres_final_is_true = false;
+  double ceres_final = 0.0;
+  // The bound residual blocks whose sources moved in the last round, and
+  // their cost with the frozen sources (what Ceres' final cost contains).
+  std::vector<ceres::ResidualBlockId> moved;
+  double moved_frozen_cost = 0.0;
   for (int round = 0; round < rounds; ++round) {
     const double tolerance =
         tolerance_scale * (snapshot_.MaxAbsSource() + tolerance_scale);
@@ -192,6 +222,18 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     ceres::Solver::Summary summary;
     ceres::Solve(round_options, problem, &summary);
     ++report.rounds;
+    // Ceres' initial cost (minimiser cost of the first iterate + the cost of
+    // the residual blocks it removed as fixed) is the true cost on entry: the
+    // sources are frozen at their live values and nothing has moved yet. -1
+    // if Ceres did not get that far.
+    if (!have_initial && summary.initial_cost >= 0.0) {
+      report.initial_cost = summary.initial_cost;
+      have_initial = true;
+    }
+    ceres_final = summary.final_cost;
+    ceres_final_is_true = summary.final_cost >= 0.0 &&
+                          !solver_options.use_nonmonotonic_steps &&
+                          !per_linearisation;
     // Ceres leaves the counts at -1 when it returns before iterating (no
     // variable parameter block).
     report.successful_steps += std::max(0, summary.num_successful_steps);
@@ -202,6 +244,8 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     report.residual_seconds += summary.residual_evaluation_time_in_seconds;
     report.jacobian_seconds += summary.jacobian_evaluation_time_in_seconds;
     report.linear_solver_seconds += summary.linear_solver_time_in_seconds;
+    for (const ceres::IterationSummary& it : summary.iterations)
+      report.linear_solver_iterations += it.linear_solver_iterations;
     if (!summary.iterations.empty()) {
       radius = std::clamp(summary.iterations.back().trust_region_radius,
                           solver_options.min_trust_region_radius * 1e3,
@@ -215,15 +259,60 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     // moving (Ceres' own step-size criterion, on the sources). In a directed
     // graph the upstream blocks do not depend on the downstream ones, so the
     // last round normally only moves the downstream blocks.
-    const double change = snapshot_.Refreeze();
-    if (change <= tolerance && !(settled && settled->terminated())) break;
+    const double change = snapshot_.MaxDisplacement();
+    const bool last =
+        round + 1 == rounds ||
+        (change <= tolerance && !(settled && settled->terminated()));
+    if (last) {
+      // Frozen sources that moved in this round: Ceres' final cost read the
+      // frozen values in the bound factors that have them. Their costs with
+      // the frozen values now, and with the live ones after Disengage(),
+      // correct it (cheaper than evaluating the whole problem).
+      if (change != 0.0 && !evaluate_true_costs_) {
+        moved = snapshot_.BoundBlocksWithMovedSources();
+        if (!SumCosts(*problem, moved, &moved_frozen_cost)) {
+          ceres_final_is_true = false;
+        }
+      }
+      break;
+    }
+    snapshot_.Refreeze();
   }
   if (UsesSnapshot()) snapshot_.Disengage();
+  if (!moved.empty() && ceres_final_is_true) {
+    double live = 0.0;
+    if (SumCosts(*problem, moved, &live)) {
+      ceres_final += live - moved_frozen_cost;
+      report.reevaluated_residual_blocks = static_cast<int>(moved.size());
+    } else {
+      ceres_final_is_true = false;
+    }
+  }
 
   report.iterations = report.successful_steps + report.unsuccessful_steps;
-  if (!TrueCost(problem, &report.final_cost)) {
-    report.termination = ceres::FAILURE;
-    report.message += " (the final cost could not be evaluated)";
+  if (!have_initial) {
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.initial_cost)) {
+      report.message += " (the initial cost could not be evaluated)";
+    }
+  }
+  // Ceres' final cost is the minimum cost over its iterations (for monotonic
+  // LM: that of the iterate it returns) of the objective it saw. That is the
+  // true objective (after the correction above for bound factors whose
+  // frozen sources moved in the last kFrozenPerSolve round) unless steps
+  // were non-monotonic or the sources were re-snapshotted at
+  // linearisations. A FAILURE ends the loop before the correction, so it is
+  // evaluated as well.
+  if (!evaluate_true_costs_ && ceres_final_is_true &&
+      report.termination != ceres::FAILURE &&
+      report.termination != ceres::USER_FAILURE) {
+    report.final_cost = ceres_final;
+  } else {
+    ++report.true_cost_evaluations;
+    if (!TrueCost(problem, &report.final_cost)) {
+      report.termination = ceres::FAILURE;
+      report.message += " (the final cost could not be evaluated)";
+    }
   }
   report.time_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)

@@ -98,8 +98,13 @@ constexpr DirectedPolicy kDefaultDirectedPolicy =
 const char* DirectedPolicyName(DirectedPolicy policy);
 
 // What a solve did. Costs are of the true objective (directed factors reading
-// live sources), recomputed after the solve, so they are comparable across
-// policies.
+// live sources), so they are comparable across policies: taken from Ceres'
+// summary where it computed that number (the initial cost but under
+// kFrozenAtLinearisation; the final cost of monotonic kPlainLM and
+// kFrozenPerSolve solves, for the latter plus the change of the bound
+// factors whose frozen sources moved in the last round, re-evaluated one by
+// one), else recomputed with Problem::Evaluate. Equal to round-off either
+// way (test/graph/directed_solver_test.cc).
 struct SolveReport {
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int rounds = 0;      // ceres::Solve calls (kFrozenPerSolve re-solves)
@@ -110,6 +115,11 @@ struct SolveReport {
   std::string message;
   double initial_cost = 0.0;
   double final_cost = 0.0;
+  // Problem::Evaluate calls made for the two costs (0, 1 or 2), and the
+  // residual blocks evaluated instead to correct Ceres' final cost for
+  // moved frozen sources.
+  int true_cost_evaluations = 0;
+  int reevaluated_residual_blocks = 0;
   double time_seconds = 0.0;
   // Ceres' own time breakdown, summed over the rounds (Solver::Summary):
   // preprocessing (program reduction, ordering, symbolic analysis), residual
@@ -119,6 +129,10 @@ struct SolveReport {
   double residual_seconds = 0.0;
   double jacobian_seconds = 0.0;
   double linear_solver_seconds = 0.0;
+  // Linear-solver iterations summed over Ceres' iterations and the rounds
+  // (IterationSummary::linear_solver_iterations: CG steps for the iterative
+  // solvers, 1 for the direct ones).
+  int linear_solver_iterations = 0;
 
   // CONVERGENCE or NO_CONVERGENCE (iteration limit): the parameter blocks hold
   // the solver's last accepted iterate.
@@ -139,6 +153,14 @@ class DirectedSolver {
   DirectedSolver& operator=(const DirectedSolver&) = delete;
 
   DirectedPolicy policy() const { return policy_; }
+
+  // true: evaluate both costs with Problem::Evaluate in every Solve (the
+  // behaviour before issue #8; a reference for tests and the bench's
+  // "truecost" ablation). Default false (see SolveReport).
+  void set_evaluate_true_costs(bool evaluate) {
+    evaluate_true_costs_ = evaluate;
+  }
+  bool evaluate_true_costs() const { return evaluate_true_costs_; }
 
   // `base` with the evaluation callback the policy needs. The Problem must be
   // constructed with these options and must not outlive this object.
@@ -175,6 +197,7 @@ class DirectedSolver {
 
   DirectedPolicy policy_;
   int max_rounds_;
+  bool evaluate_true_costs_ = false;
   SourceSnapshot snapshot_;
 };
 

@@ -110,6 +110,7 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
       horizon_(config.mpc.horizon),
       previous_plan_(config.mpc.horizon),
       track_gate_(config.track_gate) {
+  solver_.set_evaluate_true_costs(config.evaluate_true_costs);
   if (esdf == nullptr) {
     throw std::invalid_argument("DynoJeppSystem: the Esdf must not be null");
   }
@@ -293,14 +294,19 @@ bool DynoJeppSystem::StagedEstimation() const {
 SolveReport DynoJeppSystem::SolveStage(
     const std::vector<Module>& variable_modules, int max_rounds) {
   Window& window = estimator_.window();
-  std::vector<Key> frozen;
+  ceres::Problem& problem = window.problem();
+  // One map lookup per block (the block's data pointer is in its info),
+  // then Ceres directly: this runs over every block of the window for each
+  // stage.
+  std::vector<double*> frozen;
   for (const Key& key : window.Keys()) {
-    const Module m = window.Find(key)->module;
-    if (std::find(variable_modules.begin(), variable_modules.end(), m) ==
-            variable_modules.end() &&
-        !window.IsConstant(key)) {
-      window.SetConstant(key);
-      frozen.push_back(key);
+    const BlockInfo* info = window.Find(key);
+    if (std::find(variable_modules.begin(),
+                  variable_modules.end(),
+                  info->module) == variable_modules.end() &&
+        !problem.IsParameterBlockConstant(info->data)) {
+      problem.SetParameterBlockConstant(info->data);
+      frozen.push_back(info->data);
     }
   }
   ceres::Solver::Options options = config_.solver;
@@ -332,7 +338,7 @@ SolveReport DynoJeppSystem::SolveStage(
       solver_.Solve(options,
                     &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds);
-  for (const Key& key : frozen) window.SetVariable(key);
+  for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }
 
