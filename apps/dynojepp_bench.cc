@@ -70,7 +70,8 @@ DEFINE_string(ablations,
               "sequence), gtolX (LM gradient tolerance), eigensparse "
               "(EIGEN_SPARSE), nojacobi (no Jacobi "
               "scaling), nocaps (no stage overrides), old (dense + "
-              "nocaps: the defaults before session 3)");
+              "nocaps: the defaults before session 3), refmarg (the "
+              "marginaliser's eigen/autodiff reference paths)");
 DEFINE_string(ablation_flows, "directed,decoupled", "configs of the ablations");
 DEFINE_string(variant,
               "",
@@ -126,6 +127,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
     if (part == "base") continue;
     if (part == "autodiff") {
       dynojepp::SetUseAnalyticJacobians(false);
+    } else if (part == "refmarg") {  // eigen/autodiff marginaliser paths
+      c->estimator.marginalizer.reference_factorizations = true;
     } else if (part == "blanket") {
       c->estimator.point_marginalization =
           dynojepp::PointMarginalization::kMarkovBlanket;

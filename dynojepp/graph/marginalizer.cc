@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <utility>
 
+#include "Eigen/Cholesky"
 #include "Eigen/Eigenvalues"
 #include "ceres/jet.h"
 #include "dynojepp/geometry/se3.h"
@@ -17,7 +19,8 @@ namespace {
 using MatrixRM =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// A = d Minus(x [+] d, x0) / d d at d = 0 (tangent x tangent).
+// A = d Minus(x [+] d, x0) / d d at d = 0 (tangent x tangent), the reference
+// implementation: automatic differentiation for SE3Manifold blocks.
 Eigen::MatrixXd MinusOfPlusJacobian(const MarginalPriorFactor::BlockSpec& spec,
                                     const double* x) {
   const int t = spec.tangent_size;
@@ -65,24 +68,213 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& H, double eps) {
   return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
 }
 
+// True, with `llt` the Cholesky factorisation of the symmetric H, if every
+// eigenvalue of H is provably above eps * lambda_max (up to round-off): then
+// nothing is truncated by the eigenvalue threshold, the pseudo-inverse is
+// the inverse and the square root is exact. The proof: H - sigma I has a
+// Cholesky factorisation for sigma = eps * ||H||_F (>= eps * lambda_max) plus
+// a round-off margin. False: the caller falls back to the eigendecomposition,
+// which treats a rank-deficient (gauge) or nearly singular H as before.
+template <typename Matrix>
+bool CertifiedCholesky(const Matrix& H, double eps, Eigen::LLT<Matrix>* llt) {
+  const Eigen::Index n = H.rows();
+  if (n == 0) return false;
+  const double norm = H.norm();
+  if (!(norm > 0.0) || !std::isfinite(norm)) return false;
+  const double sigma = (eps + 8.0 * static_cast<double>(n) *
+                                  std::numeric_limits<double>::epsilon()) *
+                       norm;
+  Matrix shifted = H;
+  shifted.diagonal().array() -= sigma;
+  llt->compute(shifted);
+  if (llt->info() != Eigen::Success) return false;
+  llt->compute(H);
+  return llt->info() == Eigen::Success;
+}
+
+// Inverse of a small symmetric PSD block with the eigenvalue-threshold
+// semantics of PseudoInverse (3x3 point blocks take the fixed-size path).
+Eigen::MatrixXd SmallPseudoInverse(const Eigen::MatrixXd& H, double eps) {
+  if (H.rows() == 3) {
+    const Eigen::Matrix3d H3 = H;
+    Eigen::LLT<Eigen::Matrix3d> llt;
+    if (CertifiedCholesky(H3, eps, &llt)) {
+      return llt.solve(Eigen::Matrix3d::Identity());
+    }
+    return PseudoInverse(H, eps);
+  }
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  if (CertifiedCholesky(H, eps, &llt)) {
+    return llt.solve(Eigen::MatrixXd::Identity(H.rows(), H.cols()));
+  }
+  return PseudoInverse(H, eps);
+}
+
 }  // namespace
+
+Eigen::Matrix<double, 6, 6> SE3RightJacobianInverse(
+    const Eigen::Matrix<double, 6, 1>& xi) {
+  const Eigen::Vector3d rho = xi.head<3>();
+  const Eigen::Vector3d phi = xi.tail<3>();
+  const double t2 = phi.squaredNorm();
+  double c;   // (1 - (theta/2) cot(theta/2)) / theta^2
+  double c1;  // (theta - sin theta) / theta^3
+  double c2;  // (theta^2 + 2 cos theta - 2) / (2 theta^4)
+  double c3;  // (2 theta - 3 sin theta + theta cos theta) / (2 theta^5)
+  if (t2 < internal::kSmallAngleSquared) {
+    c = 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 * (1.0 / 1209600)));
+    c1 = 1.0 / 6 - t2 * (1.0 / 120 - t2 * (1.0 / 5040 - t2 * (1.0 / 362880)));
+    c2 =
+        1.0 / 24 - t2 * (1.0 / 720 - t2 * (1.0 / 40320 - t2 * (1.0 / 3628800)));
+    c3 = 1.0 / 120 -
+         t2 * (1.0 / 2520 - t2 * (1.0 / 120960 - t2 * (1.0 / 9979200)));
+  } else {
+    const double theta = std::sqrt(t2);
+    const double s = std::sin(theta), co = std::cos(theta);
+    const double half = 0.5 * theta;
+    c = (1.0 - half * std::cos(half) / std::sin(half)) / t2;
+    c1 = (theta - s) / (t2 * theta);
+    c2 = (t2 + 2.0 * co - 2.0) / (2.0 * t2 * t2);
+    c3 = (2.0 * theta - 3.0 * s + theta * co) / (2.0 * t2 * t2 * theta);
+  }
+  const Eigen::Matrix3d P = internal::Hat(phi);
+  const Eigen::Matrix3d R = internal::Hat(rho);
+  const Eigen::Matrix3d PP = P * P;
+  const Eigen::Matrix3d PR = P * R;
+  const Eigen::Matrix3d RP = R * P;
+  const Eigen::Matrix3d PRP = PR * P;
+  // Jr(xi) = Jl(-xi) = [[Jl(-phi), Q(-rho, -phi)], [0, Jl(-phi)]], Q of
+  // Barfoot (State Estimation for Robotics, eq. 7.86) with its odd terms
+  // flipped by the sign change.
+  const Eigen::Matrix3d Q = -0.5 * R + c1 * (PR + RP - PRP) +
+                            c2 * (3.0 * PRP - PP * R - RP * P) +
+                            c3 * (PRP * P + P * PRP);
+  // Jr(phi)^{-1} = Jl(-phi)^{-1} = I + P / 2 + c P^2.
+  const Eigen::Matrix3d Jinv = Eigen::Matrix3d::Identity() + 0.5 * P + c * PP;
+  Matrix6d out;
+  out.topLeftCorner<3, 3>() = Jinv;
+  out.topRightCorner<3, 3>() = -Jinv * Q * Jinv;
+  out.bottomLeftCorner<3, 3>().setZero();
+  out.bottomRightCorner<3, 3>() = Jinv;
+  return out;
+}
 
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
                                          Eigen::MatrixXd J,
-                                         Eigen::VectorXd r0)
-    : blocks_(std::move(blocks)), J_(std::move(J)), r0_(std::move(r0)) {
+                                         Eigen::VectorXd r0,
+                                         bool reference_jacobians)
+    : blocks_(std::move(blocks)),
+      J_(std::move(J)),
+      r0_(std::move(r0)),
+      reference_jacobians_(reference_jacobians) {
   int offset = 0;
   for (const BlockSpec& b : blocks_) {
     mutable_parameter_block_sizes()->push_back(b.size);
     tangent_offsets_.push_back(offset);
     offset += b.tangent_size;
+    Kind kind = Kind::kGeneric;
+    if (b.manifold == nullptr) {
+      kind = Kind::kEuclidean;
+    } else if (dynamic_cast<const SE3Manifold*>(b.manifold) != nullptr &&
+               b.size == kPoseSize && b.tangent_size == kPoseTangentSize) {
+      kind = Kind::kSE3;
+    }
+    kinds_.push_back(kind);
   }
   set_num_residuals(static_cast<int>(r0_.size()));
+  // A Cholesky square root is upper triangular: block i's columns are zero
+  // below row offset_i + tangent_i, so those Jacobian rows are written as
+  // zeros instead of multiplied.
+  upper_triangular_ = J_.rows() == J_.cols();
+  for (Eigen::Index c = 0; c < J_.cols() && upper_triangular_; ++c) {
+    for (Eigen::Index r = c + 1; r < J_.rows(); ++r) {
+      if (J_(r, c) != 0.0) {
+        upper_triangular_ = false;
+        break;
+      }
+    }
+  }
 }
 
 bool MarginalPriorFactor::Evaluate(double const* const* parameters,
                                    double* residuals,
                                    double** jacobians) const {
+  if (reference_jacobians_) {
+    return EvaluateReference(parameters, residuals, jacobians);
+  }
+  const int n = static_cast<int>(blocks_.size());
+  const Eigen::Index dim = J_.cols();
+  // The stacked tangent error, on the stack for the usual sizes.
+  constexpr int kStackDim = 512;
+  double stack_dx[kStackDim];
+  std::vector<double> heap_dx;
+  double* dx_data = stack_dx;
+  if (dim > kStackDim) {
+    heap_dx.resize(dim);
+    dx_data = heap_dx.data();
+  }
+  Eigen::Map<Eigen::VectorXd> dx(dx_data, dim);
+  for (int i = 0; i < n; ++i) {
+    const BlockSpec& b = blocks_[i];
+    double* out = dx_data + tangent_offsets_[i];
+    if (kinds_[i] == Kind::kEuclidean) {
+      for (int k = 0; k < b.size; ++k) out[k] = parameters[i][k] - b.x0[k];
+    } else if (!b.manifold->Minus(parameters[i], b.x0.data(), out)) {
+      return false;
+    }
+  }
+  Eigen::Map<Eigen::VectorXd> res(residuals, num_residuals());
+  if (upper_triangular_) {
+    res.noalias() = J_.triangularView<Eigen::Upper>() * dx;
+  } else {
+    res.noalias() = J_ * dx;
+  }
+  res += r0_;
+  if (jacobians == nullptr) return true;
+  const Eigen::Index rows = num_residuals();
+  for (int i = 0; i < n; ++i) {
+    if (jacobians[i] == nullptr) continue;
+    const BlockSpec& b = blocks_[i];
+    const int c0 = tangent_offsets_[i];
+    const int t = b.tangent_size;
+    const Eigen::Index nz =
+        upper_triangular_ ? std::min<Eigen::Index>(rows, c0 + t) : rows;
+    Eigen::Map<MatrixRM> out(jacobians[i], rows, b.size);
+    if (nz < rows) out.bottomRows(rows - nz).setZero();
+    const auto Ji = J_.block(0, c0, nz, t);
+    switch (kinds_[i]) {
+      case Kind::kEuclidean:
+        out.topRows(nz) = Ji;
+        break;
+      case Kind::kSE3: {
+        // d Minus(x [+] d, x0) / d d = Jr^{-1}(Minus(x, x0)), in closed form.
+        Eigen::Matrix<double, 6, 7, Eigen::RowMajor> minus_jac;
+        if (!b.manifold->MinusJacobian(parameters[i], minus_jac.data())) {
+          return false;
+        }
+        const Eigen::Matrix<double, 6, 7> AM =
+            SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx_data + c0)) *
+            minus_jac;
+        out.topRows(nz).noalias() = Ji * AM;
+        break;
+      }
+      case Kind::kGeneric: {
+        MatrixRM minus_jac(t, b.size);
+        if (!b.manifold->MinusJacobian(parameters[i], minus_jac.data())) {
+          return false;
+        }
+        out.topRows(nz).noalias() =
+            Ji * (MinusOfPlusJacobian(b, parameters[i]) * minus_jac);
+        break;
+      }
+    }
+  }
+  return true;
+}
+
+bool MarginalPriorFactor::EvaluateReference(double const* const* parameters,
+                                            double* residuals,
+                                            double** jacobians) const {
   const int n = static_cast<int>(blocks_.size());
   Eigen::VectorXd dx(J_.cols());
   for (int i = 0; i < n; ++i) {
@@ -136,138 +328,240 @@ bool Marginalizer::ComputePrior(
     Dense* reduced) const {
   Report& rep = *report;
   if (extra != nullptr && !(weight > 0.0)) extra = nullptr;
-  const std::set<Key> extra_keys =
-      extra ? std::set<Key>(extra->keys.begin(), extra->keys.end())
-            : std::set<Key>();
-  std::map<Key, const Substitution*> substituted;
-  for (const Substitution& s : substitutions) substituted[s.from] = &s;
-  // The blocks a factor's linearisation is over: its keys with the
-  // substituted ones replaced, constant blocks left out, without repeats.
-  std::map<ceres::ResidualBlockId, std::vector<Key>> effective;
-  for (ceres::ResidualBlockId id : blanket) {
-    std::vector<Key>& keys = effective[id];
-    for (const Key& key : window.Factor(id)->keys) {
-      auto it = substituted.find(key);
-      const Key k = it == substituted.end() ? key : it->second->to;
-      if (window.IsConstant(k) || window.IsConstant(key)) continue;
-      if (std::find(keys.begin(), keys.end(), k) == keys.end())
-        keys.push_back(k);
+  const double eps = options_.relative_eigenvalue_threshold;
+  const bool reference = options_.reference_factorizations;
+
+  // Every block involved gets a local index; the window is looked up once
+  // per block, not once per factor and use.
+  struct Local {
+    Key key;
+    const BlockInfo* info = nullptr;
+    bool constant = false;
+    bool marg = false;
+    bool extra = false;
+    bool independent = false;
+    bool blocked = false;
+    bool kept = false;
+    int offset = -1;           // into the reduced system [M \ E, K]
+    std::vector<int> factors;  // blanket indices whose linearisation uses it
+  };
+  std::vector<Local> locals;
+  std::map<Key, int> index;
+  auto local_of = [&](const Key& key) {
+    auto [it, inserted] = index.emplace(key, static_cast<int>(locals.size()));
+    if (inserted) {
+      Local l;
+      l.key = key;
+      l.info = window.Find(key);
+      l.constant = window.IsConstant(key);
+      l.marg = marg.count(key) > 0;
+      locals.push_back(std::move(l));
+    }
+    return it->second;
+  };
+  for (const Key& key : marg) local_of(key);
+  if (extra != nullptr) {
+    for (const Key& key : extra->keys) locals[local_of(key)].extra = true;
+  }
+  std::vector<std::pair<int, const Substitution*>> substituted;  // by from
+  for (const Substitution& s : substitutions) {
+    const int from = local_of(s.from);
+    local_of(s.to);
+    auto it = std::find_if(substituted.begin(),
+                           substituted.end(),
+                           [&](const auto& p) { return p.first == from; });
+    if (it == substituted.end()) {
+      substituted.emplace_back(from, &s);
+    } else {
+      it->second = &s;  // the last one wins, as with a map
     }
   }
+  auto substitution_of = [&](int l) -> const Substitution* {
+    for (const auto& [from, s] : substituted) {
+      if (from == l) return s;
+    }
+    return nullptr;
+  };
+
+  // Per blanket factor: its raw blocks, and the blocks its linearisation is
+  // over (its keys with the substituted ones replaced, constant blocks left
+  // out, without repeats). raw_to[b] is the effective position of raw block
+  // b (-1: constant or substituted onto a constant block).
+  struct FactorLin {
+    const FactorInfo* info = nullptr;
+    int rows = 0;
+    double scale = 1.0;
+    bool substitutes = false;
+    std::vector<int> raw;        // local index per raw key
+    std::vector<int> raw_to;     // effective position per raw key
+    std::vector<int> effective;  // local indices
+    bool with_independent = false;
+  };
+  const ceres::Problem& problem = window.problem();
+  std::vector<FactorLin> fl(blanket.size());
+  for (size_t f = 0; f < blanket.size(); ++f) {
+    const ceres::ResidualBlockId id = blanket[f];
+    FactorLin& lin = fl[f];
+    lin.info = window.Factor(id);
+    lin.rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
+    auto w = weights.find(id);
+    lin.scale = w == weights.end() ? 1.0 : std::sqrt(w->second);
+    for (const Key& key : lin.info->keys) {
+      const int raw = local_of(key);
+      const Substitution* s = substitution_of(raw);
+      const int k = s == nullptr ? raw : local_of(s->to);
+      lin.raw.push_back(raw);
+      if (s != nullptr) lin.substitutes = true;
+      if (locals[k].constant || locals[raw].constant) {
+        lin.raw_to.push_back(-1);
+        continue;
+      }
+      auto e = std::find(lin.effective.begin(), lin.effective.end(), k);
+      if (e == lin.effective.end()) {
+        lin.raw_to.push_back(static_cast<int>(lin.effective.size()));
+        lin.effective.push_back(k);
+        locals[k].factors.push_back(static_cast<int>(f));
+      } else {
+        lin.raw_to.push_back(static_cast<int>(e - lin.effective.begin()));
+        lin.substitutes = true;  // two raw blocks onto one: accumulate
+      }
+    }
+  }
+  // A raw block that is constant but whose substitute is not: its columns
+  // are dropped (as before: the original block's constancy drops them).
 
   // Blocks of M that no blanket factor couples to each other (typically the
   // points) are eliminated first, one at a time, as in a Schur-complement
   // solver: H_RR -= H_Re H_ee^+ H_eR. The rest of M (poses, motions) is then
   // eliminated densely. Both steps together are the Schur complement of M.
-  std::vector<Key> order_m, order_k;
-  std::set<Key> kept, independent;
-  std::map<Key, std::vector<ceres::ResidualBlockId>> factors_of;
-  for (ceres::ResidualBlockId id : blanket) {
-    for (const Key& key : effective.at(id)) factors_of[key].push_back(id);
-  }
+  std::vector<int> order_m, order_k, independent;
   {
-    // Greedy independent set, smallest blocks first.
-    std::vector<Key> candidates;
+    // Greedy independent set, smallest blocks first (marg is in key order).
+    std::vector<int> candidates;
     for (const Key& key : marg) {
-      if (window.IsConstant(key)) continue;
+      const int l = index.at(key);
+      if (locals[l].constant) continue;
       // A block of the dense extra term is coupled to all of its others.
-      if (extra_keys.count(key)) {
-        order_m.push_back(key);
+      if (locals[l].extra) {
+        order_m.push_back(l);
         continue;
       }
-      candidates.push_back(key);
+      candidates.push_back(l);
     }
-    std::stable_sort(
-        candidates.begin(), candidates.end(), [&](const Key& x, const Key& y) {
-          return window.Find(x)->tangent_size < window.Find(y)->tangent_size;
-        });
-    std::set<Key> blocked;
-    for (const Key& key : candidates) {
-      if (blocked.count(key)) {
-        order_m.push_back(key);
+    std::stable_sort(candidates.begin(), candidates.end(), [&](int x, int y) {
+      return locals[x].info->tangent_size < locals[y].info->tangent_size;
+    });
+    for (int l : candidates) {
+      if (locals[l].blocked) {
+        order_m.push_back(l);
         continue;
       }
-      independent.insert(key);
-      for (ceres::ResidualBlockId id : factors_of[key]) {
-        for (const Key& other : effective.at(id)) {
-          if (other != key && marg.count(other)) blocked.insert(other);
+      locals[l].independent = true;
+      independent.push_back(l);
+      for (int f : locals[l].factors) {
+        for (int other : fl[f].effective) {
+          if (other != l && locals[other].marg) locals[other].blocked = true;
         }
       }
     }
   }
-  for (ceres::ResidualBlockId id : blanket) {
-    for (const Key& key : effective.at(id)) {
-      if (marg.count(key) == 0 && kept.insert(key).second) {
-        order_k.push_back(key);
+  // (independent in key order, as the std::set it replaces.)
+  std::sort(independent.begin(), independent.end(), [&](int x, int y) {
+    return locals[x].key < locals[y].key;
+  });
+  for (const FactorLin& lin : fl) {
+    for (int l : lin.effective) {
+      if (!locals[l].marg && !locals[l].kept) {
+        locals[l].kept = true;
+        order_k.push_back(l);
       }
     }
   }
-  for (const Key& key : extra_keys) {
-    if (marg.count(key) == 0 && kept.insert(key).second) order_k.push_back(key);
+  if (extra != nullptr) {
+    std::vector<Key> sorted(extra->keys.begin(), extra->keys.end());
+    std::sort(sorted.begin(), sorted.end());
+    for (const Key& key : sorted) {
+      const int l = index.at(key);
+      if (!locals[l].marg && !locals[l].kept) {
+        locals[l].kept = true;
+        order_k.push_back(l);
+      }
+    }
   }
-  std::sort(order_m.begin(), order_m.end());
-  std::sort(order_k.begin(), order_k.end());
-  std::map<Key, int> offset;  // into the reduced system [M \ E, K]
+  auto by_key = [&](int x, int y) { return locals[x].key < locals[y].key; };
+  std::sort(order_m.begin(), order_m.end(), by_key);
+  std::sort(order_k.begin(), order_k.end(), by_key);
   int dim = 0;
-  for (const Key& key : order_m) {
-    offset[key] = dim;
-    dim += window.Find(key)->tangent_size;
+  for (int l : order_m) {
+    locals[l].offset = dim;
+    dim += locals[l].info->tangent_size;
   }
   const int dim_m = dim;
-  for (const Key& key : order_k) {
-    offset[key] = dim;
-    dim += window.Find(key)->tangent_size;
+  for (int l : order_k) {
+    locals[l].offset = dim;
+    dim += locals[l].info->tangent_size;
   }
   const int dim_k = dim - dim_m;
   int dim_e = 0;
-  for (const Key& key : independent) dim_e += window.Find(key)->tangent_size;
+  for (int l : independent) dim_e += locals[l].info->tangent_size;
+  for (int l : independent) {
+    for (int f : locals[l].factors) fl[f].with_independent = true;
+  }
 
   // Linearise one factor: residual and tangent Jacobians over its effective
-  // blocks (a substituted block's columns mapped through A).
-  const ceres::Problem& problem = window.problem();
-  struct Linearized {
-    Eigen::VectorXd r;
-    std::vector<MatrixRM> J;  // per effective block
-  };
-  std::vector<MatrixRM> raw;
-  auto linearize = [&](ceres::ResidualBlockId id, Linearized* lin) {
-    const FactorInfo& f = *window.Factor(id);
-    const std::vector<Key>& keys = effective.at(id);
-    const int rows =
-        problem.GetCostFunctionForResidualBlock(id)->num_residuals();
-    raw.assign(f.keys.size(), MatrixRM());
-    std::vector<double*> ptrs(f.keys.size(), nullptr);
-    for (size_t b = 0; b < f.keys.size(); ++b) {
-      if (window.IsConstant(f.keys[b])) continue;
-      raw[b].resize(rows, window.Find(f.keys[b])->tangent_size);
-      ptrs[b] = raw[b].data();
+  // blocks (a substituted block's columns mapped through A). The buffers are
+  // reused across factors.
+  std::vector<MatrixRM> raw_jac;
+  std::vector<MatrixRM> sub_jac;
+  std::vector<double*> ptrs;
+  Eigen::VectorXd r;
+  std::vector<const MatrixRM*> J;  // per effective block, nullptr if none
+  auto linearize = [&](int f) {
+    const FactorLin& lin = fl[f];
+    const size_t nraw = lin.raw.size();
+    if (raw_jac.size() < nraw) raw_jac.resize(nraw);
+    ptrs.assign(nraw, nullptr);
+    for (size_t b = 0; b < nraw; ++b) {
+      const Local& l = locals[lin.raw[b]];
+      if (l.constant) continue;
+      raw_jac[b].resize(lin.rows, l.info->tangent_size);
+      ptrs[b] = raw_jac[b].data();
     }
-    lin->r.resize(rows);
+    r.resize(lin.rows);
     double cost = 0.0;
-    if (!problem.EvaluateResidualBlock(id,
+    if (!problem.EvaluateResidualBlock(blanket[f],
                                        /*apply_loss_function=*/true,
                                        &cost,
-                                       lin->r.data(),
+                                       r.data(),
                                        ptrs.data())) {
       return false;
     }
-    auto w = weights.find(id);
-    const double scale = w == weights.end() ? 1.0 : std::sqrt(w->second);
-    if (scale != 1.0) lin->r *= scale;
-    lin->J.assign(keys.size(), MatrixRM());
-    for (size_t b = 0; b < f.keys.size(); ++b) {
-      if (scale != 1.0) raw[b] *= scale;
-      if (raw[b].size() == 0) continue;
-      auto it = substituted.find(f.keys[b]);
-      const Key k = it == substituted.end() ? f.keys[b] : it->second->to;
-      const size_t e = std::find(keys.begin(), keys.end(), k) - keys.begin();
-      if (e == keys.size()) continue;  // substituted onto a constant block
-      MatrixRM contribution =
-          it == substituted.end() ? raw[b] : MatrixRM(raw[b] * it->second->A);
-      if (lin->J[e].size() == 0) {
-        lin->J[e] = std::move(contribution);
+    if (lin.scale != 1.0) r *= lin.scale;
+    J.assign(lin.effective.size(), nullptr);
+    if (!lin.substitutes) {
+      for (size_t b = 0; b < nraw; ++b) {
+        if (ptrs[b] == nullptr || lin.raw_to[b] < 0) continue;
+        if (lin.scale != 1.0) raw_jac[b] *= lin.scale;
+        J[lin.raw_to[b]] = &raw_jac[b];
+      }
+      return true;
+    }
+    if (sub_jac.size() < lin.effective.size())
+      sub_jac.resize(lin.effective.size());
+    for (size_t b = 0; b < nraw; ++b) {
+      if (ptrs[b] == nullptr) continue;
+      if (lin.scale != 1.0) raw_jac[b] *= lin.scale;
+      const int e = lin.raw_to[b];
+      if (e < 0) continue;  // substituted onto a constant block
+      const Substitution* s = substitution_of(lin.raw[b]);
+      MatrixRM& out = sub_jac[e];
+      if (J[e] == nullptr) {
+        out = s == nullptr ? raw_jac[b] : MatrixRM(raw_jac[b] * s->A);
+        J[e] = &out;
+      } else if (s == nullptr) {
+        out += raw_jac[b];
       } else {
-        lin->J[e] += contribution;
+        out.noalias() += raw_jac[b] * s->A;
       }
     }
     return true;
@@ -275,15 +569,10 @@ bool Marginalizer::ComputePrior(
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
-  const double eps = options_.relative_eigenvalue_threshold;
-  // Factors touching an independent block are handled with that block.
-  std::set<ceres::ResidualBlockId> with_independent;
-  for (const Key& e : independent) {
-    for (ceres::ResidualBlockId id : factors_of[e]) with_independent.insert(id);
-  }
   if (extra != nullptr) {
     std::vector<int> eo;  // offsets of the extra term's blocks
-    for (const Key& key : extra->keys) eo.push_back(offset.at(key));
+    for (const Key& key : extra->keys)
+      eo.push_back(locals[index.at(key)].offset);
     int ra = 0;
     for (size_t a = 0; a < extra->keys.size(); ++a) {
       const int ta = window.Find(extra->keys[a])->tangent_size;
@@ -298,64 +587,90 @@ bool Marginalizer::ComputePrior(
       ra += ta;
     }
   }
-  Linearized lin;
-  for (ceres::ResidualBlockId id : blanket) {
-    if (with_independent.count(id)) continue;
-    if (!linearize(id, &lin)) {
+  for (size_t f = 0; f < blanket.size(); ++f) {
+    if (fl[f].with_independent) continue;
+    if (!linearize(static_cast<int>(f))) {
       if (error) *error = "marginalize: a blanket factor failed to evaluate";
       return false;
     }
-    const std::vector<Key>& keys = effective.at(id);
+    const std::vector<int>& keys = fl[f].effective;
     for (size_t a = 0; a < keys.size(); ++a) {
-      if (lin.J[a].size() == 0) continue;
-      const int oa = offset.at(keys[a]);
-      g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
+      if (J[a] == nullptr) continue;
+      const int oa = locals[keys[a]].offset;
+      const MatrixRM& Ja = *J[a];
+      g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
       for (size_t b = 0; b < keys.size(); ++b) {
-        if (lin.J[b].size() == 0) continue;
-        H.block(oa, offset.at(keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
-            lin.J[a].transpose() * lin.J[b];
+        if (J[b] == nullptr) continue;
+        H.block(oa, locals[keys[b]].offset, Ja.cols(), J[b]->cols())
+            .noalias() += Ja.transpose() * *J[b];
       }
     }
   }
-  for (const Key& e : independent) {
-    const int te = window.Find(e)->tangent_size;
+  // H_{r e} for each other block r of the current independent block e.
+  struct Coupling {
+    int local = -1;
+    Eigen::MatrixXd H;
+  };
+  std::vector<Coupling> couplings;
+  for (int e : independent) {
+    const int te = locals[e].info->tangent_size;
     Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
     Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
-    std::map<Key, Eigen::MatrixXd> Hre;  // H_{r e} for each other block r
-    for (ceres::ResidualBlockId id : factors_of[e]) {
-      if (!linearize(id, &lin)) {
+    int num_couplings = 0;
+    for (int f : locals[e].factors) {
+      if (!linearize(f)) {
         if (error) *error = "marginalize: a blanket factor failed to evaluate";
         return false;
       }
-      const std::vector<Key>& keys = effective.at(id);
+      const std::vector<int>& keys = fl[f].effective;
       size_t ie = 0;
       while (keys[ie] != e) ++ie;
-      if (lin.J[ie].size() == 0) continue;
-      Hee += lin.J[ie].transpose() * lin.J[ie];
-      ge += lin.J[ie].transpose() * lin.r;
+      if (J[ie] == nullptr) continue;
+      const MatrixRM& Je = *J[ie];
+      Hee.noalias() += Je.transpose() * Je;
+      ge.noalias() += Je.transpose() * r;
       for (size_t a = 0; a < keys.size(); ++a) {
-        if (a == ie || lin.J[a].size() == 0) continue;
-        const int oa = offset.at(keys[a]);
-        g.segment(oa, lin.J[a].cols()) += lin.J[a].transpose() * lin.r;
-        Eigen::MatrixXd& hre = Hre[keys[a]];
-        if (hre.size() == 0) hre = Eigen::MatrixXd::Zero(lin.J[a].cols(), te);
-        hre += lin.J[a].transpose() * lin.J[ie];
+        if (a == ie || J[a] == nullptr) continue;
+        const int oa = locals[keys[a]].offset;
+        const MatrixRM& Ja = *J[a];
+        g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
+        int c = 0;
+        while (c < num_couplings && couplings[c].local != keys[a]) ++c;
+        if (c == num_couplings) {
+          if (static_cast<int>(couplings.size()) == num_couplings) {
+            couplings.emplace_back();
+          }
+          couplings[c].local = keys[a];
+          couplings[c].H.setZero(Ja.cols(), te);
+          ++num_couplings;
+        }
+        couplings[c].H.noalias() += Ja.transpose() * Je;
         for (size_t b = 0; b < keys.size(); ++b) {
-          if (b == ie || lin.J[b].size() == 0) continue;
-          H.block(oa, offset.at(keys[b]), lin.J[a].cols(), lin.J[b].cols()) +=
-              lin.J[a].transpose() * lin.J[b];
+          if (b == ie || J[b] == nullptr) continue;
+          H.block(oa, locals[keys[b]].offset, Ja.cols(), J[b]->cols())
+              .noalias() += Ja.transpose() * *J[b];
         }
       }
     }
-    const Eigen::MatrixXd Hee_inv = PseudoInverse(Hee, eps);
+    if (num_couplings == 0) continue;  // nothing to carry over
+    // The couplings in key order (as the std::map they replace).
+    std::sort(couplings.begin(),
+              couplings.begin() + num_couplings,
+              [&](const Coupling& x, const Coupling& y) {
+                return locals[x.local].key < locals[y.local].key;
+              });
+    const Eigen::MatrixXd Hee_inv =
+        reference ? PseudoInverse(Hee, eps) : SmallPseudoInverse(Hee, eps);
     const Eigen::VectorXd Hee_inv_ge = Hee_inv * ge;
-    for (const auto& [ra, hra] : Hre) {
-      const int oa = offset.at(ra);
+    for (int a = 0; a < num_couplings; ++a) {
+      const Eigen::MatrixXd& hra = couplings[a].H;
+      const int oa = locals[couplings[a].local].offset;
       const Eigen::MatrixXd hra_inv = hra * Hee_inv;
-      g.segment(oa, hra.rows()) -= hra * Hee_inv_ge;
-      for (const auto& [rb, hrb] : Hre) {
-        H.block(oa, offset.at(rb), hra.rows(), hrb.rows()) -=
-            hra_inv * hrb.transpose();
+      g.segment(oa, hra.rows()).noalias() -= hra * Hee_inv_ge;
+      for (int b = 0; b < num_couplings; ++b) {
+        const Eigen::MatrixXd& hrb = couplings[b].H;
+        H.block(oa, locals[couplings[b].local].offset, hra.rows(), hrb.rows())
+            .noalias() -= hra_inv * hrb.transpose();
       }
     }
   }
@@ -365,13 +680,27 @@ bool Marginalizer::ComputePrior(
   Eigen::VectorXd gs;
   if (dim_k > 0) {
     if (dim_m > 0) {
-      const Eigen::MatrixXd Hmm_inv =
-          PseudoInverse(0.5 * (H.topLeftCorner(dim_m, dim_m) +
-                               H.topLeftCorner(dim_m, dim_m).transpose()),
-                        eps);
-      const Eigen::MatrixXd Hkm = H.bottomLeftCorner(dim_k, dim_m);
-      Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
-      gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+      const Eigen::MatrixXd Hmm =
+          0.5 * (H.topLeftCorner(dim_m, dim_m) +
+                 H.topLeftCorner(dim_m, dim_m).transpose());
+      const auto Hkm = H.bottomLeftCorner(dim_k, dim_m);
+      Eigen::LLT<Eigen::MatrixXd> llt;
+      if (!reference && CertifiedCholesky(Hmm, eps, &llt)) {
+        // H_KM H_MM^{-1} H_MK = X^T X with X = L^{-1} H_MK.
+        Eigen::MatrixXd X = Hkm.transpose();
+        llt.matrixL().solveInPlace(X);
+        Eigen::VectorXd y = g.head(dim_m);
+        llt.matrixL().solveInPlace(y);
+        Hs = H.bottomRightCorner(dim_k, dim_k);
+        Hs.noalias() -= X.transpose() * X;
+        gs = g.tail(dim_k);
+        gs.noalias() -= X.transpose() * y;
+      } else {
+        const Eigen::MatrixXd Hmm_inv = PseudoInverse(Hmm, eps);
+        Hs =
+            H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
+        gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+      }
     } else {
       Hs = H.bottomRightCorner(dim_k, dim_k);
       gs = g.tail(dim_k);
@@ -380,37 +709,57 @@ bool Marginalizer::ComputePrior(
   }
 
   if (reduced != nullptr) {
-    reduced->keys = order_k;
+    reduced->keys.clear();
+    for (int l : order_k) reduced->keys.push_back(locals[l].key);
     reduced->H = dim_k > 0 ? Hs : Eigen::MatrixXd(0, 0);
     reduced->g = dim_k > 0 ? gs : Eigen::VectorXd(0);
     return true;
   }
-  // Factor H* = U S U^T into the prior's square root.
-  prior->kept = order_k;
+  // Factor H* into the prior's square root: H* = L L^T (J = L^T,
+  // r0 = L^{-1} g*) when it is provably above the eigenvalue threshold,
+  // otherwise H* = U S U^T truncated (J = S^{1/2} U^T, r0 = S^{-1/2} U^T g*).
+  // Both give the same J^T J and J^T r0, hence the same cost up to a
+  // constant.
+  prior->kept.clear();
+  for (int l : order_k) prior->kept.push_back(locals[l].key);
   prior->specs.clear();
   prior->J.resize(0, dim_k);
   prior->r0.resize(0);
   if (dim_k > 0) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
-    const Eigen::VectorXd& l = es.eigenvalues();
-    rep.min_eigenvalue = l.minCoeff();
-    rep.max_eigenvalue = l.maxCoeff();
-    std::vector<int> keep;
-    for (int i = 0; i < l.size(); ++i) {
-      if (rep.max_eigenvalue > 0.0 && l[i] > eps * rep.max_eigenvalue) {
-        keep.push_back(i);
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
+      prior->J = llt.matrixU();
+      prior->r0 = gs;
+      llt.matrixL().solveInPlace(prior->r0);
+      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
+      if (options_.report_eigenvalues) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+            Hs, Eigen::EigenvaluesOnly);
+        rep.min_eigenvalue = es.eigenvalues().minCoeff();
+        rep.max_eigenvalue = es.eigenvalues().maxCoeff();
+      }
+    } else {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
+      const Eigen::VectorXd& l = es.eigenvalues();
+      rep.min_eigenvalue = l.minCoeff();
+      rep.max_eigenvalue = l.maxCoeff();
+      std::vector<int> keep;
+      for (int i = 0; i < l.size(); ++i) {
+        if (rep.max_eigenvalue > 0.0 && l[i] > eps * rep.max_eigenvalue) {
+          keep.push_back(i);
+        }
+      }
+      prior->J.resize(keep.size(), dim_k);
+      prior->r0.resize(keep.size());
+      for (size_t row = 0; row < keep.size(); ++row) {
+        const double s = std::sqrt(l[keep[row]]);
+        const auto u = es.eigenvectors().col(keep[row]);
+        prior->J.row(row) = s * u.transpose();
+        prior->r0[row] = u.dot(gs) / s;
       }
     }
-    prior->J.resize(keep.size(), dim_k);
-    prior->r0.resize(keep.size());
-    for (size_t row = 0; row < keep.size(); ++row) {
-      const double s = std::sqrt(l[keep[row]]);
-      const Eigen::VectorXd u = es.eigenvectors().col(keep[row]);
-      prior->J.row(row) = s * u.transpose();
-      prior->r0[row] = u.dot(gs) / s;
-    }
-    for (const Key& key : order_k) {
-      const BlockInfo& info = *window.Find(key);
+    for (int l : order_k) {
+      const BlockInfo& info = *locals[l].info;
       MarginalPriorFactor::BlockSpec spec;
       spec.size = info.size;
       spec.tangent_size = info.tangent_size;
@@ -473,8 +822,10 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   if (rep.prior_rank > 0) {
     rep.prior = window->AddFactor(
         Module::kEstimation,
-        new MarginalPriorFactor(
-            std::move(prior.specs), std::move(prior.J), std::move(prior.r0)),
+        new MarginalPriorFactor(std::move(prior.specs),
+                                std::move(prior.J),
+                                std::move(prior.r0),
+                                options_.reference_factorizations),
         nullptr,
         prior.kept);
   }
@@ -671,13 +1022,14 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
   for (const Key& key : marg) window->RemoveBlock(key);
   for (size_t g = 0; g < groups.size(); ++g) {
     if (reps[g].prior_rank == 0) continue;
-    reps[g].prior =
-        window->AddFactor(Module::kEstimation,
-                          new MarginalPriorFactor(std::move(priors[g].specs),
-                                                  std::move(priors[g].J),
-                                                  std::move(priors[g].r0)),
-                          nullptr,
-                          priors[g].kept);
+    reps[g].prior = window->AddFactor(
+        Module::kEstimation,
+        new MarginalPriorFactor(std::move(priors[g].specs),
+                                std::move(priors[g].J),
+                                std::move(priors[g].r0),
+                                options_.reference_factorizations),
+        nullptr,
+        priors[g].kept);
   }
   return true;
 }

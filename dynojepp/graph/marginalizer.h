@@ -43,8 +43,12 @@ namespace dynojepp {
 // dynamic number of blocks. Jacobians are returned in ambient coordinates as
 // J_i * D_i with D_i * PlusJacobian(x_i) = d Minus(x_i [+] d, x0_i) / d d, so
 // that the tangent-space Jacobian Ceres forms is exact away from x0 too (for
-// SE3Manifold blocks d Minus/d d is computed by automatic differentiation, for
-// Euclidean blocks it is I, for other manifolds by central differences).
+// SE3Manifold blocks d Minus/d d = Jr^{-1}(Minus(x, x0)) in closed form,
+// SE3RightJacobianInverse, or by automatic differentiation with
+// `reference_jacobians`; for Euclidean blocks it is I, for other manifolds
+// central differences). Evaluate allocates nothing for Euclidean and SE(3)
+// blocks of a prior of up to 512 tangent dimensions, and skips the zero rows
+// of an upper-triangular J.
 class MarginalPriorFactor final : public ceres::CostFunction {
  public:
   struct BlockSpec {
@@ -56,7 +60,8 @@ class MarginalPriorFactor final : public ceres::CostFunction {
 
   MarginalPriorFactor(std::vector<BlockSpec> blocks,
                       Eigen::MatrixXd J,
-                      Eigen::VectorXd r0);
+                      Eigen::VectorXd r0,
+                      bool reference_jacobians = false);
 
   bool Evaluate(double const* const* parameters,
                 double* residuals,
@@ -69,11 +74,27 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   Eigen::MatrixXd Hessian() const { return J_.transpose() * J_; }
 
  private:
+  enum class Kind { kEuclidean, kSE3, kGeneric };
+  // The implementation before issue #8 (dynamic-size products, automatic
+  // differentiation of the SE(3) Minus-of-Plus Jacobian).
+  bool EvaluateReference(double const* const* parameters,
+                         double* residuals,
+                         double** jacobians) const;
+
   std::vector<BlockSpec> blocks_;
+  std::vector<Kind> kinds_;
   std::vector<int> tangent_offsets_;
   Eigen::MatrixXd J_;
   Eigen::VectorXd r0_;
+  bool reference_jacobians_ = false;
+  bool upper_triangular_ = false;
 };
+
+// The inverse right Jacobian of SE(3) at xi = [rho; phi]:
+// d Log(Exp(xi) Exp(d)) / d d at d = 0, in closed form (Taylor series for
+// |phi|^2 < 1e-2).
+Eigen::Matrix<double, 6, 6> SE3RightJacobianInverse(
+    const Eigen::Matrix<double, 6, 1>& xi);
 
 class Marginalizer {
  public:
@@ -81,6 +102,14 @@ class Marginalizer {
     // Eigenvalues below eps * lambda_max are treated as zero, both when
     // inverting H_MM and when factoring the marginal H*.
     double relative_eigenvalue_threshold = 1e-12;
+    // The implementation before issue #8: eigendecompositions for every
+    // inverse and square root, and priors whose Jacobians use automatic
+    // differentiation (for tests and the bench's "refmarg" ablation).
+    bool reference_factorizations = false;
+    // Fill Report::min_eigenvalue / max_eigenvalue (an eigenvalues-only
+    // decomposition of H*) also when the Cholesky path needs no eigenvalues;
+    // without it they are 0 on that path.
+    bool report_eigenvalues = false;
   };
 
   struct Report {
@@ -92,7 +121,8 @@ class Marginalizer {
     int kept_dim = 0;
     int prior_rank = 0;
     // H* before truncation (symmetrised) and its eigenvalue range, for
-    // monitoring its conditioning.
+    // monitoring its conditioning (the range only when an eigendecomposition
+    // ran: Options::report_eigenvalues or a truncating H*; 0 otherwise).
     Eigen::MatrixXd marginal_hessian;
     double min_eigenvalue = 0.0;
     double max_eigenvalue = 0.0;

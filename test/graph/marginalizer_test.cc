@@ -325,7 +325,9 @@ TEST(MarginalPriorFactor, JacobiansMatchNumericAwayFromX0) {
 TEST(Marginalizer, PriorStaysPositiveSemiDefiniteOver1000Marginalizations) {
   std::mt19937 rng(21);
   Window w;
-  Marginalizer m;
+  Marginalizer::Options mo;
+  mo.report_eigenvalues = true;  // the range is checked below
+  Marginalizer m(mo);
   const Matrix6d S = 10.0 * Matrix6d::Identity();
   SE3d truth;
   auto add_pose = [&](int k, const SE3d& init) {

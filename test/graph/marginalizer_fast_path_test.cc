@@ -1,0 +1,220 @@
+// The issue-#8 fast paths of the marginaliser against its reference
+// implementation (Marginalizer::Options::reference_factorizations: the
+// eigendecompositions and autodiff Jacobians of before): the closed-form
+// SE(3) inverse right Jacobian against automatic differentiation, the prior
+// factor's Jacobians, and the Cholesky priors against the eigen priors on a
+// full-rank and on a gauge-free (rank-deficient) pose-and-point problem.
+#include <random>
+#include <string>
+#include <vector>
+
+#include "../factors/estimation_jacobian_check.h"
+#include "ceres/jet.h"
+#include "dynojepp/factors/odometry_factor.h"
+#include "dynojepp/factors/pose_prior_factor.h"
+#include "dynojepp/factors/static_point_factor.h"
+#include "dynojepp/geometry/se3.h"
+#include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/graph/marginalizer.h"
+#include "gtest/gtest.h"
+
+namespace dynojepp {
+namespace {
+
+// d Log(Exp(xi) Exp(d)) / d d at d = 0 by automatic differentiation.
+Matrix6d AutodiffRightJacobianInverse(const Vector6d& xi) {
+  using Jet = ceres::Jet<double, 6>;
+  Eigen::Matrix<Jet, 6, 1> d;
+  for (int i = 0; i < 6; ++i) d[i] = Jet(0.0, i);
+  const SE3<Jet> E = SE3d::Exp(xi).cast<Jet>();
+  const Eigen::Matrix<Jet, 6, 1> e = (E * SE3<Jet>::Exp(d)).Log();
+  Matrix6d A;
+  for (int r = 0; r < 6; ++r) A.row(r) = e[r].v.transpose();
+  return A;
+}
+
+TEST(SE3RightJacobianInverse, MatchesAutodiff) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  // Rotation angles across the series switch (|phi|^2 = 1e-2) and up to
+  // nearly pi, with translations of a few metres.
+  const std::vector<double> angles = {
+      0.0, 1e-8, 1e-4, 0.05, 0.0999, 0.1001, 0.3, 1.0, 2.0, 3.0, 3.1};
+  int checked = 0;
+  for (double angle : angles) {
+    for (int trial = 0; trial < 5; ++trial) {
+      Eigen::Vector3d axis(n(rng), n(rng), n(rng));
+      axis.normalize();
+      Vector6d xi;
+      xi << 3.0 * n(rng), 3.0 * n(rng), 3.0 * n(rng), angle * axis;
+      const Matrix6d a = SE3RightJacobianInverse(xi);
+      const Matrix6d b = AutodiffRightJacobianInverse(xi);
+      EXPECT_LT((a - b).norm(), 1e-10 * (1.0 + b.norm()))
+          << "angle " << angle << "\n"
+          << a << "\n\n"
+          << b;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 55);
+}
+
+// The prior's Jacobians (fast path) equal the reference path's, for an
+// upper-triangular J (Cholesky prior) and a dense one (eigen prior), with
+// SE(3) and Euclidean blocks, at and away from x0.
+TEST(MarginalPriorFactor, FastJacobiansEqualReference) {
+  std::mt19937 rng(5);
+  using testing_util::StateKind;
+  for (StateKind kind :
+       {StateKind::kIdentity, StateKind::kNearIdentity, StateKind::kRandom}) {
+    std::vector<MarginalPriorFactor::BlockSpec> specs(3);
+    const SE3d x0a = testing_util::RandomPose(&rng, kind);
+    const SE3d x0b = testing_util::RandomPose(&rng, kind);
+    for (int i : {0, 2}) {
+      specs[i].size = 7;
+      specs[i].tangent_size = 6;
+      specs[i].manifold = SharedSE3Manifold();
+      specs[i].x0 = testing_util::PoseArray(i == 0 ? x0a : x0b);
+    }
+    specs[1].size = 3;
+    specs[1].tangent_size = 3;
+    specs[1].x0 = {1.0, 2.0, 3.0};
+    const SE3d xa = x0a * SE3d::Exp(0.5 * testing_util::RandomTangent(
+                                              &rng, testing_util::Scale(kind)));
+    const SE3d xb = x0b * SE3d::Exp(0.5 * testing_util::RandomTangent(
+                                              &rng, testing_util::Scale(kind)));
+    const std::vector<double> pa = testing_util::PoseArray(xa);
+    const std::vector<double> pb = testing_util::PoseArray(xb);
+    const std::vector<double> pm = {1.5, 2.0, 2.5};
+    for (bool triangular : {true, false}) {
+      Eigen::MatrixXd J = Eigen::MatrixXd::Random(15, 15);
+      if (triangular) J = J.triangularView<Eigen::Upper>().toDenseMatrix();
+      const Eigen::VectorXd r0 = Eigen::VectorXd::Random(15);
+      const MarginalPriorFactor fast(specs, J, r0);
+      const MarginalPriorFactor ref(specs, J, r0, /*reference_jacobians=*/true);
+      const double* params[3] = {pa.data(), pm.data(), pb.data()};
+      Eigen::VectorXd rf(15), rr(15);
+      std::vector<std::vector<double>> jf(3), jr(3);
+      double* pjf[3];
+      double* pjr[3];
+      for (int i = 0; i < 3; ++i) {
+        jf[i].assign(15 * specs[i].size, -7.0);  // must be overwritten
+        jr[i].assign(15 * specs[i].size, 0.0);
+        pjf[i] = jf[i].data();
+        pjr[i] = jr[i].data();
+      }
+      ASSERT_TRUE(fast.Evaluate(params, rf.data(), pjf));
+      ASSERT_TRUE(ref.Evaluate(params, rr.data(), pjr));
+      EXPECT_LT((rf - rr).norm(), 1e-12 * (1.0 + rr.norm()));
+      for (int i = 0; i < 3; ++i) {
+        for (size_t k = 0; k < jf[i].size(); ++k) {
+          EXPECT_NEAR(jf[i][k], jr[i][k], 1e-10 * (1.0 + std::abs(jr[i][k])))
+              << "block " << i << " entry " << k << " triangular "
+              << triangular;
+        }
+      }
+      testing_util::ExpectJacobiansMatchNumeric(
+          fast, {pa, pm, pb}, {true, false, true});
+    }
+  }
+}
+
+// A pose chain with points seen from three poses each (the points are the
+// independent blocks, the poses the dense part). With `anchor`, a prior on
+// x_0 makes every marginal full rank; without it the problem has a 6-dim
+// gauge freedom and H* is rank-deficient.
+void BuildScene(bool anchor, Window* w) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  constexpr int kPoses = 6;
+  SE3d pose;
+  for (int k = 0; k < kPoses; ++k) {
+    Vector6d v;
+    v << 0.5, 0.05 * n(rng), 0.02 * n(rng), 0.01 * n(rng), 0.01 * n(rng),
+        0.1 + 0.05 * n(rng);
+    if (k > 0) pose = pose * SE3d::Exp(v);
+    const SE3d init =
+        pose * SE3d::Exp(0.02 * testing_util::RandomTangent(&rng, 1.0));
+    double a[7];
+    init.ToArray(a);
+    w->AddBlock({'x', k}, Module::kEstimation, k, 7, a, SharedSE3Manifold());
+    if (k > 0) {
+      w->AddFactor(
+          Module::kEstimation,
+          OdometryFactor::Create(SE3d::Exp(v), 20.0 * Matrix6d::Identity()),
+          nullptr,
+          std::vector<Key>{{'x', k - 1}, {'x', k}});
+    }
+  }
+  if (anchor) {
+    w->AddFactor(Module::kEstimation,
+                 PosePriorFactor::Create(SE3d(), 100.0 * Matrix6d::Identity()),
+                 nullptr,
+                 std::vector<Key>{{'x', 0}});
+  }
+  for (int j = 0; j < 12; ++j) {
+    const Eigen::Vector3d m(0.4 * j + n(rng), 2.0 + n(rng), 0.5 * n(rng));
+    w->AddBlock({'l', j}, Module::kEstimation, 0, 3, m.data());
+    for (int k = j / 3; k < std::min(kPoses, j / 3 + 3); ++k) {
+      const SE3d X = SE3d::FromArray(w->Data({'x', k}));
+      const Eigen::Vector3d z =
+          X.inverse() * m + 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      w->AddFactor(
+          Module::kEstimation,
+          StaticPointFactor::Create(z, 50.0 * Eigen::Matrix3d::Identity()),
+          nullptr,
+          std::vector<Key>{{'x', k}, {'l', j}});
+    }
+  }
+}
+
+// The prior of marginalising x_0, x_1 and the points only they see, fast
+// and reference: the same H*, the same J^T J and J^T r0 and the same rank.
+void ExpectSamePrior(bool anchor, int gauge_dim) {
+  Window fast_w, ref_w;
+  BuildScene(anchor, &fast_w);
+  BuildScene(anchor, &ref_w);
+  std::vector<Key> marg = {{'x', 0}, {'x', 1}};
+  for (int j = 0; j < 3; ++j) marg.push_back({'l', j});
+  Marginalizer::Options ref_options;
+  ref_options.reference_factorizations = true;
+  Marginalizer::Report fr, rr;
+  std::string error;
+  ASSERT_TRUE(Marginalizer().Marginalize(marg, &fast_w, &fr, &error)) << error;
+  ASSERT_TRUE(Marginalizer(ref_options).Marginalize(marg, &ref_w, &rr, &error))
+      << error;
+  // Kept: x_2 and the points l_3..l_5 that x_1 also sees.
+  EXPECT_EQ(rr.kept_dim, 15);
+  EXPECT_EQ(rr.prior_rank, rr.kept_dim - gauge_dim);
+  EXPECT_EQ(fr.prior_rank, rr.prior_rank);
+  EXPECT_EQ(fr.kept_dim, rr.kept_dim);
+  EXPECT_EQ(fr.marginalized_dim, rr.marginalized_dim);
+  const double scale = rr.marginal_hessian.norm();
+  EXPECT_LT((fr.marginal_hessian - rr.marginal_hessian).norm(), 1e-12 * scale);
+  const auto* pf = dynamic_cast<const MarginalPriorFactor*>(
+      fast_w.problem().GetCostFunctionForResidualBlock(fr.prior));
+  const auto* pr = dynamic_cast<const MarginalPriorFactor*>(
+      ref_w.problem().GetCostFunctionForResidualBlock(rr.prior));
+  ASSERT_NE(pf, nullptr);
+  ASSERT_NE(pr, nullptr);
+  EXPECT_LT((pf->Hessian() - pr->Hessian()).norm(), 1e-10 * scale);
+  const Eigen::VectorXd gf = pf->jacobian().transpose() * pf->r0();
+  const Eigen::VectorXd gr = pr->jacobian().transpose() * pr->r0();
+  EXPECT_LT((gf - gr).norm(), 1e-10 * (1.0 + gr.norm()));
+  // The constant of the cost too: |r0|^2 = g*^T H*^+ g*.
+  EXPECT_NEAR(pf->r0().squaredNorm(),
+              pr->r0().squaredNorm(),
+              1e-9 * (1.0 + pr->r0().squaredNorm()));
+}
+
+TEST(Marginalizer, CholeskyPriorEqualsEigenPriorWhenFullRank) {
+  ExpectSamePrior(/*anchor=*/true, /*gauge_dim=*/0);
+}
+
+TEST(Marginalizer, RankDeficientPriorFallsBackToEigen) {
+  // Without the anchor the 6 gauge directions are not in the prior.
+  ExpectSamePrior(/*anchor=*/false, /*gauge_dim=*/6);
+}
+
+}  // namespace
+}  // namespace dynojepp
