@@ -569,6 +569,71 @@ bool Marginalizer::ComputePrior(
 
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  // Blocks at consecutive offsets of H, rows [row, row + size) of a stacked
+  // matrix.
+  struct Run {
+    int offset = 0;
+    int row = 0;
+    int size = 0;
+  };
+  // Adds J_a^T J_b and J_a^T r of the linearised factor f to H and g for
+  // its effective blocks a, b other than `skip`: directly for one block;
+  // for more (a prior over many blocks) as one product J_f^T J_f of the
+  // blocks stacked in offset order, added run by run.
+  Eigen::MatrixXd Jf, Hf;
+  Eigen::VectorXd gf;
+  std::vector<std::pair<int, int>> stacked;  // (offset, effective position)
+  std::vector<Run> fruns;
+  auto add_to_system = [&](int f, int skip) {
+    const std::vector<int>& keys = fl[f].effective;
+    const int n = static_cast<int>(keys.size());
+    int nblocks = 0;
+    for (int a = 0; a < n; ++a) nblocks += a != skip && J[a] != nullptr;
+    if (nblocks <= 1) {
+      for (int a = 0; a < n; ++a) {
+        if (a == skip || J[a] == nullptr) continue;
+        const int oa = locals[keys[a]].offset;
+        const MatrixRM& Ja = *J[a];
+        g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
+        for (int b = 0; b < n; ++b) {
+          if (b == skip || J[b] == nullptr) continue;
+          H.block(oa, locals[keys[b]].offset, Ja.cols(), J[b]->cols())
+              .noalias() += Ja.transpose() * *J[b];
+        }
+      }
+      return;
+    }
+    stacked.clear();
+    int cols = 0;
+    for (int a = 0; a < n; ++a) {
+      if (a == skip || J[a] == nullptr) continue;
+      stacked.emplace_back(locals[keys[a]].offset, a);
+      cols += static_cast<int>(J[a]->cols());
+    }
+    std::sort(stacked.begin(), stacked.end());
+    Jf.resize(r.size(), cols);
+    fruns.clear();
+    int col = 0;
+    for (const auto& [offset, a] : stacked) {
+      const int ta = static_cast<int>(J[a]->cols());
+      Jf.middleCols(col, ta) = *J[a];
+      if (!fruns.empty() && fruns.back().offset + fruns.back().size == offset) {
+        fruns.back().size += ta;
+      } else {
+        fruns.push_back(Run{offset, col, ta});
+      }
+      col += ta;
+    }
+    Hf.noalias() = Jf.transpose() * Jf;
+    gf.noalias() = Jf.transpose() * r;
+    for (const Run& a : fruns) {
+      g.segment(a.offset, a.size) += gf.segment(a.row, a.size);
+      for (const Run& b : fruns) {
+        H.block(a.offset, b.offset, a.size, b.size) +=
+            Hf.block(a.row, b.row, a.size, b.size);
+      }
+    }
+  };
   if (extra != nullptr) {
     std::vector<int> eo;  // offsets of the extra term's blocks
     for (const Key& key : extra->keys)
@@ -593,30 +658,33 @@ bool Marginalizer::ComputePrior(
       if (error) *error = "marginalize: a blanket factor failed to evaluate";
       return false;
     }
-    const std::vector<int>& keys = fl[f].effective;
-    for (size_t a = 0; a < keys.size(); ++a) {
-      if (J[a] == nullptr) continue;
-      const int oa = locals[keys[a]].offset;
-      const MatrixRM& Ja = *J[a];
-      g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
-      for (size_t b = 0; b < keys.size(); ++b) {
-        if (J[b] == nullptr) continue;
-        H.block(oa, locals[keys[b]].offset, Ja.cols(), J[b]->cols())
-            .noalias() += Ja.transpose() * *J[b];
-      }
-    }
+    add_to_system(static_cast<int>(f), -1);
   }
-  // H_{r e} for each other block r of the current independent block e.
+  // The other blocks r of the current independent block e: H_{r e} is
+  // accumulated in rows [row, row + size) of C.
   struct Coupling {
     int local = -1;
-    Eigen::MatrixXd H;
+    int row = 0;
+    int offset = 0;
+    int size = 0;
   };
   std::vector<Coupling> couplings;
+  std::vector<Run> runs;  // of the sorted C
+  Eigen::MatrixXd C, Cs, M, P;
+  Eigen::VectorXd Cg;
   for (int e : independent) {
     const int te = locals[e].info->tangent_size;
     Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
     Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
-    int num_couplings = 0;
+    int bound = 0;  // rows of C needed at most
+    for (int f : locals[e].factors) {
+      for (int l : fl[f].effective) {
+        if (l != e) bound += locals[l].info->tangent_size;
+      }
+    }
+    C.setZero(bound, te);
+    couplings.clear();
+    int D = 0;
     for (int f : locals[e].factors) {
       if (!linearize(f)) {
         if (error) *error = "marginalize: a blanket factor failed to evaluate";
@@ -633,44 +701,53 @@ bool Marginalizer::ComputePrior(
         if (a == ie || J[a] == nullptr) continue;
         const int oa = locals[keys[a]].offset;
         const MatrixRM& Ja = *J[a];
-        g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
-        int c = 0;
-        while (c < num_couplings && couplings[c].local != keys[a]) ++c;
-        if (c == num_couplings) {
-          if (static_cast<int>(couplings.size()) == num_couplings) {
-            couplings.emplace_back();
-          }
-          couplings[c].local = keys[a];
-          couplings[c].H.setZero(Ja.cols(), te);
-          ++num_couplings;
+        const int ta = static_cast<int>(Ja.cols());
+        size_t c = 0;
+        while (c < couplings.size() && couplings[c].local != keys[a]) ++c;
+        if (c == couplings.size()) {
+          couplings.push_back(Coupling{keys[a], D, oa, ta});
+          D += ta;
         }
-        couplings[c].H.noalias() += Ja.transpose() * Je;
-        for (size_t b = 0; b < keys.size(); ++b) {
-          if (b == ie || J[b] == nullptr) continue;
-          H.block(oa, locals[keys[b]].offset, Ja.cols(), J[b]->cols())
-              .noalias() += Ja.transpose() * *J[b];
-        }
+        C.block(couplings[c].row, 0, ta, te).noalias() += Ja.transpose() * Je;
       }
+      add_to_system(f, static_cast<int>(ie));
     }
-    if (num_couplings == 0) continue;  // nothing to carry over
-    // The couplings in key order (as the std::map they replace).
-    std::sort(couplings.begin(),
-              couplings.begin() + num_couplings,
-              [&](const Coupling& x, const Coupling& y) {
-                return locals[x.local].key < locals[y.local].key;
-              });
+    if (couplings.empty()) continue;  // nothing to carry over
     const Eigen::MatrixXd Hee_inv =
         reference ? PseudoInverse(Hee, eps) : SmallPseudoInverse(Hee, eps);
-    const Eigen::VectorXd Hee_inv_ge = Hee_inv * ge;
-    for (int a = 0; a < num_couplings; ++a) {
-      const Eigen::MatrixXd& hra = couplings[a].H;
-      const int oa = locals[couplings[a].local].offset;
-      const Eigen::MatrixXd hra_inv = hra * Hee_inv;
-      g.segment(oa, hra.rows()).noalias() -= hra * Hee_inv_ge;
-      for (int b = 0; b < num_couplings; ++b) {
-        const Eigen::MatrixXd& hrb = couplings[b].H;
-        H.block(oa, locals[couplings[b].local].offset, hra.rows(), hrb.rows())
-            .noalias() -= hra_inv * hrb.transpose();
+    // H_RR -= H_Re H_ee^+ H_eR and g_R -= H_Re H_ee^+ g_e for all the
+    // coupled blocks at once: C stacked in offset order, so that blocks at
+    // consecutive offsets (a track's poses) are one run of rows, and each
+    // pair of runs is one block update of H.
+    std::sort(couplings.begin(),
+              couplings.end(),
+              [](const Coupling& x, const Coupling& y) {
+                return x.offset < y.offset;
+              });
+    Cs.resize(D, te);
+    int row = 0;
+    for (const Coupling& c : couplings) {
+      Cs.middleRows(row, c.size) = C.middleRows(c.row, c.size);
+      row += c.size;
+    }
+    M.noalias() = Cs * Hee_inv;
+    P.noalias() = M * Cs.transpose();
+    Cg.noalias() = Cs * (Hee_inv * ge);
+    runs.clear();
+    row = 0;
+    for (const Coupling& c : couplings) {
+      if (!runs.empty() && runs.back().offset + runs.back().size == c.offset) {
+        runs.back().size += c.size;
+      } else {
+        runs.push_back(Run{c.offset, row, c.size});
+      }
+      row += c.size;
+    }
+    for (const Run& a : runs) {
+      g.segment(a.offset, a.size) -= Cg.segment(a.row, a.size);
+      for (const Run& b : runs) {
+        H.block(a.offset, b.offset, a.size, b.size) -=
+            P.block(a.row, b.row, a.size, b.size);
       }
     }
   }
