@@ -162,10 +162,14 @@ Eigen::Matrix<double, 6, 6> SE3RightJacobianInverse(
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
                                          Eigen::MatrixXd J,
                                          Eigen::VectorXd r0,
-                                         bool reference_jacobians)
+                                         bool reference_jacobians,
+                                         Eigen::MatrixXd JtJ,
+                                         Eigen::VectorXd Jtr0)
     : blocks_(std::move(blocks)),
       J_(std::move(J)),
       r0_(std::move(r0)),
+      JtJ_(std::move(JtJ)),
+      Jtr0_(std::move(Jtr0)),
       reference_jacobians_(reference_jacobians) {
   int offset = 0;
   for (const BlockSpec& b : blocks_) {
@@ -272,6 +276,42 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
   return true;
 }
 
+bool MarginalPriorFactor::TangentNormalEquations(
+    double const* const* parameters,
+    Eigen::MatrixXd* H,
+    Eigen::VectorXd* g) const {
+  if (!has_normal_equations()) return false;
+  const int n = static_cast<int>(blocks_.size());
+  for (int i = 0; i < n; ++i) {
+    if (kinds_[i] == Kind::kGeneric) return false;
+  }
+  Eigen::VectorXd dx(J_.cols());
+  for (int i = 0; i < n; ++i) {
+    const BlockSpec& b = blocks_[i];
+    double* out = dx.data() + tangent_offsets_[i];
+    if (kinds_[i] == Kind::kEuclidean) {
+      for (int k = 0; k < b.size; ++k) out[k] = parameters[i][k] - b.x0[k];
+    } else if (!b.manifold->Minus(parameters[i], b.x0.data(), out)) {
+      return false;
+    }
+  }
+  // J^T r(x) = J^T r0 + J^T J dx; the tangent Jacobian is J D with
+  // D = blockdiag(Jr^{-1}(dx_i)) (I for Euclidean blocks).
+  g->noalias() = JtJ_ * dx;
+  *g += Jtr0_;
+  *H = JtJ_;
+  for (int i = 0; i < n; ++i) {
+    if (kinds_[i] != Kind::kSE3) continue;
+    const int c = tangent_offsets_[i];
+    const Matrix6d A =
+        SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx.data() + c));
+    H->middleCols<6>(c) = (H->middleCols<6>(c) * A).eval();
+    H->middleRows<6>(c) = (A.transpose() * H->middleRows<6>(c)).eval();
+    g->segment<6>(c) = (A.transpose() * g->segment<6>(c)).eval();
+  }
+  return true;
+}
+
 bool MarginalPriorFactor::EvaluateReference(double const* const* parameters,
                                             double* residuals,
                                             double** jacobians) const {
@@ -312,6 +352,9 @@ struct Marginalizer::Prior {
   std::vector<MarginalPriorFactor::BlockSpec> specs;
   Eigen::MatrixXd J;
   Eigen::VectorXd r0;
+  // J^T J and J^T r0 (= H*, g* to round-off) on the Cholesky path.
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd Jtr0;
 };
 
 bool Marginalizer::ComputePrior(
@@ -396,6 +439,9 @@ bool Marginalizer::ComputePrior(
     std::vector<int> raw_to;     // effective position per raw key
     std::vector<int> effective;  // local indices
     bool with_independent = false;
+    // A marginal prior linearised through its normal equations
+    // (TangentNormalEquations) instead of its Jacobian.
+    const MarginalPriorFactor* prior = nullptr;
   };
   const ceres::Problem& problem = window.problem();
   std::vector<FactorLin> fl(blanket.size());
@@ -406,6 +452,12 @@ bool Marginalizer::ComputePrior(
     lin.rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
     auto w = weights.find(id);
     lin.scale = w == weights.end() ? 1.0 : std::sqrt(w->second);
+    if (!reference && problem.GetLossFunctionForResidualBlock(id) == nullptr) {
+      lin.prior = dynamic_cast<const MarginalPriorFactor*>(
+          problem.GetCostFunctionForResidualBlock(id));
+      if (lin.prior != nullptr && !lin.prior->has_normal_equations())
+        lin.prior = nullptr;
+    }
     for (const Key& key : lin.info->keys) {
       const int raw = local_of(key);
       const Substitution* s = substitution_of(raw);
@@ -427,8 +479,15 @@ bool Marginalizer::ComputePrior(
       }
     }
   }
-  // A raw block that is constant but whose substitute is not: its columns
-  // are dropped (as before: the original block's constancy drops them).
+  for (FactorLin& lin : fl) {
+    // Only a prior whose blocks are all its own effective blocks, in order.
+    if (lin.prior == nullptr) continue;
+    bool plain = !lin.substitutes && lin.effective.size() == lin.raw.size();
+    for (size_t b = 0; plain && b < lin.raw.size(); ++b) {
+      plain = lin.raw_to[b] == static_cast<int>(b);
+    }
+    if (!plain) lin.prior = nullptr;
+  }
 
   // Blocks of M that no blanket factor couples to each other (typically the
   // points) are eliminated first, one at a time, as in a Schur-complement
@@ -516,8 +575,37 @@ bool Marginalizer::ComputePrior(
   std::vector<double*> ptrs;
   Eigen::VectorXd r;
   std::vector<const MatrixRM*> J;  // per effective block, nullptr if none
+  // A prior's normal equations over its blocks (normal = true), with the
+  // column of each effective block; J then only marks the blocks present.
+  bool normal = false;
+  Eigen::MatrixXd Hn;
+  Eigen::VectorXd gn;
+  std::vector<int> ncol;
+  std::vector<const double*> nparams;
   auto linearize = [&](int f) {
     const FactorLin& lin = fl[f];
+    normal = false;
+    if (lin.prior != nullptr) {
+      nparams.clear();
+      ncol.clear();
+      int col = 0;
+      for (int l : lin.raw) {
+        nparams.push_back(locals[l].info->data);
+        ncol.push_back(col);
+        col += locals[l].info->tangent_size;
+      }
+      if (lin.prior->TangentNormalEquations(nparams.data(), &Hn, &gn)) {
+        if (lin.scale != 1.0) {
+          Hn *= lin.scale * lin.scale;
+          gn *= lin.scale * lin.scale;
+        }
+        normal = true;
+        // Any non-null marker: the blocks are all present.
+        if (raw_jac.empty()) raw_jac.resize(1);
+        J.assign(lin.effective.size(), &raw_jac[0]);
+        return true;
+      }
+    }
     const size_t nraw = lin.raw.size();
     if (raw_jac.size() < nraw) raw_jac.resize(nraw);
     ptrs.assign(nraw, nullptr);
@@ -587,6 +675,24 @@ bool Marginalizer::ComputePrior(
   auto add_to_system = [&](int f, int skip) {
     const std::vector<int>& keys = fl[f].effective;
     const int n = static_cast<int>(keys.size());
+    if (normal) {
+      for (int a = 0; a < n; ++a) {
+        if (a == skip) continue;
+        const int oa = locals[keys[a]].offset;
+        const int ta = locals[keys[a]].info->tangent_size;
+        g.segment(oa, ta) += gn.segment(ncol[a], ta);
+        for (int b = 0; b < n; ++b) {
+          if (b == skip) continue;
+          H.block(oa,
+                  locals[keys[b]].offset,
+                  ta,
+                  locals[keys[b]].info->tangent_size) +=
+              Hn.block(
+                  ncol[a], ncol[b], ta, locals[keys[b]].info->tangent_size);
+        }
+      }
+      return;
+    }
     int nblocks = 0;
     for (int a = 0; a < n; ++a) nblocks += a != skip && J[a] != nullptr;
     if (nblocks <= 1) {
@@ -694,6 +800,25 @@ bool Marginalizer::ComputePrior(
       size_t ie = 0;
       while (keys[ie] != e) ++ie;
       if (J[ie] == nullptr) continue;
+      if (normal) {
+        const int ce = ncol[ie];
+        Hee += Hn.block(ce, ce, te, te);
+        ge += gn.segment(ce, te);
+        for (size_t a = 0; a < keys.size(); ++a) {
+          if (a == ie) continue;
+          const int ta = locals[keys[a]].info->tangent_size;
+          size_t c = 0;
+          while (c < couplings.size() && couplings[c].local != keys[a]) ++c;
+          if (c == couplings.size()) {
+            couplings.push_back(
+                Coupling{keys[a], D, locals[keys[a]].offset, ta});
+            D += ta;
+          }
+          C.block(couplings[c].row, 0, ta, te) += Hn.block(ncol[a], ce, ta, te);
+        }
+        add_to_system(f, static_cast<int>(ie));
+        continue;
+      }
       const MatrixRM& Je = *J[ie];
       Hee.noalias() += Je.transpose() * Je;
       ge.noalias() += Je.transpose() * r;
@@ -802,12 +927,16 @@ bool Marginalizer::ComputePrior(
   prior->specs.clear();
   prior->J.resize(0, dim_k);
   prior->r0.resize(0);
+  prior->JtJ.resize(0, 0);
+  prior->Jtr0.resize(0);
   if (dim_k > 0) {
     Eigen::LLT<Eigen::MatrixXd> llt;
     if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
       prior->J = llt.matrixU();
       prior->r0 = gs;
       llt.matrixL().solveInPlace(prior->r0);
+      prior->JtJ = Hs;
+      prior->Jtr0 = gs;
       rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
       if (options_.report_eigenvalues) {
         const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
@@ -902,7 +1031,9 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
         new MarginalPriorFactor(std::move(prior.specs),
                                 std::move(prior.J),
                                 std::move(prior.r0),
-                                options_.reference_factorizations),
+                                options_.reference_factorizations,
+                                std::move(prior.JtJ),
+                                std::move(prior.Jtr0)),
         nullptr,
         prior.kept);
   }
@@ -1104,7 +1235,9 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
         new MarginalPriorFactor(std::move(priors[g].specs),
                                 std::move(priors[g].J),
                                 std::move(priors[g].r0),
-                                options_.reference_factorizations),
+                                options_.reference_factorizations,
+                                std::move(priors[g].JtJ),
+                                std::move(priors[g].Jtr0)),
         nullptr,
         priors[g].kept);
   }

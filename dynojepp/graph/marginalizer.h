@@ -61,7 +61,9 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   MarginalPriorFactor(std::vector<BlockSpec> blocks,
                       Eigen::MatrixXd J,
                       Eigen::VectorXd r0,
-                      bool reference_jacobians = false);
+                      bool reference_jacobians = false,
+                      Eigen::MatrixXd JtJ = Eigen::MatrixXd(),
+                      Eigen::VectorXd Jtr0 = Eigen::VectorXd());
 
   bool Evaluate(double const* const* parameters,
                 double* residuals,
@@ -72,6 +74,22 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   const Eigen::VectorXd& r0() const { return r0_; }
   // The prior's Hessian J^T J in the stacked tangent space at x0.
   Eigen::MatrixXd Hessian() const { return J_.transpose() * J_; }
+
+  // With JtJ = J^T J and Jtr0 = J^T r0 given at construction (the
+  // marginaliser passes H*, g* of its Cholesky path, equal to round-off):
+  // the Gauss-Newton terms at x in the blocks' tangent spaces,
+  //   H = D^T J^T J D,  g = D^T (J^T r0 + J^T J Minus(x, x0)),
+  // D = blockdiag(d Minus(x_i [+] d, x0_i) / d d), without forming the
+  // Jacobian (how the next marginalisation linearises this prior: O(n^2)
+  // instead of O(n^2 rows)). False without them, for a generic-manifold
+  // block, or if Minus fails.
+  bool has_normal_equations() const {
+    return JtJ_.rows() == J_.cols() && Jtr0_.size() == J_.cols() &&
+           J_.cols() > 0;
+  }
+  bool TangentNormalEquations(double const* const* parameters,
+                              Eigen::MatrixXd* H,
+                              Eigen::VectorXd* g) const;
 
  private:
   enum class Kind { kEuclidean, kSE3, kGeneric };
@@ -86,6 +104,8 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   std::vector<int> tangent_offsets_;
   Eigen::MatrixXd J_;
   Eigen::VectorXd r0_;
+  Eigen::MatrixXd JtJ_;
+  Eigen::VectorXd Jtr0_;
   bool reference_jacobians_ = false;
   bool upper_triangular_ = false;
 };

@@ -218,3 +218,76 @@ TEST(Marginalizer, RankDeficientPriorFallsBackToEigen) {
 
 }  // namespace
 }  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// The prior's normal equations (how the next marginalisation linearises
+// it) equal J_t^T J_t and J_t^T r of its tangent-space Jacobian
+// J_t = (ambient Jacobian) * PlusJacobian, away from x0.
+TEST(MarginalPriorFactor, NormalEquationsEqualTangentJacobianProducts) {
+  std::mt19937 rng(23);
+  using testing_util::StateKind;
+  for (StateKind kind : {StateKind::kNearIdentity, StateKind::kRandom}) {
+    std::vector<MarginalPriorFactor::BlockSpec> specs(3);
+    std::vector<std::vector<double>> x(3);
+    for (int i : {0, 2}) {
+      const SE3d x0 = testing_util::RandomPose(&rng, kind);
+      specs[i].size = 7;
+      specs[i].tangent_size = 6;
+      specs[i].manifold = SharedSE3Manifold();
+      specs[i].x0 = testing_util::PoseArray(x0);
+      x[i] = testing_util::PoseArray(
+          x0 * SE3d::Exp(0.5 * testing_util::RandomTangent(
+                                   &rng, testing_util::Scale(kind))));
+    }
+    specs[1].size = 3;
+    specs[1].tangent_size = 3;
+    specs[1].x0 = {1.0, 2.0, 3.0};
+    x[1] = {1.5, 2.0, 2.5};
+    const Eigen::MatrixXd J = Eigen::MatrixXd::Random(15, 15)
+                                  .triangularView<Eigen::Upper>()
+                                  .toDenseMatrix();
+    const Eigen::VectorXd r0 = Eigen::VectorXd::Random(15);
+    const MarginalPriorFactor without(specs, J, r0);
+    EXPECT_FALSE(without.has_normal_equations());
+    const MarginalPriorFactor prior(
+        specs, J, r0, false, J.transpose() * J, J.transpose() * r0);
+    ASSERT_TRUE(prior.has_normal_equations());
+    const double* params[3] = {x[0].data(), x[1].data(), x[2].data()};
+    Eigen::MatrixXd H;
+    Eigen::VectorXd g;
+    ASSERT_TRUE(prior.TangentNormalEquations(params, &H, &g));
+    // The reference: Evaluate's Jacobians times each block's PlusJacobian.
+    Eigen::VectorXd r(15);
+    std::vector<std::vector<double>> jac(3);
+    double* pj[3];
+    for (int i = 0; i < 3; ++i) {
+      jac[i].resize(15 * specs[i].size);
+      pj[i] = jac[i].data();
+    }
+    ASSERT_TRUE(prior.Evaluate(params, r.data(), pj));
+    Eigen::MatrixXd Jt(15, 15);
+    int col = 0;
+    for (int i = 0; i < 3; ++i) {
+      using RM = Eigen::
+          Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+      const Eigen::Map<const RM> ambient(jac[i].data(), 15, specs[i].size);
+      if (specs[i].manifold == nullptr) {
+        Jt.middleCols(col, 3) = ambient;
+      } else {
+        RM plus(7, 6);
+        specs[i].manifold->PlusJacobian(x[i].data(), plus.data());
+        Jt.middleCols(col, 6) = ambient * plus;
+      }
+      col += specs[i].tangent_size;
+    }
+    const Eigen::MatrixXd H_ref = Jt.transpose() * Jt;
+    const Eigen::VectorXd g_ref = Jt.transpose() * r;
+    EXPECT_LT((H - H_ref).norm(), 1e-10 * H_ref.norm());
+    EXPECT_LT((g - g_ref).norm(), 1e-10 * (1.0 + g_ref.norm()));
+  }
+}
+
+}  // namespace
+}  // namespace dynojepp
