@@ -76,10 +76,13 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& H, double eps) {
 // a round-off margin. False: the caller falls back to the eigendecomposition,
 // which treats a rank-deficient (gauge) or nearly singular H as before.
 template <typename Matrix>
-bool CertifiedCholesky(const Matrix& H, double eps, Eigen::LLT<Matrix>* llt) {
+bool CertifiedCholesky(const Matrix& H,
+                       double eps,
+                       Eigen::LLT<Matrix>* llt,
+                       double norm = -1.0) {
   const Eigen::Index n = H.rows();
   if (n == 0) return false;
-  const double norm = H.norm();
+  if (norm < 0.0) norm = H.norm();
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
   const double sigma = (eps + 8.0 * static_cast<double>(n) *
                                   std::numeric_limits<double>::epsilon()) *
@@ -108,6 +111,108 @@ Eigen::MatrixXd SmallPseudoInverse(const Eigen::MatrixXd& H, double eps) {
     return llt.solve(Eigen::MatrixXd::Identity(H.rows(), H.cols()));
   }
   return PseudoInverse(H, eps);
+}
+
+// The square root of a rank-deficient symmetric PSD H whose deficiency is
+// confined to a few directions (a gauge of one or two blocks): H is split,
+// in the pivot order of a pivoted LDLT, into [A B; B^T C] with A certified
+// above the threshold (CertifiedCholesky against eps * ||H||_F) and C (the
+// pivots below 1e-6 of the largest and six more, at most kMaxTrailing
+// dimensions); then
+//   J = [L_A^T, L_A^{-1} B; 0, Sigma^{1/2} V^T],   S = C - B^T A^{-1} B,
+// S = V Sigma V^T keeping the eigenvalues above eps * lambda_max(H). J^T J
+// is H with the truncated part of S removed, as the eigen square root is H
+// with the truncated part of H removed (both round-off-sized when the
+// truncated eigenvalues are). r0 solves J^T r0 = g in least squares.
+// False (use the eigendecomposition of H) if A cannot be certified or C is
+// too large. On success, JtJ and Jtr0 are J^T J and J^T r0.
+bool PartitionedSquareRoot(const Eigen::MatrixXd& H,
+                           const Eigen::VectorXd& g,
+                           double eps,
+                           Eigen::MatrixXd* J,
+                           Eigen::VectorXd* r0,
+                           Eigen::MatrixXd* JtJ,
+                           Eigen::VectorXd* Jtr0) {
+  constexpr int kMaxTrailing = 24;
+  const int n = static_cast<int>(H.rows());
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+  Eigen::VectorXi idx = Eigen::VectorXi::LinSpaced(n, 0, n - 1);
+  idx = ldlt.transpositionsP().transpose() * idx;
+  const Eigen::VectorXd& D = ldlt.vectorD();
+  const double dmax = D.cwiseAbs().maxCoeff();
+  if (!(dmax > 0.0)) return false;
+  int r = 0;
+  while (r < n && D[r] > 1e-6 * dmax) ++r;
+  if (r == n) return false;
+  // Six more pivots than the small ones go to C too, so that the cut does
+  // not fall between nearly equal pivots (A only has to be certified).
+  r = std::max(1, r - 6);
+  const int m = n - r;
+  if (m > kMaxTrailing) return false;
+  std::vector<int> ia(idx.data(), idx.data() + r);
+  std::vector<int> ic(idx.data() + r, idx.data() + n);
+  const double norm = H.norm();
+  const Eigen::MatrixXd A = H(ia, ia);
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  if (!CertifiedCholesky(A, eps, &llt, norm)) return false;
+  Eigen::MatrixXd X = H(ia, ic);
+  llt.matrixL().solveInPlace(X);  // L_A^{-1} B
+  Eigen::VectorXd y = g(ia);
+  llt.matrixL().solveInPlace(y);  // L_A^{-1} g_A
+  Eigen::MatrixXd S = H(ic, ic);
+  S.noalias() -= X.transpose() * X;
+  S = (0.5 * (S + S.transpose())).eval();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
+  // lambda_max(H) by power iteration (a lower bound, accurate to far
+  // better than the threshold needs), at least lambda_max(S).
+  Eigen::VectorXd v = Eigen::VectorXd::Ones(n) / std::sqrt(double(n));
+  double lmax = 0.0;
+  for (int it = 0; it < 30; ++it) {
+    const Eigen::VectorXd w = H * v;
+    lmax = v.dot(w);
+    const double wn = w.norm();
+    if (!(wn > 0.0)) break;
+    v = w / wn;
+  }
+  lmax = std::max(lmax, es.eigenvalues().maxCoeff());
+  std::vector<int> keep;
+  for (int i = 0; i < m; ++i) {
+    if (es.eigenvalues()[i] > eps * lmax) keep.push_back(i);
+  }
+  const int k = static_cast<int>(keep.size());
+  J->setZero(r + k, n);
+  r0->resize(r + k);
+  const Eigen::MatrixXd U = llt.matrixU();
+  const Eigen::VectorXd h = g(ic) - X.transpose() * y;
+  Eigen::MatrixXd T(k, m);
+  for (int i = 0; i < k; ++i) {
+    const double s = std::sqrt(es.eigenvalues()[keep[i]]);
+    const auto u = es.eigenvectors().col(keep[i]);
+    T.row(i) = s * u.transpose();
+    (*r0)[r + i] = u.dot(h) / s;
+  }
+  r0->head(r) = y;
+  for (int j = 0; j < r; ++j) J->col(ia[j]).head(r) = U.col(j);
+  for (int j = 0; j < m; ++j) {
+    J->col(ic[j]).head(r) = X.col(j);
+    J->col(ic[j]).tail(k) = T.col(j);
+  }
+  // J^T J = H - (S - S_t) on C x C; J^T r0 = g with its C part
+  // X^T y + V_t V_t^T h.
+  Eigen::MatrixXd St = T.transpose() * T;
+  *JtJ = H;
+  Eigen::MatrixXd dC = S - St;
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) (*JtJ)(ic[a], ic[b]) -= dC(a, b);
+  }
+  *Jtr0 = g;
+  Eigen::VectorXd proj = Eigen::VectorXd::Zero(m);
+  for (int i = 0; i < k; ++i) {
+    const auto u = es.eigenvectors().col(keep[i]);
+    proj += u * u.dot(h);
+  }
+  for (int a = 0; a < m; ++a) (*Jtr0)[ic[a]] -= h[a] - proj[a];
+  return true;
 }
 
 }  // namespace
@@ -937,6 +1042,20 @@ bool Marginalizer::ComputePrior(
       llt.matrixL().solveInPlace(prior->r0);
       prior->JtJ = Hs;
       prior->Jtr0 = gs;
+      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
+      if (options_.report_eigenvalues) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+            Hs, Eigen::EigenvaluesOnly);
+        rep.min_eigenvalue = es.eigenvalues().minCoeff();
+        rep.max_eigenvalue = es.eigenvalues().maxCoeff();
+      }
+    } else if (!reference && PartitionedSquareRoot(Hs,
+                                                   gs,
+                                                   eps,
+                                                   &prior->J,
+                                                   &prior->r0,
+                                                   &prior->JtJ,
+                                                   &prior->Jtr0)) {
       rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
       if (options_.report_eigenvalues) {
         const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(

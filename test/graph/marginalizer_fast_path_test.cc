@@ -120,10 +120,13 @@ TEST(MarginalPriorFactor, FastJacobiansEqualReference) {
 }
 
 // A pose chain with points seen from three poses each (the points are the
-// independent blocks, the poses the dense part). With `anchor`, a prior on
-// x_0 makes every marginal full rank; without it the problem has a 6-dim
-// gauge freedom and H* is rank-deficient.
-void BuildScene(bool anchor, Window* w) {
+// independent blocks, the poses the dense part). With `anchor` = kFull, a
+// prior on x_0 makes every marginal full rank; with kNone the problem has a
+// 6-dim gauge freedom and H* is rank-deficient; with kWeakRotation a prior
+// with tiny information on x_0's rotation only leaves the 3-dim translation
+// gauge and three weak but kept directions.
+enum class Anchor { kNone, kFull, kWeakRotation };
+void BuildScene(Anchor anchor, Window* w) {
   std::mt19937 rng(11);
   std::normal_distribution<double> n(0.0, 1.0);
   constexpr int kPoses = 6;
@@ -146,9 +149,14 @@ void BuildScene(bool anchor, Window* w) {
           std::vector<Key>{{'x', k - 1}, {'x', k}});
     }
   }
-  if (anchor) {
+  if (anchor != Anchor::kNone) {
+    Matrix6d sqrt_info = 100.0 * Matrix6d::Identity();
+    if (anchor == Anchor::kWeakRotation) {
+      sqrt_info.setZero();
+      sqrt_info.bottomRightCorner<3, 3>() = 3e-3 * Eigen::Matrix3d::Identity();
+    }
     w->AddFactor(Module::kEstimation,
-                 PosePriorFactor::Create(SE3d(), 100.0 * Matrix6d::Identity()),
+                 PosePriorFactor::Create(SE3d(), sqrt_info),
                  nullptr,
                  std::vector<Key>{{'x', 0}});
   }
@@ -170,7 +178,7 @@ void BuildScene(bool anchor, Window* w) {
 
 // The prior of marginalising x_0, x_1 and the points only they see, fast
 // and reference: the same H*, the same J^T J and J^T r0 and the same rank.
-void ExpectSamePrior(bool anchor, int gauge_dim) {
+void ExpectSamePrior(Anchor anchor, int gauge_dim) {
   Window fast_w, ref_w;
   BuildScene(anchor, &fast_w);
   BuildScene(anchor, &ref_w);
@@ -208,12 +216,17 @@ void ExpectSamePrior(bool anchor, int gauge_dim) {
 }
 
 TEST(Marginalizer, CholeskyPriorEqualsEigenPriorWhenFullRank) {
-  ExpectSamePrior(/*anchor=*/true, /*gauge_dim=*/0);
+  ExpectSamePrior(Anchor::kFull, /*gauge_dim=*/0);
 }
 
 TEST(Marginalizer, RankDeficientPriorFallsBackToEigen) {
   // Without the anchor the 6 gauge directions are not in the prior.
-  ExpectSamePrior(/*anchor=*/false, /*gauge_dim=*/6);
+  ExpectSamePrior(Anchor::kNone, /*gauge_dim=*/6);
+}
+
+TEST(Marginalizer, PartlyFixedGaugeKeepsTheWeakDirections) {
+  // The translation gauge is truncated, the weakly fixed rotation kept.
+  ExpectSamePrior(Anchor::kWeakRotation, /*gauge_dim=*/3);
 }
 
 }  // namespace
