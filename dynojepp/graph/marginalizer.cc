@@ -165,7 +165,8 @@ bool PartitionedSquareRoot(const Eigen::MatrixXd& H,
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
   // lambda_max(H) by power iteration (a lower bound, accurate to far
   // better than the threshold needs), at least lambda_max(S).
-  Eigen::VectorXd v = Eigen::VectorXd::Ones(n) / std::sqrt(double(n));
+  Eigen::VectorXd v =
+      Eigen::VectorXd::Ones(n) / std::sqrt(static_cast<double>(n));
   double lmax = 0.0;
   for (int it = 0; it < 30; ++it) {
     const Eigen::VectorXd w = H * v;
