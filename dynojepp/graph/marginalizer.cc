@@ -11,6 +11,7 @@
 #include "Eigen/Eigenvalues"
 #include "ceres/jet.h"
 #include "dynojepp/geometry/se3.h"
+#include "dynojepp/geometry/se3_jacobians.h"
 #include "dynojepp/geometry/se3_manifold.h"
 
 namespace dynojepp {
@@ -217,53 +218,6 @@ bool PartitionedSquareRoot(const Eigen::MatrixXd& H,
 }
 
 }  // namespace
-
-Eigen::Matrix<double, 6, 6> SE3RightJacobianInverse(
-    const Eigen::Matrix<double, 6, 1>& xi) {
-  const Eigen::Vector3d rho = xi.head<3>();
-  const Eigen::Vector3d phi = xi.tail<3>();
-  const double t2 = phi.squaredNorm();
-  double c;   // (1 - (theta/2) cot(theta/2)) / theta^2
-  double c1;  // (theta - sin theta) / theta^3
-  double c2;  // (theta^2 + 2 cos theta - 2) / (2 theta^4)
-  double c3;  // (2 theta - 3 sin theta + theta cos theta) / (2 theta^5)
-  if (t2 < internal::kSmallAngleSquared) {
-    c = 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 * (1.0 / 1209600)));
-    c1 = 1.0 / 6 - t2 * (1.0 / 120 - t2 * (1.0 / 5040 - t2 * (1.0 / 362880)));
-    c2 =
-        1.0 / 24 - t2 * (1.0 / 720 - t2 * (1.0 / 40320 - t2 * (1.0 / 3628800)));
-    c3 = 1.0 / 120 -
-         t2 * (1.0 / 2520 - t2 * (1.0 / 120960 - t2 * (1.0 / 9979200)));
-  } else {
-    const double theta = std::sqrt(t2);
-    const double s = std::sin(theta), co = std::cos(theta);
-    const double half = 0.5 * theta;
-    c = (1.0 - half * std::cos(half) / std::sin(half)) / t2;
-    c1 = (theta - s) / (t2 * theta);
-    c2 = (t2 + 2.0 * co - 2.0) / (2.0 * t2 * t2);
-    c3 = (2.0 * theta - 3.0 * s + theta * co) / (2.0 * t2 * t2 * theta);
-  }
-  const Eigen::Matrix3d P = internal::Hat(phi);
-  const Eigen::Matrix3d R = internal::Hat(rho);
-  const Eigen::Matrix3d PP = P * P;
-  const Eigen::Matrix3d PR = P * R;
-  const Eigen::Matrix3d RP = R * P;
-  const Eigen::Matrix3d PRP = PR * P;
-  // Jr(xi) = Jl(-xi) = [[Jl(-phi), Q(-rho, -phi)], [0, Jl(-phi)]], Q of
-  // Barfoot (State Estimation for Robotics, eq. 7.86) with its odd terms
-  // flipped by the sign change.
-  const Eigen::Matrix3d Q = -0.5 * R + c1 * (PR + RP - PRP) +
-                            c2 * (3.0 * PRP - PP * R - RP * P) +
-                            c3 * (PRP * P + P * PRP);
-  // Jr(phi)^{-1} = Jl(-phi)^{-1} = I + P / 2 + c P^2.
-  const Eigen::Matrix3d Jinv = Eigen::Matrix3d::Identity() + 0.5 * P + c * PP;
-  Matrix6d out;
-  out.topLeftCorner<3, 3>() = Jinv;
-  out.topRightCorner<3, 3>() = -Jinv * Q * Jinv;
-  out.bottomLeftCorner<3, 3>().setZero();
-  out.bottomRightCorner<3, 3>() = Jinv;
-  return out;
-}
 
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
                                          Eigen::MatrixXd J,

@@ -110,12 +110,6 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   bool upper_triangular_ = false;
 };
 
-// The inverse right Jacobian of SE(3) at xi = [rho; phi]:
-// d Log(Exp(xi) Exp(d)) / d d at d = 0, in closed form (Taylor series for
-// |phi|^2 < 1e-2).
-Eigen::Matrix<double, 6, 6> SE3RightJacobianInverse(
-    const Eigen::Matrix<double, 6, 1>& xi);
-
 class Marginalizer {
  public:
   struct Options {
