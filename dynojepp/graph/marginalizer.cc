@@ -990,6 +990,15 @@ bool Marginalizer::ComputePrior(
   prior->JtJ.resize(0, 0);
   prior->Jtr0.resize(0);
   if (dim_k > 0) {
+    // The factorisation paths do not compute H*'s spectrum: only on request.
+    auto report_eigenvalues = [&]() {
+      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
+      if (!options_.report_eigenvalues) return;
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+          Hs, Eigen::EigenvaluesOnly);
+      rep.min_eigenvalue = es.eigenvalues().minCoeff();
+      rep.max_eigenvalue = es.eigenvalues().maxCoeff();
+    };
     Eigen::LLT<Eigen::MatrixXd> llt;
     if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
       prior->J = llt.matrixU();
@@ -997,13 +1006,7 @@ bool Marginalizer::ComputePrior(
       llt.matrixL().solveInPlace(prior->r0);
       prior->JtJ = Hs;
       prior->Jtr0 = gs;
-      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
-      if (options_.report_eigenvalues) {
-        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
-            Hs, Eigen::EigenvaluesOnly);
-        rep.min_eigenvalue = es.eigenvalues().minCoeff();
-        rep.max_eigenvalue = es.eigenvalues().maxCoeff();
-      }
+      report_eigenvalues();
     } else if (!reference && PartitionedSquareRoot(Hs,
                                                    gs,
                                                    eps,
@@ -1011,13 +1014,7 @@ bool Marginalizer::ComputePrior(
                                                    &prior->r0,
                                                    &prior->JtJ,
                                                    &prior->Jtr0)) {
-      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
-      if (options_.report_eigenvalues) {
-        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
-            Hs, Eigen::EigenvaluesOnly);
-        rep.min_eigenvalue = es.eigenvalues().minCoeff();
-        rep.max_eigenvalue = es.eigenvalues().maxCoeff();
-      }
+      report_eigenvalues();
     } else {
       const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
       const Eigen::VectorXd& l = es.eigenvalues();
