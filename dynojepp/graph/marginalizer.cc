@@ -217,6 +217,108 @@ bool PartitionedSquareRoot(const Eigen::MatrixXd& H,
   return true;
 }
 
+// The Schur complement of the leading dim_m block of the symmetric system
+// (H, g) onto the rest: H* = H_KK - H_KM H_MM^+ H_MK, g* = g_K - H_KM H_MM^+
+// g_M (symmetrised). H_MM by certified Cholesky, else (or in the reference
+// mode) by its eigenvalue-thresholded pseudo-inverse.
+void DenseSchurComplement(const Eigen::MatrixXd& H,
+                          const Eigen::VectorXd& g,
+                          int dim_m,
+                          double eps,
+                          bool reference,
+                          Eigen::MatrixXd* Hs_out,
+                          Eigen::VectorXd* gs_out) {
+  const int dim_k = static_cast<int>(H.rows()) - dim_m;
+  Eigen::MatrixXd& Hs = *Hs_out;
+  Eigen::VectorXd& gs = *gs_out;
+  if (dim_m > 0) {
+    const Eigen::MatrixXd Hmm =
+        0.5 * (H.topLeftCorner(dim_m, dim_m) +
+               H.topLeftCorner(dim_m, dim_m).transpose());
+    const auto Hkm = H.bottomLeftCorner(dim_k, dim_m);
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    if (!reference && CertifiedCholesky(Hmm, eps, &llt)) {
+      // H_KM H_MM^{-1} H_MK = X^T X with X = L^{-1} H_MK.
+      Eigen::MatrixXd X = Hkm.transpose();
+      llt.matrixL().solveInPlace(X);
+      Eigen::VectorXd y = g.head(dim_m);
+      llt.matrixL().solveInPlace(y);
+      Hs = H.bottomRightCorner(dim_k, dim_k);
+      Hs.noalias() -= X.transpose() * X;
+      gs = g.tail(dim_k);
+      gs.noalias() -= X.transpose() * y;
+    } else {
+      const Eigen::MatrixXd Hmm_inv = PseudoInverse(Hmm, eps);
+      Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
+      gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+    }
+  } else {
+    Hs = H.bottomRightCorner(dim_k, dim_k);
+    gs = g.tail(dim_k);
+  }
+  Hs = (0.5 * (Hs + Hs.transpose())).eval();
+}
+
+// The prior's square root of (H*, g*): H* = L L^T (J = L^T, r0 = L^{-1} g*)
+// when it is provably above the eigenvalue threshold, else the partitioned
+// root (PartitionedSquareRoot), else (or in the reference mode) H* = U S U^T
+// truncated (J = S^{1/2} U^T, r0 = S^{-1/2} U^T g*). All give the same
+// J^T J and J^T r0, hence the same cost up to a constant. JtJ / Jtr0 are left
+// empty on the eigen path. The eigenvalue range of H* is reported on the
+// eigen path, and on the others only if report_eigenvalues (else 0).
+void SquareRoot(const Eigen::MatrixXd& Hs,
+                const Eigen::VectorXd& gs,
+                double eps,
+                bool reference,
+                bool report_eigenvalues,
+                Eigen::MatrixXd* J,
+                Eigen::VectorXd* r0,
+                Eigen::MatrixXd* JtJ,
+                Eigen::VectorXd* Jtr0,
+                double* min_eigenvalue,
+                double* max_eigenvalue) {
+  auto eigenvalue_range = [&]() {
+    *min_eigenvalue = *max_eigenvalue = 0.0;
+    if (!report_eigenvalues) return;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+        Hs, Eigen::EigenvaluesOnly);
+    *min_eigenvalue = es.eigenvalues().minCoeff();
+    *max_eigenvalue = es.eigenvalues().maxCoeff();
+  };
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
+    *J = llt.matrixU();
+    *r0 = gs;
+    llt.matrixL().solveInPlace(*r0);
+    *JtJ = Hs;
+    *Jtr0 = gs;
+    eigenvalue_range();
+    return;
+  }
+  if (!reference && PartitionedSquareRoot(Hs, gs, eps, J, r0, JtJ, Jtr0)) {
+    eigenvalue_range();
+    return;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
+  const Eigen::VectorXd& l = es.eigenvalues();
+  *min_eigenvalue = l.minCoeff();
+  *max_eigenvalue = l.maxCoeff();
+  std::vector<int> keep;
+  for (int i = 0; i < l.size(); ++i) {
+    if (*max_eigenvalue > 0.0 && l[i] > eps * *max_eigenvalue) {
+      keep.push_back(i);
+    }
+  }
+  J->resize(keep.size(), Hs.rows());
+  r0->resize(keep.size());
+  for (size_t row = 0; row < keep.size(); ++row) {
+    const double sq = std::sqrt(l[keep[row]]);
+    const auto u = es.eigenvectors().col(keep[row]);
+    J->row(row) = sq * u.transpose();
+    (*r0)[row] = u.dot(gs) / sq;
+  }
+}
+
 }  // namespace
 
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
@@ -940,35 +1042,7 @@ bool Marginalizer::ComputePrior(
   // Dense Schur complement of the rest of M onto K.
   Eigen::MatrixXd Hs;
   Eigen::VectorXd gs;
-  if (dim_k > 0) {
-    if (dim_m > 0) {
-      const Eigen::MatrixXd Hmm =
-          0.5 * (H.topLeftCorner(dim_m, dim_m) +
-                 H.topLeftCorner(dim_m, dim_m).transpose());
-      const auto Hkm = H.bottomLeftCorner(dim_k, dim_m);
-      Eigen::LLT<Eigen::MatrixXd> llt;
-      if (!reference && CertifiedCholesky(Hmm, eps, &llt)) {
-        // H_KM H_MM^{-1} H_MK = X^T X with X = L^{-1} H_MK.
-        Eigen::MatrixXd X = Hkm.transpose();
-        llt.matrixL().solveInPlace(X);
-        Eigen::VectorXd y = g.head(dim_m);
-        llt.matrixL().solveInPlace(y);
-        Hs = H.bottomRightCorner(dim_k, dim_k);
-        Hs.noalias() -= X.transpose() * X;
-        gs = g.tail(dim_k);
-        gs.noalias() -= X.transpose() * y;
-      } else {
-        const Eigen::MatrixXd Hmm_inv = PseudoInverse(Hmm, eps);
-        Hs =
-            H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
-        gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
-      }
-    } else {
-      Hs = H.bottomRightCorner(dim_k, dim_k);
-      gs = g.tail(dim_k);
-    }
-    Hs = (0.5 * (Hs + Hs.transpose())).eval();
-  }
+  if (dim_k > 0) DenseSchurComplement(H, g, dim_m, eps, reference, &Hs, &gs);
 
   if (reduced != nullptr) {
     reduced->keys.clear();
@@ -977,11 +1051,7 @@ bool Marginalizer::ComputePrior(
     reduced->g = dim_k > 0 ? gs : Eigen::VectorXd(0);
     return true;
   }
-  // Factor H* into the prior's square root: H* = L L^T (J = L^T,
-  // r0 = L^{-1} g*) when it is provably above the eigenvalue threshold,
-  // otherwise H* = U S U^T truncated (J = S^{1/2} U^T, r0 = S^{-1/2} U^T g*).
-  // Both give the same J^T J and J^T r0, hence the same cost up to a
-  // constant.
+  // The prior: a square root of H* (SquareRoot) over the kept blocks.
   prior->kept.clear();
   for (int l : order_k) prior->kept.push_back(locals[l].key);
   prior->specs.clear();
@@ -990,51 +1060,17 @@ bool Marginalizer::ComputePrior(
   prior->JtJ.resize(0, 0);
   prior->Jtr0.resize(0);
   if (dim_k > 0) {
-    // The factorisation paths do not compute H*'s spectrum: only on request.
-    auto report_eigenvalues = [&]() {
-      rep.min_eigenvalue = rep.max_eigenvalue = 0.0;
-      if (!options_.report_eigenvalues) return;
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
-          Hs, Eigen::EigenvaluesOnly);
-      rep.min_eigenvalue = es.eigenvalues().minCoeff();
-      rep.max_eigenvalue = es.eigenvalues().maxCoeff();
-    };
-    Eigen::LLT<Eigen::MatrixXd> llt;
-    if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
-      prior->J = llt.matrixU();
-      prior->r0 = gs;
-      llt.matrixL().solveInPlace(prior->r0);
-      prior->JtJ = Hs;
-      prior->Jtr0 = gs;
-      report_eigenvalues();
-    } else if (!reference && PartitionedSquareRoot(Hs,
-                                                   gs,
-                                                   eps,
-                                                   &prior->J,
-                                                   &prior->r0,
-                                                   &prior->JtJ,
-                                                   &prior->Jtr0)) {
-      report_eigenvalues();
-    } else {
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
-      const Eigen::VectorXd& l = es.eigenvalues();
-      rep.min_eigenvalue = l.minCoeff();
-      rep.max_eigenvalue = l.maxCoeff();
-      std::vector<int> keep;
-      for (int i = 0; i < l.size(); ++i) {
-        if (rep.max_eigenvalue > 0.0 && l[i] > eps * rep.max_eigenvalue) {
-          keep.push_back(i);
-        }
-      }
-      prior->J.resize(keep.size(), dim_k);
-      prior->r0.resize(keep.size());
-      for (size_t row = 0; row < keep.size(); ++row) {
-        const double s = std::sqrt(l[keep[row]]);
-        const auto u = es.eigenvectors().col(keep[row]);
-        prior->J.row(row) = s * u.transpose();
-        prior->r0[row] = u.dot(gs) / s;
-      }
-    }
+    SquareRoot(Hs,
+               gs,
+               eps,
+               reference,
+               options_.report_eigenvalues,
+               &prior->J,
+               &prior->r0,
+               &prior->JtJ,
+               &prior->Jtr0,
+               &rep.min_eigenvalue,
+               &rep.max_eigenvalue);
     for (int l : order_k) {
       const BlockInfo& info = *locals[l].info;
       MarginalPriorFactor::BlockSpec spec;
