@@ -140,6 +140,29 @@ struct Prior {
   double target;
 };
 
+// The analytic line problem of the tests below: a prior x1 -> x1_target,
+// the directed step x2 - x1 - 1 (source x1) and a prior x2 -> 0.
+void AddLineProblem(DirectedSolver* solver,
+                    double x1_target,
+                    double* x1,
+                    double* x2,
+                    ceres::Problem* problem) {
+  problem->AddResidualBlock(
+      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{x1_target}),
+      nullptr,
+      x1);
+  problem->AddResidualBlock(
+      solver->MakeDirected(
+          new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
+      nullptr,
+      x1,
+      x2);
+  problem->AddResidualBlock(
+      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
+      nullptr,
+      x2);
+}
+
 // Analytic: estimate x1 (prior 2), plan x2 with a directed step x2 - x1 - 1
 // and a prior x2 -> 0, so x2*(x1) = (x1 + 1) / 2. One round plans for the
 // frozen initial x1 = 0 (x2 = 0.5); rounds to convergence plan for the
@@ -151,20 +174,7 @@ TEST(DirectedSolverTest, RoundsPlanForTheFrozenThenTheConvergedEstimate) {
                           max_rounds < 0 ? 5 : max_rounds);
     double x1 = 0.0, x2 = 0.0;
     ceres::Problem problem(solver.ProblemOptions());
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{2.0}),
-        nullptr,
-        &x1);
-    problem.AddResidualBlock(
-        solver.MakeDirected(
-            new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
-        nullptr,
-        &x1,
-        &x2);
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
-        nullptr,
-        &x2);
+    AddLineProblem(&solver, 2.0, &x1, &x2, &problem);
     const SolveReport report =
         max_rounds < 0 ? solver.Solve(TightSolverOptions(), &problem, 1)
                        : solver.Solve(TightSolverOptions(), &problem);
@@ -234,20 +244,7 @@ TEST(DirectedSolverTest, ConstantSourcesNeedNoCostEvaluation) {
     solver.set_evaluate_true_costs(evaluate);
     double x1 = 2.0, x2 = 0.0;
     ceres::Problem problem(solver.ProblemOptions());
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{1.0}),
-        nullptr,
-        &x1);
-    problem.AddResidualBlock(
-        solver.MakeDirected(
-            new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
-        nullptr,
-        &x1,
-        &x2);
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
-        nullptr,
-        &x2);
+    AddLineProblem(&solver, 1.0, &x1, &x2, &problem);
     problem.SetParameterBlockConstant(&x1);
     const SolveReport report = solver.Solve(TightSolverOptions(), &problem, 1);
     ASSERT_TRUE(report.usable()) << report.message;
@@ -266,20 +263,7 @@ TEST(DirectedSolverTest, MovedSourcesCorrectCeresFinalCost) {
   DirectedSolver solver;
   double x1 = 0.0, x2 = 0.0;
   ceres::Problem problem(solver.ProblemOptions());
-  problem.AddResidualBlock(
-      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{2.0}),
-      nullptr,
-      &x1);
-  problem.AddResidualBlock(
-      solver.MakeDirected(
-          new ceres::AutoDiffCostFunction<Step, 1, 1, 1>(new Step), {0}),
-      nullptr,
-      &x1,
-      &x2);
-  problem.AddResidualBlock(
-      new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior{0.0}),
-      nullptr,
-      &x2);
+  AddLineProblem(&solver, 2.0, &x1, &x2, &problem);
   const SolveReport report = solver.Solve(TightSolverOptions(), &problem, 1);
   ASSERT_TRUE(report.usable()) << report.message;
   EXPECT_EQ(report.true_cost_evaluations, 0);
