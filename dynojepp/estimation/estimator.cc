@@ -289,8 +289,9 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
 
   // The robot pose: the odometry prediction, aligned to the static points
   // already in the window with the odometry as prior (pose_alignment.h).
-  SE3d X_init = first ? options_.initial_pose
-                      : poses_.at(prev) * in.odometry->T_prev_curr;
+  odometry_prediction_.reset();
+  if (!first) odometry_prediction_ = poses_.at(prev) * in.odometry->T_prev_curr;
+  SE3d X_init = first ? options_.initial_pose : *odometry_prediction_;
   if (!first && options_.align_new_pose) {
     std::vector<AlignmentPoint> known;
     for (const PointObservation& p : in.points) {

@@ -262,6 +262,12 @@ class Estimator {
   // ---- Queries (latest estimates; frames that left the window keep the
   // estimate they had when they were marginalised) ----------------------------
   Result<SE3d> Pose(int64_t frame) const;  // X_k = T_world_body
+  // The newest frame's odometry prediction X_{k-1} Z_k, as AddMeasurements
+  // computed it before any alignment (align_new_pose); nullopt for the first
+  // frame.
+  const std::optional<SE3d>& OdometryPrediction() const {
+    return odometry_prediction_;
+  }
   // H_k = ^W_e H_k, relative to the object's keyframe at that frame.
   Result<SE3d> Motion(int64_t object, int64_t frame) const;
   // L_k = H_k L_e.
@@ -356,6 +362,7 @@ class Estimator {
   // Dynamic tracks kept in the Markov blanket (kMarginalizeTracks).
   std::set<Key> anchors_;
   std::map<int64_t, SE3d> poses_;
+  std::optional<SE3d> odometry_prediction_;  // of the newest frame
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
   // Per object, the points of its current keyframe in L_e (ObjectCentre).
   struct SurfacePoint {

@@ -382,13 +382,9 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   // here, test/pipeline's closed-loop exp03 drove 6 cm further by step 99
   // and then stalled (every plan 2-10 mm short of the static clearance after
   // the retry); with the odometry prediction the run is healthy.
-  Eigen::Vector3d pose_init = ToPlanar(SE3d::FromArray(X_k));
-  if (input.frame.odometry && estimator_.Frames().size() >= 2) {
-    const std::vector<int64_t> frames = estimator_.Frames();
-    const Result<SE3d> X_prev = estimator_.Pose(frames[frames.size() - 2]);
-    if (X_prev.ok())
-      pose_init = ToPlanar(X_prev.value() * input.frame.odometry->T_prev_curr);
-  }
+  const std::optional<SE3d>& X_odometry = estimator_.OdometryPrediction();
+  const Eigen::Vector3d pose_init =
+      ToPlanar(X_odometry ? *X_odometry : SE3d::FromArray(X_k));
 
   auto finish_frame = [&]() {
     window.RemoveModule(Module::kPlanning);
