@@ -18,14 +18,6 @@ double HuberWeight(double s, double a) {
   return s <= a * a ? 1.0 : a / std::sqrt(s);
 }
 
-Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(),  //
-      v.z(), 0, -v.x(),   //
-      -v.y(), v.x(), 0;
-  return m;
-}
-
 SE3d Normalized(SE3d X) {
   X.rotation().normalize();
   return X;
@@ -109,7 +101,7 @@ PoseAlignment AlignPose(const std::vector<AlignmentPoint>& points,
       const Eigen::Vector3d r = p.sqrt_info * (p_body - p.z_body);
       const double w = HuberWeight(r.squaredNorm(), a);
       J.leftCols<3>() = -p.sqrt_info;
-      J.rightCols<3>() = p.sqrt_info * Hat(p_body);
+      J.rightCols<3>() = p.sqrt_info * internal::Hat(p_body);
       H.noalias() += w * J.transpose() * J;
       g.noalias() += w * J.transpose() * r;
     }
