@@ -71,7 +71,8 @@ DEFINE_string(
     "planls_dense_qr), prec_TYPE (preconditioner of the iterative "
     "solvers, e.g. prec_schur_jacobi), explicitschur "
     "(use_explicit_schur_complement), etaX (CG forcing "
-    "sequence), gtolX (LM gradient tolerance), eigensparse "
+    "sequence), gtolX (LM gradient tolerance), trrX (initial trust region "
+    "radius), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
     "scaling), truecost (Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
@@ -192,6 +193,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
                                              &c->solver.preconditioner_type)) {
         return false;
       }
+    } else if (part.rfind("trr", 0) == 0) {
+      c->solver.initial_trust_region_radius = std::stod(part.substr(3));
     } else if (part == "explicitschur") {
       c->solver.use_explicit_schur_complement = true;
     } else if (part.rfind("eta", 0) == 0) {
