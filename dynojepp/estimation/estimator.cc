@@ -73,6 +73,9 @@ SE3d DefaultTBodyCamera() {
 }
 
 EstimatorOptions::EstimatorOptions() {
+  // The object priors of ObjectPriors::kShared all keep the ego poses:
+  // their ego information goes into one prior (Marginalizer::Options).
+  marginalizer.merge_shared_blocks = true;
   solver.linear_solver_type = ceres::SPARSE_SCHUR;
   solver.max_num_iterations = 10;
   solver.num_threads = 1;

@@ -319,6 +319,66 @@ void SquareRoot(const Eigen::MatrixXd& Hs,
   }
 }
 
+// For a symmetric PSD A (n x n) of rank r < n with [A B] rows of a PSD
+// matrix (so B's columns lie in A's range) and a in A's range: J (r x n), Y
+// (r x m) and y with J^T J = A, J^T Y = B and J^T y = a, by pivoted
+// Cholesky (the largest remaining diagonal of the Schur complement first,
+// P A P^T = R^T R with R upper trapezoidal, stopped when every remaining
+// pivot is below eps * ||A||_F): J = R P, Y = R_11^{-T} (P B)_r. False
+// unless the truncation is certified: ||A - J^T J||_F and ||B - J^T Y||_F
+// within 1e-9 of ||A||_F and max(||A||_F, ||B||_F).
+bool TruncatedRoot(const Eigen::MatrixXd& A,
+                   const Eigen::MatrixXd& B,
+                   const Eigen::VectorXd& a,
+                   double eps,
+                   Eigen::MatrixXd* J,
+                   Eigen::MatrixXd* Y,
+                   Eigen::VectorXd* y) {
+  const Eigen::Index n = A.rows();
+  const double norm = A.norm();
+  if (n == 0 || !(norm > 0.0) || !std::isfinite(norm)) return false;
+  const double tol = (eps + 8.0 * static_cast<double>(n) *
+                                std::numeric_limits<double>::epsilon()) *
+                     norm;
+  Eigen::MatrixXd W = A;  // upper triangle: R rows, then the Schur rest
+  std::vector<Eigen::Index> perm(n);
+  for (Eigen::Index i = 0; i < n; ++i) perm[i] = i;
+  Eigen::Index r = 0;
+  for (; r < n; ++r) {
+    Eigen::Index j;
+    const double d = W.diagonal().tail(n - r).maxCoeff(&j);
+    j += r;
+    if (!(d > tol)) break;
+    if (j != r) {
+      W.row(r).swap(W.row(j));
+      W.col(r).swap(W.col(j));
+      std::swap(perm[r], perm[j]);
+    }
+    const double rkk = std::sqrt(W(r, r));
+    W(r, r) = rkk;
+    W.row(r).tail(n - r - 1) /= rkk;
+    const Eigen::Index t = n - r - 1;
+    W.bottomRightCorner(t, t).noalias() -=
+        W.row(r).tail(t).transpose() * W.row(r).tail(t);
+  }
+  if (r == 0) return false;
+  Eigen::MatrixXd R = W.topRows(r).triangularView<Eigen::Upper>();
+  J->resize(r, n);
+  Eigen::MatrixXd PB(n, B.cols());
+  Eigen::VectorXd Pa(n);
+  for (Eigen::Index c = 0; c < n; ++c) {
+    J->col(perm[c]) = R.col(c);
+    PB.row(c) = B.row(perm[c]);
+    Pa[c] = a[perm[c]];
+  }
+  const auto R11t = R.leftCols(r).transpose().triangularView<Eigen::Lower>();
+  *Y = R11t.solve(PB.topRows(r));
+  *y = R11t.solve(Pa.head(r));
+  const double a_err = (A - J->transpose() * *J).norm();
+  const double b_err = (B - J->transpose() * *Y).norm();
+  return a_err <= 1e-9 * norm && b_err <= 1e-9 * std::max(B.norm(), norm);
+}
+
 }  // namespace
 
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
@@ -348,10 +408,11 @@ MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
     kinds_.push_back(kind);
   }
   set_num_residuals(static_cast<int>(r0_.size()));
-  // A Cholesky square root is upper triangular: block i's columns are zero
-  // below row offset_i + tangent_i, so those Jacobian rows are written as
-  // zeros instead of multiplied.
-  upper_triangular_ = J_.rows() == J_.cols();
+  // A Cholesky square root is upper triangular (the rows a shared-block
+  // merge keeps, MergeSharedBlocks, are upper trapezoidal, and its constant
+  // row is zero): block i's columns are zero below row offset_i + tangent_i,
+  // so those Jacobian rows are written as zeros instead of multiplied.
+  upper_triangular_ = J_.rows() > 0 && J_.cols() > 0;
   for (Eigen::Index c = 0; c < J_.cols() && upper_triangular_; ++c) {
     for (Eigen::Index r = c + 1; r < J_.rows(); ++r) {
       if (J_(r, c) != 0.0) {
@@ -391,7 +452,17 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
   }
   Eigen::Map<Eigen::VectorXd> res(residuals, num_residuals());
   if (upper_triangular_) {
-    res.noalias() = J_.triangularView<Eigen::Upper>() * dx;
+    // Rows below min(rows, cols) are zero; the square top-left part is
+    // triangular, the columns right of it dense.
+    const Eigen::Index rows = J_.rows();
+    const Eigen::Index sq = std::min(rows, dim);
+    res.head(sq).noalias() =
+        J_.topLeftCorner(sq, sq).triangularView<Eigen::Upper>() * dx.head(sq);
+    if (dim > sq) {
+      res.head(sq).noalias() +=
+          J_.topRightCorner(sq, dim - sq) * dx.tail(dim - sq);
+    }
+    res.tail(rows - sq).setZero();
   } else {
     res.noalias() = J_ * dx;
   }
@@ -1092,6 +1163,190 @@ bool Marginalizer::ComputePrior(
   return true;
 }
 
+bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
+                                     std::vector<Report>* reports,
+                                     Prior* merged,
+                                     Report* merged_report) const {
+  const double eps = options_.relative_eigenvalue_threshold;
+  // The blocks kept by two or more priors, in key order, with their specs
+  // (the linearisation points agree: every prior read the same window).
+  std::map<Key, int> count;
+  std::map<Key, MarginalPriorFactor::BlockSpec> spec_of;  // copies
+  for (const Prior& p : *priors) {
+    if (p.r0.size() == 0) continue;
+    for (size_t b = 0; b < p.kept.size(); ++b) {
+      ++count[p.kept[b]];
+      spec_of.emplace(p.kept[b], p.specs[b]);
+    }
+  }
+  std::map<Key, int> offset;  // tangent offset in the shared system
+  int dim_s = 0;
+  for (const auto& [key, n] : count) {
+    if (n < 2) continue;
+    offset[key] = dim_s;
+    dim_s += spec_of.at(key).tangent_size;
+  }
+  if (dim_s == 0) return false;
+
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(dim_s, dim_s);
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(dim_s);
+  double constant = 0.0;  // sum of the moved parts of the priors' ||r0||^2
+  bool any = false;
+  for (size_t g = 0; g < priors->size(); ++g) {
+    Prior& p = (*priors)[g];
+    if (p.r0.size() == 0) continue;
+    // Tangent indices of the prior's own (O) and shared (P) blocks; `to_s`
+    // maps each P index to the shared system.
+    std::vector<int> io, ip, to_s;
+    std::vector<size_t> bo, bp;
+    int c = 0;
+    for (size_t b = 0; b < p.kept.size(); ++b) {
+      const int t = p.specs[b].tangent_size;
+      auto it = offset.find(p.kept[b]);
+      for (int k = 0; k < t; ++k) {
+        if (it == offset.end()) {
+          io.push_back(c + k);
+        } else {
+          ip.push_back(c + k);
+          to_s.push_back(it->second + k);
+        }
+      }
+      (it == offset.end() ? bo : bp).push_back(b);
+      c += t;
+    }
+    if (ip.empty()) continue;
+    const Eigen::MatrixXd H =
+        p.JtJ.size() > 0 ? p.JtJ : Eigen::MatrixXd(p.J.transpose() * p.J);
+    const Eigen::VectorXd gv =
+        p.Jtr0.size() > 0 ? p.Jtr0 : Eigen::VectorXd(p.J.transpose() * p.r0);
+    const int no = static_cast<int>(io.size());
+    const int np = static_cast<int>(ip.size());
+    Eigen::MatrixXd Hpp(np, np);
+    for (int a = 0; a < np; ++a)
+      for (int b = 0; b < np; ++b) Hpp(a, b) = H(ip[a], ip[b]);
+    Eigen::VectorXd gp(np);
+    for (int a = 0; a < np; ++a) gp[a] = gv[ip[a]];
+    if (no == 0) {
+      // Only shared blocks: the whole prior moves.
+      for (int a = 0; a < np; ++a) {
+        s[to_s[a]] += gp[a];
+        for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b);
+      }
+      constant += p.r0.squaredNorm();
+      p.r0.resize(0);
+      p.J.resize(0, 0);
+      (*reports)[g].prior_rank = 0;
+      any = true;
+      continue;
+    }
+    Eigen::MatrixXd Hoo(no, no), Hop(no, np);
+    Eigen::VectorXd go(no);
+    for (int a = 0; a < no; ++a) {
+      go[a] = gv[io[a]];
+      for (int b = 0; b < no; ++b)
+        Hoo(a, b) = 0.5 * (H(io[a], io[b]) + H(io[b], io[a]));
+      for (int b = 0; b < np; ++b) Hop(a, b) = H(io[a], ip[b]);
+    }
+    // The rows over O: J_O (rows x no) with J_O^T J_O = A and J_O^T r_O = a,
+    // and Y (rows x np) with J_O^T Y = B. Upper triangular J_O = L^T when A
+    // is certified (Y = L^{-1} B); else A carries a gauge (an object's
+    // re-anchoring that only the eliminated ego pose fixed): the truncated
+    // pivoted root of A (TruncatedRoot; B's columns lie in A's range since H
+    // is PSD).
+    Eigen::MatrixXd Jo, Y;
+    Eigen::VectorXd ro;
+    bool triangular = false;
+    {
+      Eigen::LLT<Eigen::MatrixXd> llt;
+      if (CertifiedCholesky(Hoo, eps, &llt)) {
+        Jo = llt.matrixU();
+        Y = Hop;
+        llt.matrixL().solveInPlace(Y);
+        ro = go;
+        llt.matrixL().solveInPlace(ro);
+        triangular = true;
+      } else if (!TruncatedRoot(Hoo, Hop, go, eps, &Jo, &Y, &ro)) {
+        continue;  // kept whole
+      }
+    }
+    const int rows = static_cast<int>(Jo.rows());
+    const Eigen::MatrixXd YtY = Y.transpose() * Y;
+    const Eigen::VectorXd Ytr = Y.transpose() * ro;
+    for (int a = 0; a < np; ++a) {
+      s[to_s[a]] += gp[a] - Ytr[a];
+      for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b) - YtY(a, b);
+    }
+    constant += p.r0.squaredNorm() - ro.squaredNorm();
+    // The rows over [O, P] (blocks reordered so: upper trapezoidal on the
+    // Cholesky path).
+    Prior split;
+    for (size_t b : bo) {
+      split.kept.push_back(p.kept[b]);
+      split.specs.push_back(std::move(p.specs[b]));
+    }
+    for (size_t b : bp) {
+      split.kept.push_back(p.kept[b]);
+      split.specs.push_back(std::move(p.specs[b]));
+    }
+    split.J.resize(rows, no + np);
+    split.J.leftCols(no) = Jo;
+    split.J.rightCols(np) = Y;
+    split.r0 = ro;
+    if (triangular) {
+      // J_O^T J_O = A, J_O^T Y = B, J_O^T r_O = a exactly.
+      split.JtJ.resize(no + np, no + np);
+      split.JtJ.topLeftCorner(no, no) = Hoo;
+      split.JtJ.topRightCorner(no, np) = Hop;
+      split.JtJ.bottomLeftCorner(np, no) = Hop.transpose();
+      split.JtJ.bottomRightCorner(np, np) = YtY;
+      split.Jtr0.resize(no + np);
+      split.Jtr0.head(no) = go;
+      split.Jtr0.tail(np) = Ytr;
+    } else {
+      split.JtJ = split.J.transpose() * split.J;
+      split.Jtr0 = split.J.transpose() * split.r0;
+    }
+    p = std::move(split);
+    (*reports)[g].prior_rank = rows;
+    any = true;
+  }
+  if (!any) return false;
+
+  S = (0.5 * (S + S.transpose())).eval();
+  *merged = Prior();
+  *merged_report = Report();
+  for (const auto& [key, off] : offset) {
+    merged->kept.push_back(key);
+    merged->specs.push_back(spec_of.at(key));
+  }
+  SquareRoot(S,
+             s,
+             eps,
+             /*reference=*/false,
+             options_.report_eigenvalues,
+             &merged->J,
+             &merged->r0,
+             &merged->JtJ,
+             &merged->Jtr0,
+             &merged_report->min_eigenvalue,
+             &merged_report->max_eigenvalue);
+  // The cost's constant: what the moved parts' ||r0||^2 exceed the shared
+  // prior's by (>= 0 up to round-off), in a row of zeros.
+  const double rest = constant - merged->r0.squaredNorm();
+  if (rest > 0.0 && merged->r0.size() > 0) {
+    const Eigen::Index rows = merged->J.rows();
+    merged->J.conservativeResize(rows + 1, Eigen::NoChange);
+    merged->J.row(rows).setZero();
+    merged->r0.conservativeResize(rows + 1);
+    merged->r0[rows] = std::sqrt(rest);
+  }
+  merged_report->num_kept_blocks = static_cast<int>(merged->kept.size());
+  merged_report->kept_dim = dim_s;
+  merged_report->prior_rank = static_cast<int>(merged->r0.size());
+  merged_report->marginal_hessian = std::move(S);
+  return true;
+}
+
 bool Marginalizer::Marginalize(const std::vector<Key>& keys,
                                Window* window,
                                Report* report,
@@ -1334,8 +1589,17 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
       return false;
   }
   if (!reps.empty()) reps.front().num_dropped_factors = dropped;
+  Prior merged;
+  Report merged_report;
+  const bool have_merged =
+      options_.merge_shared_blocks && !options_.reference_factorizations &&
+      MergeSharedBlocks(&priors, &reps, &merged, &merged_report);
+  if (have_merged) {
+    priors.push_back(std::move(merged));
+    reps.push_back(std::move(merged_report));
+  }
   for (const Key& key : marg) window->RemoveBlock(key);
-  for (size_t g = 0; g < groups.size(); ++g) {
+  for (size_t g = 0; g < priors.size(); ++g) {
     if (reps[g].prior_rank == 0) continue;
     reps[g].prior = window->AddFactor(
         Module::kEstimation,

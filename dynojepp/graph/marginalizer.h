@@ -124,6 +124,20 @@ class Marginalizer {
     // decomposition of H*) also when the Cholesky path needs no eigenvalues;
     // without it they are 0 on that path.
     bool report_eigenvalues = false;
+    // MarginalizeGroups: move the information that the groups' priors hold
+    // about blocks kept by two or more of them (the ego poses all object
+    // groups keep) into one more prior over just those blocks. Each group
+    // prior over its own blocks O and the shared blocks P, H = [A B; B^T C]
+    // (g = [a; c]), becomes the rows J_O = [L^T, L^{-1} B], r_O = L^{-1} a
+    // (A = L L^T, certified Cholesky; a group whose A fails keeps its prior
+    // whole) and leaves S = C - B^T A^{-1} B, s = c - B^T A^{-1} a for the
+    // shared prior, which is a square root of their sum. The sum of the
+    // priors is the same function of the blocks (cost, gradient and Hessian,
+    // the constant kept by an extra row of zeros), with fewer Jacobian
+    // entries: per object dim(O) rows instead of dim(O) + dim(P), and one
+    // dim(P) block instead of one per group (issue #8). The shared prior's
+    // Report is appended after the groups'. Off in the reference mode.
+    bool merge_shared_blocks = false;
   };
 
   struct Report {
@@ -195,11 +209,12 @@ class Marginalizer {
                    std::string* error) const;
 
   // Marginalises the union of the groups' keys, one prior per group (in
-  // order; `reports` gets one Report per group). Every undirected estimation
-  // factor touching a marginalised block must be in exactly one group's
-  // `factors` or in `shared` lists whose weights sum to 1, and a group's
-  // factors may touch marginalised blocks only among its own keys and
-  // substitutions (false, the window unchanged, otherwise). A key may be
+  // order; `reports` gets one Report per group, then, with
+  // Options::merge_shared_blocks, one for the shared blocks' prior). Every
+  // undirected estimation factor touching a marginalised block must be in
+  // exactly one group's `factors` or in `shared` lists whose weights sum to 1,
+  // and a group's factors may touch marginalised blocks only among its own keys
+  // and substitutions (false, the window unchanged, otherwise). A key may be
   // eliminated by several groups (each from its own factors). With one
   // group holding every key and the whole blanket this is Marginalize. The
   // sum of the groups' priors approximates the exact (dense) prior while
@@ -234,6 +249,14 @@ class Marginalizer {
                     const Dense* extra = nullptr,
                     double weight = 0.0,
                     Dense* reduced = nullptr) const;
+
+  // Options::merge_shared_blocks: rewrites `priors` (and their reports'
+  // prior_rank) in place and fills `merged`; false (nothing changed) if no
+  // block is kept by two priors or no group could be split.
+  bool MergeSharedBlocks(std::vector<Prior>* priors,
+                         std::vector<Report>* reports,
+                         Prior* merged,
+                         Report* merged_report) const;
 
   Options options_;
 };

@@ -489,5 +489,70 @@ TEST(MarginalizationPolicy, PerObjectPriorsAreConservativeOnlyWhenShared) {
   EXPECT_LT(cond_min, -1e-3);
 }
 
+// Marginalizer::Options::merge_shared_blocks (the estimator's default) on
+// the two-object scene: right after the first marginalisation (the two
+// estimators solved the same problems until then) the window is the same
+// function (cost, gradient) with and without the merge, with fewer Jacobian
+// entries; later the priors differ (the ego information that each object
+// prior held is shared equally at the next marginalisation) and the
+// estimates stay close.
+TEST(MarginalizationPolicy, MergedEgoPriorKeepsTheWindowFunction) {
+  SyntheticSceneOptions so;
+  so.frames = 30;
+  so.static_points = 100;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  EstimatorOptions o;
+  o.window_size = 8;
+  EstimatorOptions plain_options = o;
+  plain_options.marginalizer.merge_shared_blocks = false;
+  ASSERT_TRUE(o.marginalizer.merge_shared_blocks);
+  Estimator merged(o), plain(plain_options);
+  auto entries = [](const Estimator& e) {
+    const ceres::Problem& p = e.window().problem();
+    std::vector<ceres::ResidualBlockId> ids;
+    p.GetResidualBlocks(&ids);
+    long n = 0;
+    for (ceres::ResidualBlockId id : ids) {
+      std::vector<double*> blocks;
+      p.GetParameterBlocksForResidualBlock(id, &blocks);
+      for (double* b : blocks)
+        n += static_cast<long>(p.ParameterBlockTangentSize(b)) *
+             p.GetCostFunctionForResidualBlock(id)->num_residuals();
+    }
+    return n;
+  };
+  int k = 0;
+  for (; k <= o.window_size; ++k) {
+    ASSERT_TRUE(merged.AddFrame(scene.frames[k]).ok());
+    ASSERT_TRUE(plain.AddFrame(scene.frames[k]).ok());
+  }
+  ceres::Problem& pm = merged.window().problem();
+  ceres::Problem& pp = plain.window().problem();
+  ASSERT_EQ(pm.NumParameterBlocks(), pp.NumParameterBlocks());
+  // One more residual block (the ego prior), fewer Jacobian entries.
+  EXPECT_EQ(pm.NumResidualBlocks(), pp.NumResidualBlocks() + 1);
+  EXPECT_LT(entries(merged), 0.9 * entries(plain));
+  double cm = 0.0, cp = 0.0;
+  std::vector<double> gm, gp;
+  ASSERT_TRUE(pm.Evaluate({}, &cm, nullptr, &gm, nullptr));
+  ASSERT_TRUE(pp.Evaluate({}, &cp, nullptr, &gp, nullptr));
+  EXPECT_NEAR(cm, cp, 1e-9 * cp);
+  ASSERT_EQ(gm.size(), gp.size());
+  double dg = 0.0, ng = 0.0;
+  for (size_t i = 0; i < gm.size(); ++i) {
+    dg = std::max(dg, std::abs(gm[i] - gp[i]));
+    ng = std::max(ng, std::abs(gp[i]));
+  }
+  EXPECT_LT(dg, 1e-7 * ng) << "max |gradient| " << ng;
+  for (; k < so.frames; ++k) {
+    ASSERT_TRUE(merged.AddFrame(scene.frames[k]).ok());
+    ASSERT_TRUE(plain.AddFrame(scene.frames[k]).ok());
+  }
+  const int64_t last = scene.frames.back().frame;
+  EXPECT_LT((merged.Pose(last)->translation() - plain.Pose(last)->translation())
+                .norm(),
+            0.01);
+}
+
 }  // namespace
 }  // namespace dynojepp

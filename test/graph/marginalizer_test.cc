@@ -658,3 +658,167 @@ TEST(MarginalizeGroups, SharedFactorGivesAConservativePrior) {
 
 }  // namespace
 }  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// Three object groups that each eliminate their own h(g, 0) from factors
+// over it, their h(g, 1) and the ego blocks x1..x3 (kept by all three).
+// Group 2's h(2, 1) is missing from one factor, so its own part in the
+// prior is rank-deficient.
+struct MergeScene {
+  std::map<Key, Vec2> x;
+  std::vector<std::pair<Linear2, std::vector<Key>>> factors;
+};
+
+MergeScene MakeMergeScene() {
+  std::mt19937 rng(21);
+  MergeScene s;
+  const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
+  for (const Key& k : {x1, x2, x3}) s.x[k] = RandomVec(&rng);
+  auto add = [&](std::vector<Key> keys, std::vector<Mat2> A) {
+    Linear2 f{std::move(A), RandomVec(&rng), RandomMat(&rng, 2.0)};
+    s.factors.push_back({f, std::move(keys)});
+  };
+  add({x1, x2}, {-Mat2::Identity(), RandomMat(&rng, 1.0)});
+  add({x2, x3}, {-Mat2::Identity(), RandomMat(&rng, 1.0)});
+  for (int64_t g = 0; g < 3; ++g) {
+    const Key h0{'h', g, 0}, h1{'h', g, 1};
+    s.x[h0] = RandomVec(&rng);
+    s.x[h1] = RandomVec(&rng);
+    const Mat2 A1 = g == 2 ? Mat2::Zero() : RandomMat(&rng, 1.0);
+    add({h0, x1}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
+    add({h0, h1, x2}, {RandomMat(&rng, 1.0), A1, RandomMat(&rng, 1.0)});
+    add({h0, x3}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
+  }
+  return s;
+}
+
+// Builds the window (blocks backed by `data`) and the three groups.
+std::vector<Marginalizer::Group> BuildMergeWindow(const MergeScene& s,
+                                                  std::map<Key, Vec2>* data,
+                                                  Window* w) {
+  *data = s.x;
+  for (auto& [key, v] : *data)
+    w->AddBlock(key, Module::kEstimation, 0, 2, v.data());
+  std::vector<Marginalizer::Group> groups(3);
+  for (int64_t g = 0; g < 3; ++g) groups[g].keys = {Key{'h', g, 0}};
+  for (const auto& [f, keys] : s.factors) {
+    const ceres::ResidualBlockId id =
+        w->AddFactor(Module::kEstimation, new LinearCost(f), nullptr, keys);
+    if (keys[0].symbol == 'h') groups[keys[0].i].factors.push_back(id);
+  }
+  return groups;
+}
+
+// The priors' cost (with their constants), gradient and Gauss-Newton
+// Hessian over all blocks of `data`, at the window's current values.
+void PriorSystem(const Window& w,
+                 const std::vector<Marginalizer::Report>& reports,
+                 const std::map<Key, Vec2>& data,
+                 double* cost,
+                 Eigen::MatrixXd* H,
+                 Eigen::VectorXd* g,
+                 int* entries) {
+  std::map<Key, int> index;
+  for (const auto& [key, v] : data) {
+    const int n = static_cast<int>(index.size());
+    index[key] = 2 * n;
+  }
+  const int n = 2 * static_cast<int>(index.size());
+  *cost = 0.0;
+  *entries = 0;
+  H->setZero(n, n);
+  g->setZero(n);
+  for (const Marginalizer::Report& r : reports) {
+    if (r.prior == nullptr) continue;
+    const std::vector<Key>& keys = w.Factor(r.prior)->keys;
+    const int rows = PriorOf(w, r.prior)->num_residuals();
+    Eigen::VectorXd res(rows);
+    std::vector<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> jac(
+        keys.size(), Eigen::Matrix<double, -1, -1, Eigen::RowMajor>(rows, 2));
+    std::vector<double*> jp;
+    for (auto& j : jac) jp.push_back(j.data());
+    double c = 0.0;
+    ASSERT_TRUE(w.problem().EvaluateResidualBlock(
+        r.prior, false, &c, res.data(), jp.data()));
+    *cost += c;
+    *entries += rows * 2 * static_cast<int>(keys.size());
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
+    for (size_t b = 0; b < keys.size(); ++b)
+      J.middleCols(index.at(keys[b]), 2) = jac[b];
+    *H += J.transpose() * J;
+    *g += J.transpose() * res;
+  }
+}
+
+// Options::merge_shared_blocks: the same function of the blocks (cost with
+// its constant, gradient, Hessian) at the linearisation point and away from
+// it, in fewer Jacobian entries; the object priors lose the rows over x
+// alone, which go to one prior over x1..x3, also from a group whose own
+// part is rank-deficient.
+TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
+  const MergeScene s = MakeMergeScene();
+  Window plain, merged;
+  std::map<Key, Vec2> plain_data, merged_data;
+  const auto plain_groups = BuildMergeWindow(s, &plain_data, &plain);
+  const auto merged_groups = BuildMergeWindow(s, &merged_data, &merged);
+  Marginalizer::Options mo;
+  mo.merge_shared_blocks = true;
+  std::vector<Marginalizer::Report> plain_reports, merged_reports;
+  std::string error;
+  ASSERT_TRUE(Marginalizer().MarginalizeGroups(
+      plain_groups, &plain, &plain_reports, &error))
+      << error;
+  ASSERT_TRUE(Marginalizer(mo).MarginalizeGroups(
+      merged_groups, &merged, &merged_reports, &error))
+      << error;
+  ASSERT_EQ(plain_reports.size(), 3u);
+  ASSERT_EQ(merged_reports.size(), 4u);
+  const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
+  // Each group prior has rank 4 over its 8 dimensions (6 rows over h(g, 0),
+  // h(g, 1) and x, less the 2 of h(g, 0)). Groups 0 and 1 keep 2 rows over
+  // h(g, 1) and x (their own part is certified, Cholesky); group 2's own
+  // part has rank 1 (TruncatedRoot): 1 row. The merged prior over x1..x3
+  // gets the rest, 2 + 2 + 3 = 7 > 6 = dim(x): rank 6, and its constant row
+  // (the moved parts of ||r0||^2 exceed its own).
+  const std::vector<int> own_rows = {2, 2, 1};
+  for (int g = 0; g < 3; ++g) {
+    ASSERT_NE(merged_reports[g].prior, nullptr);
+    EXPECT_EQ(PriorOf(merged, merged_reports[g].prior)->num_residuals(),
+              own_rows[g]);
+    EXPECT_EQ(merged.Factor(merged_reports[g].prior)->keys,
+              (std::vector<Key>{Key{'h', g, 1}, x1, x2, x3}));
+  }
+  EXPECT_EQ(merged.Factor(merged_reports[3].prior)->keys,
+            (std::vector<Key>{x1, x2, x3}));
+  const MarginalPriorFactor* shared = PriorOf(merged, merged_reports[3].prior);
+  ASSERT_EQ(shared->num_residuals(), 7);
+  EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
+  EXPECT_GT(shared->r0()[6], 0.0);
+
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 3; ++trial) {
+    // Trial 0 at the linearisation point, then random moves.
+    if (trial > 0) {
+      for (auto& [key, v] : plain_data) {
+        if (!plain.Has(key)) continue;
+        v += RandomVec(&rng);
+        merged_data.at(key) = v;
+      }
+    }
+    double cp, cm;
+    Eigen::MatrixXd Hp, Hm;
+    Eigen::VectorXd gp, gm;
+    int ep, em;
+    PriorSystem(plain, plain_reports, plain_data, &cp, &Hp, &gp, &ep);
+    PriorSystem(merged, merged_reports, merged_data, &cm, &Hm, &gm, &em);
+    EXPECT_NEAR(cm, cp, 1e-10 * cp) << "trial " << trial;
+    EXPECT_LT((Hm - Hp).norm(), 1e-10 * Hp.norm()) << "trial " << trial;
+    EXPECT_LT((gm - gp).norm(), 1e-10 * (1.0 + gp.norm())) << "trial " << trial;
+    EXPECT_LT(em, ep);
+  }
+}
+
+}  // namespace
+}  // namespace dynojepp
