@@ -37,6 +37,7 @@ DEFINE_int32(cpu, 1, "pin to this CPU (-1: no pinning)");
 DEFINE_bool(child, true, "run each configuration in a forked child");
 DEFINE_string(csv, "", "write the per-run CSV here");
 DEFINE_string(md, "", "write the markdown report here too");
+DEFINE_string(step_csv, "", "write every timed step of every run here");
 DEFINE_int32(seed, 1, "scene seed");
 DEFINE_int32(factor_reps,
              200000,
@@ -665,6 +666,28 @@ int main(int argc, char** argv) {
     std::ofstream csv(FLAGS_csv);
     csv << CsvHeader();
     for (const Row& r : rows) csv << CsvRow(r);
+  }
+  if (!FLAGS_step_csv.empty()) {
+    // One line per timed step (what the medians and p99 above are over).
+    std::ofstream csv(FLAGS_step_csv);
+    csv << "group,label,flow,step,wall_ms,cpu_ms,solve_ms,marginalize_ms,"
+           "iterations,rejected,rounds,estimation_ms,estimation_iterations,"
+           "prediction_ms,planning_ms,preprocess_ms,evaluate_ms,"
+           "linear_solver_ms,estimation_linear_iterations\n";
+    for (const Row& row : rows) {
+      const BenchRunResult& r = row.r;
+      for (size_t i = 0; i < r.step_ms.size(); ++i) {
+        const dynojepp::StepProfile& p = r.profile[i];
+        csv << row.group << "," << row.label << "," << row.flow << "," << i
+            << "," << r.step_ms[i] << "," << r.cpu_ms[i] << "," << r.solve_ms[i]
+            << "," << r.marginalize_ms[i] << "," << r.iterations[i] << ","
+            << r.rejected[i] << "," << r.rounds[i] << "," << p.stage_ms[0]
+            << "," << p.stage_iterations[0] << "," << p.stage_ms[1] << ","
+            << p.stage_ms[2] << "," << p.preprocessor_ms << ","
+            << p.evaluation_ms << "," << p.linear_solver_ms << ","
+            << p.estimation_linear_iterations << "\n";
+      }
+    }
   }
   return 0;
 }
