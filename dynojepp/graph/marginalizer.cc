@@ -259,81 +259,18 @@ void DenseSchurComplement(const Eigen::MatrixXd& H,
   Hs = (0.5 * (Hs + Hs.transpose())).eval();
 }
 
-// The prior's square root of (H*, g*): H* = L L^T (J = L^T, r0 = L^{-1} g*)
-// when it is provably above the eigenvalue threshold, else the partitioned
-// root (PartitionedSquareRoot), else (or in the reference mode) H* = U S U^T
-// truncated (J = S^{1/2} U^T, r0 = S^{-1/2} U^T g*). All give the same
-// J^T J and J^T r0, hence the same cost up to a constant. JtJ / Jtr0 are left
-// empty on the eigen path. The eigenvalue range of H* is reported on the
-// eigen path, and on the others only if report_eigenvalues (else 0).
-void SquareRoot(const Eigen::MatrixXd& Hs,
-                const Eigen::VectorXd& gs,
-                double eps,
-                bool reference,
-                bool report_eigenvalues,
-                Eigen::MatrixXd* J,
-                Eigen::VectorXd* r0,
-                Eigen::MatrixXd* JtJ,
-                Eigen::VectorXd* Jtr0,
-                double* min_eigenvalue,
-                double* max_eigenvalue) {
-  auto eigenvalue_range = [&]() {
-    *min_eigenvalue = *max_eigenvalue = 0.0;
-    if (!report_eigenvalues) return;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
-        Hs, Eigen::EigenvaluesOnly);
-    *min_eigenvalue = es.eigenvalues().minCoeff();
-    *max_eigenvalue = es.eigenvalues().maxCoeff();
-  };
-  Eigen::LLT<Eigen::MatrixXd> llt;
-  if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
-    *J = llt.matrixU();
-    *r0 = gs;
-    llt.matrixL().solveInPlace(*r0);
-    *JtJ = Hs;
-    *Jtr0 = gs;
-    eigenvalue_range();
-    return;
-  }
-  if (!reference && PartitionedSquareRoot(Hs, gs, eps, J, r0, JtJ, Jtr0)) {
-    eigenvalue_range();
-    return;
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
-  const Eigen::VectorXd& l = es.eigenvalues();
-  *min_eigenvalue = l.minCoeff();
-  *max_eigenvalue = l.maxCoeff();
-  std::vector<int> keep;
-  for (int i = 0; i < l.size(); ++i) {
-    if (*max_eigenvalue > 0.0 && l[i] > eps * *max_eigenvalue) {
-      keep.push_back(i);
-    }
-  }
-  J->resize(keep.size(), Hs.rows());
-  r0->resize(keep.size());
-  for (size_t row = 0; row < keep.size(); ++row) {
-    const double sq = std::sqrt(l[keep[row]]);
-    const auto u = es.eigenvectors().col(keep[row]);
-    J->row(row) = sq * u.transpose();
-    (*r0)[row] = u.dot(gs) / sq;
-  }
-}
+}  // namespace
 
-// For a symmetric PSD A (n x n) of rank r < n with [A B] rows of a PSD
-// matrix (so B's columns lie in A's range) and a in A's range: J (r x n), Y
-// (r x m) and y with J^T J = A, J^T Y = B and J^T y = a, by pivoted
-// Cholesky (the largest remaining diagonal of the Schur complement first,
-// P A P^T = R^T R with R upper trapezoidal, stopped when every remaining
-// pivot is below eps * ||A||_F): J = R P, Y = R_11^{-T} (P B)_r. False
-// unless the truncation is certified: ||A - J^T J||_F and ||B - J^T Y||_F
-// within 1e-9 of ||A||_F and max(||A||_F, ||B||_F).
+namespace internal {
+
 bool TruncatedRoot(const Eigen::MatrixXd& A,
                    const Eigen::MatrixXd& B,
                    const Eigen::VectorXd& a,
                    double eps,
                    Eigen::MatrixXd* J,
                    Eigen::MatrixXd* Y,
-                   Eigen::VectorXd* y) {
+                   Eigen::VectorXd* y,
+                   Eigen::MatrixXd* JtJ) {
   const Eigen::Index n = A.rows();
   const double norm = A.norm();
   if (n == 0 || !(norm > 0.0) || !std::isfinite(norm)) return false;
@@ -374,9 +311,106 @@ bool TruncatedRoot(const Eigen::MatrixXd& A,
   const auto R11t = R.leftCols(r).transpose().triangularView<Eigen::Lower>();
   *Y = R11t.solve(PB.topRows(r));
   *y = R11t.solve(Pa.head(r));
-  const double a_err = (A - J->transpose() * *J).norm();
-  const double b_err = (B - J->transpose() * *Y).norm();
+  Eigen::MatrixXd local_JtJ;
+  Eigen::MatrixXd& JJ = JtJ != nullptr ? *JtJ : local_JtJ;
+  JJ.noalias() = J->transpose() * *J;
+  const double a_err = (A - JJ).norm();
+  const double b_err = B.cols() > 0 ? (B - J->transpose() * *Y).norm() : 0.0;
   return a_err <= 1e-9 * norm && b_err <= 1e-9 * std::max(B.norm(), norm);
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::TruncatedRoot;
+
+// The prior's square root of (H*, g*): H* = L L^T (J = L^T, r0 = L^{-1} g*)
+// when it is provably above the eigenvalue threshold, else the partitioned
+// root (PartitionedSquareRoot), else the truncated pivoted Cholesky root
+// (TruncatedRoot, certified, with g* in its row space), else (or in the
+// reference mode) H* = U S U^T truncated (J = S^{1/2} U^T,
+// r0 = S^{-1/2} U^T g*). `path` names the one taken. All give the same
+// J^T J and J^T r0, hence the same cost up to a constant. JtJ / Jtr0 are left
+// empty on the eigen path. The eigenvalue range of H* is reported on the
+// eigen path, and on the others only if report_eigenvalues (else 0).
+void SquareRoot(const Eigen::MatrixXd& Hs,
+                const Eigen::VectorXd& gs,
+                double eps,
+                bool reference,
+                bool report_eigenvalues,
+                Eigen::MatrixXd* J,
+                Eigen::VectorXd* r0,
+                Eigen::MatrixXd* JtJ,
+                Eigen::VectorXd* Jtr0,
+                double* min_eigenvalue,
+                double* max_eigenvalue,
+                const char** path) {
+  auto eigenvalue_range = [&]() {
+    *min_eigenvalue = *max_eigenvalue = 0.0;
+    if (!report_eigenvalues) return;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+        Hs, Eigen::EigenvaluesOnly);
+    *min_eigenvalue = es.eigenvalues().minCoeff();
+    *max_eigenvalue = es.eigenvalues().maxCoeff();
+  };
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  if (!reference && CertifiedCholesky(Hs, eps, &llt)) {
+    *J = llt.matrixU();
+    *r0 = gs;
+    llt.matrixL().solveInPlace(*r0);
+    *JtJ = Hs;
+    *Jtr0 = gs;
+    eigenvalue_range();
+    *path = "cholesky";
+    return;
+  }
+  if (!reference && PartitionedSquareRoot(Hs, gs, eps, J, r0, JtJ, Jtr0)) {
+    eigenvalue_range();
+    *path = "partitioned";
+    return;
+  }
+  if (!reference) {
+    // The truncated pivoted Cholesky root (TruncatedRoot), certified, with
+    // g* in its row space.
+    Eigen::MatrixXd unused_Y;
+    if (TruncatedRoot(Hs,
+                      Eigen::MatrixXd(Hs.rows(), 0),
+                      gs,
+                      eps,
+                      J,
+                      &unused_Y,
+                      r0,
+                      JtJ)) {
+      Eigen::VectorXd Jtr = J->transpose() * *r0;
+      if ((Jtr - gs).norm() <= 1e-9 * gs.norm()) {
+        *Jtr0 = std::move(Jtr);
+        eigenvalue_range();
+        *path = "truncated";
+        return;
+      }
+    }
+    JtJ->resize(0, 0);
+  }
+  *path = "eigen";
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
+  const Eigen::VectorXd& l = es.eigenvalues();
+  *min_eigenvalue = l.minCoeff();
+  *max_eigenvalue = l.maxCoeff();
+  std::vector<int> keep;
+  for (int i = 0; i < l.size(); ++i) {
+    if (*max_eigenvalue > 0.0 && l[i] > eps * *max_eigenvalue) {
+      keep.push_back(i);
+    }
+  }
+  J->resize(keep.size(), Hs.rows());
+  r0->resize(keep.size());
+  for (size_t row = 0; row < keep.size(); ++row) {
+    const double sq = std::sqrt(l[keep[row]]);
+    const auto u = es.eigenvectors().col(keep[row]);
+    J->row(row) = sq * u.transpose();
+    (*r0)[row] = u.dot(gs) / sq;
+  }
 }
 
 }  // namespace
@@ -1141,7 +1175,8 @@ bool Marginalizer::ComputePrior(
                &prior->JtJ,
                &prior->Jtr0,
                &rep.min_eigenvalue,
-               &rep.max_eigenvalue);
+               &rep.max_eigenvalue,
+               &rep.square_root);
     for (int l : order_k) {
       const BlockInfo& info = *locals[l].info;
       MarginalPriorFactor::BlockSpec spec;
@@ -1329,7 +1364,8 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
              &merged->JtJ,
              &merged->Jtr0,
              &merged_report->min_eigenvalue,
-             &merged_report->max_eigenvalue);
+             &merged_report->max_eigenvalue,
+             &merged_report->square_root);
   // The cost's constant: what the moved parts' ||r0||^2 exceed the shared
   // prior's by (>= 0 up to round-off), in a row of zeros.
   const double rest = constant - merged->r0.squaredNorm();

@@ -154,6 +154,11 @@ class Marginalizer {
     Eigen::MatrixXd marginal_hessian;
     double min_eigenvalue = 0.0;
     double max_eigenvalue = 0.0;
+    // How H* was factored: "cholesky" (certified full rank), "partitioned"
+    // or "truncated" (certified rank-deficient roots), "eigen" (the
+    // eigendecomposition: the reference mode and the fallback); "" if no
+    // prior was computed.
+    const char* square_root = "";
     ceres::ResidualBlockId prior = nullptr;  // nullptr if nothing was kept
   };
 
@@ -260,6 +265,28 @@ class Marginalizer {
 
   Options options_;
 };
+
+namespace internal {
+
+// For a symmetric PSD A (n x n) of rank r < n with [A B] rows of a PSD
+// matrix (so B's columns lie in A's range) and a in A's range: J (r x n), Y
+// (r x m) and y with J^T J = A, J^T Y = B and J^T y = a, by pivoted
+// Cholesky (the largest remaining diagonal of the Schur complement first,
+// P A P^T = R^T R with R upper trapezoidal, stopped when every remaining
+// pivot is below eps * ||A||_F): J = R P, Y = R_11^{-T} (P B)_r. False
+// unless the truncation is certified: ||A - J^T J||_F and ||B - J^T Y||_F
+// within 1e-9 of ||A||_F and max(||A||_F, ||B||_F).
+// JtJ (optional) receives J^T J. Exposed for its test.
+bool TruncatedRoot(const Eigen::MatrixXd& A,
+                   const Eigen::MatrixXd& B,
+                   const Eigen::VectorXd& a,
+                   double eps,
+                   Eigen::MatrixXd* J,
+                   Eigen::MatrixXd* Y,
+                   Eigen::VectorXd* y,
+                   Eigen::MatrixXd* JtJ = nullptr);
+
+}  // namespace internal
 
 }  // namespace dynojepp
 

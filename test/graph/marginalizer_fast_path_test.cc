@@ -5,9 +5,11 @@
 // full-rank and on a gauge-free (rank-deficient) pose-and-point problem.
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../factors/estimation_jacobian_check.h"
+#include "Eigen/LU"
 #include "dynojepp/factors/odometry_factor.h"
 #include "dynojepp/factors/pose_prior_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
@@ -137,8 +139,9 @@ void BuildScene(Anchor anchor, Window* w) {
 }
 
 // The prior of marginalising x_0, x_1 and the points only they see, fast
-// and reference: the same H*, the same J^T J and J^T r0 and the same rank.
-void ExpectSamePrior(Anchor anchor, int gauge_dim) {
+// and reference: the same H*, the same J^T J and J^T r0 and the same rank;
+// `path` is the fast one's square root (Report::square_root).
+void ExpectSamePrior(Anchor anchor, int gauge_dim, const char* path) {
   Window fast_w, ref_w;
   BuildScene(anchor, &fast_w);
   BuildScene(anchor, &ref_w);
@@ -157,6 +160,9 @@ void ExpectSamePrior(Anchor anchor, int gauge_dim) {
   EXPECT_EQ(fr.prior_rank, rr.prior_rank);
   EXPECT_EQ(fr.kept_dim, rr.kept_dim);
   EXPECT_EQ(fr.marginalized_dim, rr.marginalized_dim);
+  // A certified root, not the eigendecomposition.
+  EXPECT_STREQ(fr.square_root, path);
+  EXPECT_STREQ(rr.square_root, "eigen");
   const double scale = rr.marginal_hessian.norm();
   EXPECT_LT((fr.marginal_hessian - rr.marginal_hessian).norm(), 1e-12 * scale);
   const auto* pf = dynamic_cast<const MarginalPriorFactor*>(
@@ -176,17 +182,17 @@ void ExpectSamePrior(Anchor anchor, int gauge_dim) {
 }
 
 TEST(Marginalizer, CholeskyPriorEqualsEigenPriorWhenFullRank) {
-  ExpectSamePrior(Anchor::kFull, /*gauge_dim=*/0);
+  ExpectSamePrior(Anchor::kFull, /*gauge_dim=*/0, "cholesky");
 }
 
 TEST(Marginalizer, RankDeficientPriorFallsBackToEigen) {
   // Without the anchor the 6 gauge directions are not in the prior.
-  ExpectSamePrior(Anchor::kNone, /*gauge_dim=*/6);
+  ExpectSamePrior(Anchor::kNone, /*gauge_dim=*/6, "partitioned");
 }
 
 TEST(Marginalizer, PartlyFixedGaugeKeepsTheWeakDirections) {
   // The translation gauge is truncated, the weakly fixed rotation kept.
-  ExpectSamePrior(Anchor::kWeakRotation, /*gauge_dim=*/3);
+  ExpectSamePrior(Anchor::kWeakRotation, /*gauge_dim=*/3, "partitioned");
 }
 
 }  // namespace
@@ -259,6 +265,60 @@ TEST(MarginalPriorFactor, NormalEquationsEqualTangentJacobianProducts) {
     const Eigen::VectorXd g_ref = Jt.transpose() * r;
     EXPECT_LT((H - H_ref).norm(), 1e-10 * H_ref.norm());
     EXPECT_LT((g - g_ref).norm(), 1e-10 * (1.0 + g_ref.norm()));
+  }
+}
+
+}  // namespace
+}  // namespace dynojepp
+
+namespace dynojepp {
+namespace {
+
+// internal::TruncatedRoot against its definition on random PSD systems
+// [A B; B^T *] = G^T G (A = G^T G of rank r <= n, B = G^T C): J has
+// rank(G) rows and J^T J = A, J^T Y = B, J^T y = a; a B with a column
+// outside A's range (not a PSD system) is refused.
+TEST(TruncatedRoot, SquareRootOfARankDeficientBlock) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  auto random = [&](int rows, int cols) {
+    Eigen::MatrixXd M(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) M(i, j) = n01(rng);
+    return M;
+  };
+  for (const auto& [n, r] :
+       std::vector<std::pair<int, int>>{{12, 6}, {40, 34}, {60, 60}, {30, 1}}) {
+    // Mixed scales, as priors over poses and points have.
+    Eigen::MatrixXd G =
+        random(r, n) *
+        (random(n, 1).cwiseAbs().array() + 0.1).matrix().asDiagonal();
+    // A block without information first and a repeated one: the leading
+    // pivots are zero, so the root must pivot.
+    G.col(0).setZero();
+    if (n > 2) G.col(1) = G.col(2);
+    const int rank =
+        static_cast<int>(Eigen::FullPivLU<Eigen::MatrixXd>(G).rank());
+    const Eigen::MatrixXd A = G.transpose() * G;
+    const Eigen::MatrixXd C = random(r, 7);
+    const Eigen::MatrixXd B = G.transpose() * C;
+    const Eigen::VectorXd a = G.transpose() * random(r, 1);
+    Eigen::MatrixXd J, Y, JtJ;
+    Eigen::VectorXd y;
+    ASSERT_TRUE(internal::TruncatedRoot(A, B, a, 1e-12, &J, &Y, &y, &JtJ))
+        << n << " " << r;
+    EXPECT_EQ(J.rows(), rank);
+    EXPECT_LT((J.transpose() * J - A).norm(), 1e-10 * A.norm());
+    EXPECT_LT((JtJ - A).norm(), 1e-10 * A.norm());
+    EXPECT_LT((J.transpose() * Y - B).norm(), 1e-10 * A.norm());
+    EXPECT_LT((J.transpose() * y - a).norm(), 1e-10 * (a.norm() + A.norm()));
+    {
+      // A column of B outside A's range.
+      const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+      Eigen::MatrixXd bad = B;
+      bad.col(0) += A.norm() * lu.kernel().col(0);
+      EXPECT_FALSE(internal::TruncatedRoot(A, bad, a, 1e-12, &J, &Y, &y));
+    }
   }
 }
 
