@@ -270,9 +270,10 @@ bool TruncatedRoot(const Eigen::MatrixXd& A,
                    Eigen::MatrixXd* J,
                    Eigen::MatrixXd* Y,
                    Eigen::VectorXd* y,
-                   Eigen::MatrixXd* JtJ) {
+                   Eigen::MatrixXd* JtJ,
+                   double norm) {
   const Eigen::Index n = A.rows();
-  const double norm = A.norm();
+  if (norm < 0.0) norm = A.norm();
   if (n == 0 || !(norm > 0.0) || !std::isfinite(norm)) return false;
   const double tol = (eps + 8.0 * static_cast<double>(n) *
                                 std::numeric_limits<double>::epsilon()) *
@@ -622,6 +623,10 @@ struct Marginalizer::Prior {
   // J^T J and J^T r0 (= H*, g* to round-off) on the Cholesky path.
   Eigen::MatrixXd JtJ;
   Eigen::VectorXd Jtr0;
+  // False: J and r0 are not computed yet (ComputePrior's factor = false);
+  // JtJ, Jtr0 are H*, g*.
+  bool factored = true;
+  bool empty() const { return factored ? r0.size() == 0 : JtJ.size() == 0; }
 };
 
 bool Marginalizer::ComputePrior(
@@ -635,7 +640,8 @@ bool Marginalizer::ComputePrior(
     std::string* error,
     const Dense* extra,
     double weight,
-    Dense* reduced) const {
+    Dense* reduced,
+    bool factor) const {
   Report& rep = *report;
   if (extra != nullptr && !(weight > 0.0)) extra = nullptr;
   const double eps = options_.relative_eigenvalue_threshold;
@@ -1164,7 +1170,11 @@ bool Marginalizer::ComputePrior(
   prior->r0.resize(0);
   prior->JtJ.resize(0, 0);
   prior->Jtr0.resize(0);
-  if (dim_k > 0) {
+  prior->factored = factor;
+  if (dim_k > 0 && !factor) {
+    prior->JtJ = Hs;
+    prior->Jtr0 = gs;
+  } else if (dim_k > 0) {
     SquareRoot(Hs,
                gs,
                eps,
@@ -1177,6 +1187,8 @@ bool Marginalizer::ComputePrior(
                &rep.min_eigenvalue,
                &rep.max_eigenvalue,
                &rep.square_root);
+  }
+  if (dim_k > 0) {
     for (int l : order_k) {
       const BlockInfo& info = *locals[l].info;
       MarginalPriorFactor::BlockSpec spec;
@@ -1198,6 +1210,32 @@ bool Marginalizer::ComputePrior(
   return true;
 }
 
+void Marginalizer::FactorPrior(Prior* prior, Report* report) const {
+  if (prior->factored) return;
+  prior->factored = true;
+  const Eigen::MatrixXd H = std::move(prior->JtJ);
+  const Eigen::VectorXd g = std::move(prior->Jtr0);
+  prior->J.resize(0, H.cols());
+  prior->r0.resize(0);
+  prior->JtJ.resize(0, 0);
+  prior->Jtr0.resize(0);
+  if (H.size() > 0) {
+    SquareRoot(H,
+               g,
+               options_.relative_eigenvalue_threshold,
+               options_.reference_factorizations,
+               options_.report_eigenvalues,
+               &prior->J,
+               &prior->r0,
+               &prior->JtJ,
+               &prior->Jtr0,
+               &report->min_eigenvalue,
+               &report->max_eigenvalue,
+               &report->square_root);
+  }
+  report->prior_rank = static_cast<int>(prior->r0.size());
+}
+
 bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
                                      std::vector<Report>* reports,
                                      Prior* merged,
@@ -1208,7 +1246,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
   std::map<Key, int> count;
   std::map<Key, MarginalPriorFactor::BlockSpec> spec_of;  // copies
   for (const Prior& p : *priors) {
-    if (p.r0.size() == 0) continue;
+    if (p.empty()) continue;
     for (size_t b = 0; b < p.kept.size(); ++b) {
       ++count[p.kept[b]];
       spec_of.emplace(p.kept[b], p.specs[b]);
@@ -1229,7 +1267,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
   bool any = false;
   for (size_t g = 0; g < priors->size(); ++g) {
     Prior& p = (*priors)[g];
-    if (p.r0.size() == 0) continue;
+    if (p.empty()) continue;
     // Tangent indices of the prior's own (O) and shared (P) blocks; `to_s`
     // maps each P index to the shared system.
     std::vector<int> io, ip, to_s;
@@ -1262,7 +1300,9 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     Eigen::VectorXd gp(np);
     for (int a = 0; a < np; ++a) gp[a] = gv[ip[a]];
     if (no == 0) {
-      // Only shared blocks: the whole prior moves.
+      // Only shared blocks: the whole prior moves (its constant from its
+      // square root).
+      FactorPrior(&p, &(*reports)[g]);
       for (int a = 0; a < np; ++a) {
         s[to_s[a]] += gp[a];
         for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b);
@@ -1300,7 +1340,8 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
         ro = go;
         llt.matrixL().solveInPlace(ro);
         triangular = true;
-      } else if (!TruncatedRoot(Hoo, Hop, go, eps, &Jo, &Y, &ro)) {
+      } else if (!TruncatedRoot(
+                     Hoo, Hop, go, eps, &Jo, &Y, &ro, nullptr, H.norm())) {
         continue;  // kept whole
       }
     }
@@ -1311,7 +1352,32 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
       s[to_s[a]] += gp[a] - Ytr[a];
       for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b) - YtY(a, b);
     }
-    constant += p.r0.squaredNorm() - ro.squaredNorm();
+    // The constant: the prior's ||r0||^2 = g^T H^+ g less the rows' ||r_O||^2
+    // is s_g^T S_g^+ s_g (block elimination), from a root of S_g when the
+    // prior was left unfactored.
+    if (p.factored) {
+      constant += p.r0.squaredNorm() - ro.squaredNorm();
+    } else {
+      Eigen::MatrixXd Sg = Hpp - YtY;
+      Sg = (0.5 * (Sg + Sg.transpose())).eval();
+      Eigen::MatrixXd Jg, JtJg;
+      Eigen::VectorXd rg, Jtrg;
+      double unused_min, unused_max;
+      const char* unused_path;
+      SquareRoot(Sg,
+                 gp - Ytr,
+                 eps,
+                 /*reference=*/false,
+                 /*report_eigenvalues=*/false,
+                 &Jg,
+                 &rg,
+                 &JtJg,
+                 &Jtrg,
+                 &unused_min,
+                 &unused_max,
+                 &unused_path);
+      constant += rg.squaredNorm();
+    }
     // The rows over [O, P] (blocks reordered so: upper trapezoidal on the
     // Cholesky path).
     Prior split;
@@ -1343,6 +1409,8 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     }
     p = std::move(split);
     (*reports)[g].prior_rank = rows;
+    (*reports)[g].square_root =
+        triangular ? "split cholesky" : "split truncated";
     any = true;
   }
   if (!any) return false;
@@ -1368,8 +1436,10 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
              &merged_report->square_root);
   // The cost's constant: what the moved parts' ||r0||^2 exceed the shared
   // prior's by (>= 0 up to round-off), in a row of zeros.
+  // (Not for a round-off remainder: the sums agree when the groups' shared
+  // parts have independent ranges.)
   const double rest = constant - merged->r0.squaredNorm();
-  if (rest > 0.0 && merged->r0.size() > 0) {
+  if (rest > 1e-12 * std::max(1.0, constant) && merged->r0.size() > 0) {
     const Eigen::Index rows = merged->J.rows();
     merged->J.conservativeResize(rows + 1, Eigen::NoChange);
     merged->J.row(rows).setZero();
@@ -1607,6 +1677,10 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
       }
     }
   }
+  // With the merge, the group priors are factored only if they are not
+  // split (MergeSharedBlocks factors what it needs).
+  const bool merge =
+      options_.merge_shared_blocks && !options_.reference_factorizations;
   std::vector<Prior> priors(groups.size());
   for (size_t g = 0; g < groups.size(); ++g) {
     std::vector<ceres::ResidualBlockId>& blanket = blankets[g];
@@ -1621,15 +1695,17 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
                       &reps[g],
                       error,
                       common != nullptr ? &common_system : nullptr,
-                      groups[g].common_weight))
+                      groups[g].common_weight,
+                      nullptr,
+                      /*factor=*/!merge))
       return false;
   }
   if (!reps.empty()) reps.front().num_dropped_factors = dropped;
   Prior merged;
   Report merged_report;
   const bool have_merged =
-      options_.merge_shared_blocks && !options_.reference_factorizations &&
-      MergeSharedBlocks(&priors, &reps, &merged, &merged_report);
+      merge && MergeSharedBlocks(&priors, &reps, &merged, &merged_report);
+  for (size_t g = 0; g < groups.size(); ++g) FactorPrior(&priors[g], &reps[g]);
   if (have_merged) {
     priors.push_back(std::move(merged));
     reps.push_back(std::move(merged_report));

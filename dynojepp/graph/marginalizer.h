@@ -253,7 +253,11 @@ class Marginalizer {
                     std::string* error,
                     const Dense* extra = nullptr,
                     double weight = 0.0,
-                    Dense* reduced = nullptr) const;
+                    Dense* reduced = nullptr,
+                    bool factor = true) const;
+  // Factors a prior that ComputePrior left unfactored (factor = false: only
+  // its JtJ = H*, Jtr0 = g*), as ComputePrior would have.
+  void FactorPrior(Prior* prior, Report* report) const;
 
   // Options::merge_shared_blocks: rewrites `priors` (and their reports'
   // prior_rank) in place and fills `merged`; false (nothing changed) if no
@@ -276,7 +280,9 @@ namespace internal {
 // pivot is below eps * ||A||_F): J = R P, Y = R_11^{-T} (P B)_r. False
 // unless the truncation is certified: ||A - J^T J||_F and ||B - J^T Y||_F
 // within 1e-9 of ||A||_F and max(||A||_F, ||B||_F).
-// JtJ (optional) receives J^T J. Exposed for its test.
+// JtJ (optional) receives J^T J. `norm` (>= 0) replaces ||A||_F as the
+// scale of the threshold and the certificate (the norm of the system A is
+// part of). Exposed for its test.
 bool TruncatedRoot(const Eigen::MatrixXd& A,
                    const Eigen::MatrixXd& B,
                    const Eigen::VectorXd& a,
@@ -284,7 +290,8 @@ bool TruncatedRoot(const Eigen::MatrixXd& A,
                    Eigen::MatrixXd* J,
                    Eigen::MatrixXd* Y,
                    Eigen::VectorXd* y,
-                   Eigen::MatrixXd* JtJ = nullptr);
+                   Eigen::MatrixXd* JtJ = nullptr,
+                   double norm = -1.0);
 
 }  // namespace internal
 

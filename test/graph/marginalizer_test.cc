@@ -8,6 +8,7 @@
 
 #include "../factors/estimation_jacobian_check.h"
 #include "Eigen/Eigenvalues"
+#include "Eigen/LU"
 #include "ceres/autodiff_cost_function.h"
 #include "ceres/covariance.h"
 #include "ceres/solver.h"
@@ -664,8 +665,7 @@ namespace {
 
 // Three object groups that each eliminate their own h(g, 0) from factors
 // over it, their h(g, 1) and the ego blocks x1..x3 (kept by all three).
-// Group 2's h(2, 1) is missing from one factor, so its own part in the
-// prior is rank-deficient.
+// Group 2's h(2, 1) has a zero Jacobian in its only factor.
 struct MergeScene {
   std::map<Key, Vec2> x;
   std::vector<std::pair<Linear2, std::vector<Key>>> factors;
@@ -755,8 +755,9 @@ void PriorSystem(const Window& w,
 // Options::merge_shared_blocks: the same function of the blocks (cost with
 // its constant, gradient, Hessian) at the linearisation point and away from
 // it, in fewer Jacobian entries; the object priors lose the rows over x
-// alone, which go to one prior over x1..x3, also from a group whose own
-// part is rank-deficient.
+// alone, which go to one prior over x1..x3; a group with nothing of its own
+// to keep rows for stays whole (the rank-deficient own part, an object's
+// gauge, is test/estimation's MergedEgoPriorKeepsTheWindowFunction).
 TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   const MergeScene s = MakeMergeScene();
   Window plain, merged;
@@ -779,23 +780,25 @@ TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   // Each group prior has rank 4 over its 8 dimensions (6 rows over h(g, 0),
   // h(g, 1) and x, less the 2 of h(g, 0)). Groups 0 and 1 keep 2 rows over
   // h(g, 1) and x (their own part is certified, Cholesky); group 2's own
-  // part has rank 1 (TruncatedRoot): 1 row. The merged prior over x1..x3
-  // gets the rest, 2 + 2 + 3 = 7 > 6 = dim(x): rank 6, and its constant row
-  // (the moved parts of ||r0||^2 exceed its own).
-  const std::vector<int> own_rows = {2, 2, 1};
-  for (int g = 0; g < 3; ++g) {
+  // block has no information (it is only in a factor with a zero Jacobian
+  // for it), nothing to split by: its prior stays whole. The merged prior
+  // over x1..x3 gets rank 2 + 2.
+  for (int g = 0; g < 2; ++g) {
     ASSERT_NE(merged_reports[g].prior, nullptr);
-    EXPECT_EQ(PriorOf(merged, merged_reports[g].prior)->num_residuals(),
-              own_rows[g]);
+    EXPECT_EQ(PriorOf(merged, merged_reports[g].prior)->num_residuals(), 2);
     EXPECT_EQ(merged.Factor(merged_reports[g].prior)->keys,
               (std::vector<Key>{Key{'h', g, 1}, x1, x2, x3}));
+    EXPECT_STREQ(merged_reports[g].square_root, "split cholesky");
   }
+  EXPECT_EQ(PriorOf(merged, merged_reports[2].prior)->num_residuals(),
+            PriorOf(plain, plain_reports[2].prior)->num_residuals());
+  EXPECT_EQ(merged.Factor(merged_reports[2].prior)->keys,
+            plain.Factor(plain_reports[2].prior)->keys);
   EXPECT_EQ(merged.Factor(merged_reports[3].prior)->keys,
             (std::vector<Key>{x1, x2, x3}));
   const MarginalPriorFactor* shared = PriorOf(merged, merged_reports[3].prior);
-  ASSERT_EQ(shared->num_residuals(), 7);
-  EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
-  EXPECT_GT(shared->r0()[6], 0.0);
+  const Eigen::MatrixXd Hs = shared->Hessian();
+  EXPECT_EQ(Eigen::FullPivLU<Eigen::MatrixXd>(Hs).setThreshold(1e-9).rank(), 4);
 
   std::mt19937 rng(5);
   for (int trial = 0; trial < 3; ++trial) {
