@@ -72,7 +72,8 @@ DEFINE_string(
     "solvers, e.g. prec_schur_jacobi), explicitschur "
     "(use_explicit_schur_complement), etaX (CG forcing "
     "sequence), gtolX (LM gradient tolerance), trrX (initial trust region "
-    "radius), eigensparse "
+    "radius), plantrrX (the planning stage's initial trust region "
+    "radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
     "scaling), truecost (Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
@@ -193,6 +194,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
                                              &c->solver.preconditioner_type)) {
         return false;
       }
+    } else if (part.rfind("plantrr", 0) == 0) {
+      c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {
       c->solver.initial_trust_region_radius = std::stod(part.substr(3));
     } else if (part == "explicitschur") {

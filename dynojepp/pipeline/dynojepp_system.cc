@@ -313,6 +313,7 @@ SolveReport DynoJeppSystem::SolveStage(
   if (StagedEstimation() && variable_modules.size() < 3) {
     int cap = 0;
     double ftol = 0.0;
+    double radius = 0.0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
     for (Module m : variable_modules) {
@@ -327,12 +328,18 @@ SolveReport DynoJeppSystem::SolveStage(
           first ? o.function_tolerance : std::min(ftol, o.function_tolerance);
       linear =
           first || linear == o.linear_solver ? o.linear_solver : std::nullopt;
+      radius = std::max(radius, o.initial_trust_region_radius);
       first = false;
     }
     if (cap > 0)
       options.max_num_iterations = std::min(options.max_num_iterations, cap);
     if (ftol > 0.0) options.function_tolerance = ftol;
     if (linear) options.linear_solver_type = *linear;
+    if (radius > 0.0) {
+      options.initial_trust_region_radius = radius;
+      options.max_trust_region_radius =
+          std::max(options.max_trust_region_radius, radius);
+    }
   }
   SolveReport report =
       solver_.Solve(options,

@@ -190,10 +190,13 @@ struct DynoJeppConfig {
   // iteration cap is min(cap, solver.max_num_iterations), so a caller that
   // lowers solver.max_num_iterations (fault injection) still caps every
   // stage. Defaults: see the constructor (estimation: ITERATIVE_SCHUR).
+  // initial_trust_region_radius: Ceres' initial LM radius of the stage
+  // (0: solver's; a stage over several modules takes the largest).
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
     std::optional<ceres::LinearSolverType> linear_solver;
+    double initial_trust_region_radius = 0.0;
   };
   StageOptions estimation_stage;
   StageOptions prediction_stage;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <string>
@@ -84,12 +85,16 @@ const Recording& DirectedRun() {
 
 // The same measurements through another config (open loop: its commands are
 // not executed).
-std::vector<StepResult> Replay(const Recording& rec,
-                               FlowConfig flow,
-                               bool evaluate_true_costs = false) {
+std::vector<StepResult> Replay(
+    const Recording& rec,
+    FlowConfig flow,
+    bool evaluate_true_costs = false,
+    const std::function<void(DynoJeppConfig*)>& tweak = nullptr,
+    size_t max_frames = std::numeric_limits<size_t>::max()) {
   DynoJeppConfig config =
       TestConfig(rec.scenario.config, rec.map.resolution, flow);
   config.evaluate_true_costs = evaluate_true_costs;
+  if (tweak) tweak(&config);
   DynoJeppSystem system(config, rec.esdf.get());
   const auto& c = rec.scenario.config;
   EXPECT_TRUE(system
@@ -98,6 +103,7 @@ std::vector<StepResult> Replay(const Recording& rec,
                   .ok());
   std::vector<StepResult> out;
   for (const sim::Frame& f : rec.frames) {
+    if (out.size() >= max_frames) break;
     StepInput in = StepInputFromSim(f);
     in.object_radii = rec.radii;
     out.push_back(system.Step(in));
@@ -259,6 +265,74 @@ TEST(DynoJeppSystemTest, StageCostsFromCeresAreTheTrueCosts) {
   }
   EXPECT_GT(stages, 2 * static_cast<int>(fast.size()));
   EXPECT_GT(corrected, 0);
+}
+
+// DynoJeppConfig::StageOptions::initial_trust_region_radius reaches the
+// planning stage only. Open loop on the recorded frames: the radius given
+// explicitly at Ceres' default changes nothing (bit for bit); a tiny one
+// costs the planning stages many more LM iterations and leaves the
+// estimation and prediction stages' iterations and the estimates alone (not
+// bit for bit: the directed planning factors on X_k are in the estimation
+// stage's reduced program, their constant cost depends on the warm start,
+// i.e. on the previous plan, and enters Ceres' relative function tolerance).
+TEST(DynoJeppSystemTest, PlanningTrustRegionRadiusIsPerStage) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 40;
+  const auto with_radius = [&](double radius) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [radius](DynoJeppConfig* c) {
+          c->planning_stage.initial_trust_region_radius = radius;
+        },
+        kFrames);
+  };
+  const std::vector<StepResult> base =
+      Replay(rec, FlowConfig::kDirected, false, nullptr, kFrames);
+  const std::vector<StepResult> same =
+      with_radius(ceres::Solver::Options().initial_trust_region_radius);
+  const std::vector<StepResult> tiny = with_radius(1e-3);
+  ASSERT_EQ(base.size(), kFrames);
+  ASSERT_EQ(same.size(), kFrames);
+  ASSERT_EQ(tiny.size(), kFrames);
+  int base_planning = 0, tiny_planning = 0, base_upstream = 0,
+      tiny_upstream = 0;
+  double max_pose_difference = 0.0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(base[k].ok) << k << ": " << base[k].reason;
+    ASSERT_EQ(same[k].stages.size(), base[k].stages.size()) << k;
+    for (size_t s = 0; s < base[k].stages.size(); ++s) {
+      EXPECT_EQ(same[k].stages[s].iterations, base[k].stages[s].iterations);
+      EXPECT_EQ(same[k].stages[s].final_cost, base[k].stages[s].final_cost)
+          << k << " " << s;
+    }
+    EXPECT_EQ(same[k].plan_poses, base[k].plan_poses) << k;
+    // The planning stage is the last unless the plan check re-solved it.
+    ASSERT_GE(tiny[k].stages.size(), 2u) << k;
+    ASSERT_FALSE(base[k].dynamic_retry || tiny[k].dynamic_retry) << k;
+    ASSERT_EQ(tiny[k].stages.size(), base[k].stages.size()) << k;
+    const size_t planning = base[k].stages.size() - 1;
+    for (size_t s = 0; s < planning; ++s) {
+      base_upstream += base[k].stages[s].iterations;
+      tiny_upstream += tiny[k].stages[s].iterations;
+    }
+    max_pose_difference = std::max(
+        max_pose_difference, PoseDistance(tiny[k].ego_pose, base[k].ego_pose));
+    base_planning += base[k].stages[planning].iterations;
+    tiny_planning += tiny[k].stages[planning].iterations;
+  }
+  std::cout << "planning iterations " << base_planning << " -> "
+            << tiny_planning << ", upstream " << base_upstream << " -> "
+            << tiny_upstream << ", max pose difference " << max_pose_difference
+            << "\n";
+  EXPECT_LT(max_pose_difference, 1e-6);
+  // Measured 626 -> 642 (the coupling above moves Ceres' termination by an
+  // iteration here and there); the tiny radius in the estimation stage too
+  // would cost it ~15 iterations per step.
+  EXPECT_LT(tiny_upstream, base_upstream + base_upstream / 10);
+  // From 1e-3 the radius needs ~15 successful steps to reach the default's.
+  EXPECT_GT(tiny_planning, base_planning + 5 * static_cast<int>(kFrames));
 }
 
 TEST(DynoJeppSystemTest, UndirectedPlanningMovesTheEstimate) {
