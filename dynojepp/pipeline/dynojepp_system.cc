@@ -292,7 +292,7 @@ bool DynoJeppSystem::StagedEstimation() const {
 }
 
 SolveReport DynoJeppSystem::SolveStage(
-    const std::vector<Module>& variable_modules, int max_rounds) {
+    const std::vector<Module>& variable_modules, int max_rounds, bool resolve) {
   Window& window = estimator_.window();
   ceres::Problem& problem = window.problem();
   // One map lookup per block (the block's data pointer is in its info),
@@ -335,7 +335,7 @@ SolveReport DynoJeppSystem::SolveStage(
       options.max_num_iterations = std::min(options.max_num_iterations, cap);
     if (ftol > 0.0) options.function_tolerance = ftol;
     if (linear) options.linear_solver_type = *linear;
-    if (radius > 0.0) {
+    if (radius > 0.0 && !resolve) {
       options.initial_trust_region_radius = radius;
       options.max_trust_region_radius =
           std::max(options.max_trust_region_radius, radius);
@@ -535,8 +535,10 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   const std::vector<Module> all = {
       Module::kEstimation, Module::kPrediction, Module::kPlanning};
   std::vector<SolveReport> stages;
-  auto stage = [&](const std::vector<Module>& modules, int rounds) {
-    stages.push_back(SolveStage(modules, rounds));
+  auto stage = [&](const std::vector<Module>& modules,
+                   int rounds,
+                   bool resolve = false) {
+    stages.push_back(SolveStage(modules, rounds, resolve));
     return stages.back().usable();
   };
   // After an estimation stage the predictions start from the roll-out of
@@ -700,7 +702,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         }
       }
       result.dynamic_retry = true;
-      if (stage({Module::kPlanning}, 1) && check_objects)
+      if (stage({Module::kPlanning}, 1, /*resolve=*/true) && check_objects)
         result.object_gap = object_gap();
     }
     // The reverse escape (DynoJeppConfig::reverse_escape_speed): the plan
@@ -745,7 +747,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         }
         result.reverse_escape_tried = true;
         check_velocity_min = v_min;
-        if (stage({Module::kPlanning}, 1)) {
+        if (stage({Module::kPlanning}, 1, /*resolve=*/true)) {
           result.object_gap = object_gap();
           result.reverse_escape =
               result.object_gap.gap >= config_.dynamic_collision_margin &&

@@ -191,7 +191,12 @@ struct DynoJeppConfig {
   // lowers solver.max_num_iterations (fault injection) still caps every
   // stage. Defaults: see the constructor (estimation: ITERATIVE_SCHUR).
   // initial_trust_region_radius: Ceres' initial LM radius of the stage
-  // (0: solver's; a stage over several modules takes the largest).
+  // (0, the default: solver's; a stage over several modules takes the
+  // largest). The plan-check retry and the reverse escape re-solve the
+  // planning stage from a plan far from their optimum and keep the solver's
+  // radius (with 1e6 for them too, test/pipeline's reverse escape test
+  // collided). Planning 1e6 (4 LM iterations per step on the bench instead
+  // of 7) is not the default: README "Performance", session 6.
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
@@ -339,8 +344,11 @@ class DynoJeppSystem {
   // max_rounds < 1: config_.max_rounds.
   // Whether the estimation blocks are solved alone first.
   bool StagedEstimation() const;
+  // resolve: a re-solve of the planning stage (the plan-check retry, the
+  // reverse escape), which keeps the solver's initial trust region radius.
   SolveReport SolveStage(const std::vector<Module>& variable_modules,
-                         int max_rounds = 0);
+                         int max_rounds = 0,
+                         bool resolve = false);
 
   DynoJeppConfig config_;
   const Esdf* esdf_;

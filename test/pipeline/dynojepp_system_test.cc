@@ -269,7 +269,8 @@ TEST(DynoJeppSystemTest, StageCostsFromCeresAreTheTrueCosts) {
 
 // DynoJeppConfig::StageOptions::initial_trust_region_radius reaches the
 // planning stage only. Open loop on the recorded frames: the radius given
-// explicitly at Ceres' default changes nothing (bit for bit); a tiny one
+// explicitly at Ceres' default changes nothing against 0 (= the solver's,
+// bit for bit); a tiny one
 // costs the planning stages many more LM iterations and leaves the
 // estimation and prediction stages' iterations and the estimates alone (not
 // bit for bit: the directed planning factors on X_k are in the estimation
@@ -288,8 +289,7 @@ TEST(DynoJeppSystemTest, PlanningTrustRegionRadiusIsPerStage) {
         },
         kFrames);
   };
-  const std::vector<StepResult> base =
-      Replay(rec, FlowConfig::kDirected, false, nullptr, kFrames);
+  const std::vector<StepResult> base = with_radius(0.0);  // the solver's
   const std::vector<StepResult> same =
       with_radius(ceres::Solver::Options().initial_trust_region_radius);
   const std::vector<StepResult> tiny = with_radius(1e-3);
@@ -327,10 +327,10 @@ TEST(DynoJeppSystemTest, PlanningTrustRegionRadiusIsPerStage) {
             << tiny_upstream << ", max pose difference " << max_pose_difference
             << "\n";
   EXPECT_LT(max_pose_difference, 1e-6);
-  // Measured 626 -> 642 (the coupling above moves Ceres' termination by an
-  // iteration here and there); the tiny radius in the estimation stage too
-  // would cost it ~15 iterations per step.
-  EXPECT_LT(tiny_upstream, base_upstream + base_upstream / 10);
+  // Measured +3 % to +12 % (the coupling above moves Ceres' termination by
+  // an iteration here and there); the tiny radius in the estimation stage
+  // too: +74 %.
+  EXPECT_LT(tiny_upstream, base_upstream + base_upstream * 3 / 10);
   // From 1e-3 the radius needs ~15 successful steps to reach the default's.
   EXPECT_GT(tiny_planning, base_planning + 5 * static_cast<int>(kFrames));
 }
