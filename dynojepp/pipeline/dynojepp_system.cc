@@ -292,7 +292,7 @@ bool DynoJeppSystem::StagedEstimation() const {
 }
 
 SolveReport DynoJeppSystem::SolveStage(
-    const std::vector<Module>& variable_modules, int max_rounds) {
+    const std::vector<Module>& variable_modules, int max_rounds, bool resolve) {
   Window& window = estimator_.window();
   ceres::Problem& problem = window.problem();
   // One map lookup per block (the block's data pointer is in its info),
@@ -313,6 +313,7 @@ SolveReport DynoJeppSystem::SolveStage(
   if (StagedEstimation() && variable_modules.size() < 3) {
     int cap = 0;
     double ftol = 0.0;
+    double radius = 0.0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
     for (Module m : variable_modules) {
@@ -327,12 +328,18 @@ SolveReport DynoJeppSystem::SolveStage(
           first ? o.function_tolerance : std::min(ftol, o.function_tolerance);
       linear =
           first || linear == o.linear_solver ? o.linear_solver : std::nullopt;
+      radius = std::max(radius, o.initial_trust_region_radius);
       first = false;
     }
     if (cap > 0)
       options.max_num_iterations = std::min(options.max_num_iterations, cap);
     if (ftol > 0.0) options.function_tolerance = ftol;
     if (linear) options.linear_solver_type = *linear;
+    if (radius > 0.0 && !resolve) {
+      options.initial_trust_region_radius = radius;
+      options.max_trust_region_radius =
+          std::max(options.max_trust_region_radius, radius);
+    }
   }
   SolveReport report =
       solver_.Solve(options,
@@ -528,8 +535,10 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   const std::vector<Module> all = {
       Module::kEstimation, Module::kPrediction, Module::kPlanning};
   std::vector<SolveReport> stages;
-  auto stage = [&](const std::vector<Module>& modules, int rounds) {
-    stages.push_back(SolveStage(modules, rounds));
+  auto stage = [&](const std::vector<Module>& modules,
+                   int rounds,
+                   bool resolve = false) {
+    stages.push_back(SolveStage(modules, rounds, resolve));
     return stages.back().usable();
   };
   // After an estimation stage the predictions start from the roll-out of
@@ -693,7 +702,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         }
       }
       result.dynamic_retry = true;
-      if (stage({Module::kPlanning}, 1) && check_objects)
+      if (stage({Module::kPlanning}, 1, /*resolve=*/true) && check_objects)
         result.object_gap = object_gap();
     }
     // The reverse escape (DynoJeppConfig::reverse_escape_speed): the plan
@@ -738,7 +747,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
         }
         result.reverse_escape_tried = true;
         check_velocity_min = v_min;
-        if (stage({Module::kPlanning}, 1)) {
+        if (stage({Module::kPlanning}, 1, /*resolve=*/true)) {
           result.object_gap = object_gap();
           result.reverse_escape =
               result.object_gap.gap >= config_.dynamic_collision_margin &&
