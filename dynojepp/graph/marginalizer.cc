@@ -1246,6 +1246,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
   std::map<Key, int> count;
   std::map<Key, MarginalPriorFactor::BlockSpec> spec_of;  // copies
   for (const Prior& p : *priors) {
+    if (p.factored) return false;  // the caller's contract (header)
     if (p.empty()) continue;
     for (size_t b = 0; b < p.kept.size(); ++b) {
       ++count[p.kept[b]];
@@ -1288,10 +1289,8 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
       c += t;
     }
     if (ip.empty()) continue;
-    const Eigen::MatrixXd H =
-        p.JtJ.size() > 0 ? p.JtJ : Eigen::MatrixXd(p.J.transpose() * p.J);
-    const Eigen::VectorXd gv =
-        p.Jtr0.size() > 0 ? p.Jtr0 : Eigen::VectorXd(p.J.transpose() * p.r0);
+    const Eigen::MatrixXd& H = p.JtJ;  // H*, g*: not factored yet
+    const Eigen::VectorXd& gv = p.Jtr0;
     const int no = static_cast<int>(io.size());
     const int np = static_cast<int>(ip.size());
     Eigen::MatrixXd Hpp(np, np);
@@ -1302,11 +1301,11 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     if (no == 0) {
       // Only shared blocks: the whole prior moves (its constant from its
       // square root).
-      FactorPrior(&p, &(*reports)[g]);
       for (int a = 0; a < np; ++a) {
         s[to_s[a]] += gp[a];
         for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b);
       }
+      FactorPrior(&p, &(*reports)[g]);
       constant += p.r0.squaredNorm();
       p.r0.resize(0);
       p.J.resize(0, 0);
@@ -1352,12 +1351,10 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
       s[to_s[a]] += gp[a] - Ytr[a];
       for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b) - YtY(a, b);
     }
-    // The constant: the prior's ||r0||^2 = g^T H^+ g less the rows' ||r_O||^2
-    // is s_g^T S_g^+ s_g (block elimination), from a root of S_g when the
-    // prior was left unfactored.
-    if (p.factored) {
-      constant += p.r0.squaredNorm() - ro.squaredNorm();
-    } else {
+    // The constant: the prior's ||r0||^2 = g^T H^+ g is the rows'
+    // ||r_O||^2 plus s_g^T S_g^+ s_g (block elimination); the latter moves,
+    // from a root of S_g.
+    {
       Eigen::MatrixXd Sg = Hpp - YtY;
       Sg = (0.5 * (Sg + Sg.transpose())).eval();
       Eigen::MatrixXd Jg, JtJg;

@@ -259,9 +259,11 @@ class Marginalizer {
   // its JtJ = H*, Jtr0 = g*), as ComputePrior would have.
   void FactorPrior(Prior* prior, Report* report) const;
 
-  // Options::merge_shared_blocks: rewrites `priors` (and their reports'
-  // prior_rank) in place and fills `merged`; false (nothing changed) if no
-  // block is kept by two priors or no group could be split.
+  // Options::merge_shared_blocks: rewrites `priors`, all unfactored
+  // (ComputePrior's factor = false), and their reports in place and fills
+  // `merged`; the priors it does not split stay unfactored (FactorPrior).
+  // False (nothing changed) if a prior is factored, no block is kept by two
+  // priors or no group could be split.
   bool MergeSharedBlocks(std::vector<Prior>* priors,
                          std::vector<Report>* reports,
                          Prior* merged,
