@@ -1,5 +1,6 @@
 #include "dynojepp/graph/marginalizer.h"
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <random>
@@ -665,13 +666,15 @@ namespace {
 
 // Three object groups that each eliminate their own h(g, 0) from factors
 // over it, their h(g, 1) and the ego blocks x1..x3 (kept by all three).
-// Group 2's h(2, 1) has a zero Jacobian in its only factor.
+// Group 2's h(2, 1) has a zero Jacobian in its only factor. With
+// `ego_only_groups`, groups 3 and 4 eliminate h(g, 0) from factors over it
+// and x1, x2 (x1, x3) alone: their priors have no block of their own.
 struct MergeScene {
   std::map<Key, Vec2> x;
   std::vector<std::pair<Linear2, std::vector<Key>>> factors;
 };
 
-MergeScene MakeMergeScene() {
+MergeScene MakeMergeScene(bool ego_only_groups = false) {
   std::mt19937 rng(21);
   MergeScene s;
   const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
@@ -691,18 +694,30 @@ MergeScene MakeMergeScene() {
     add({h0, h1, x2}, {RandomMat(&rng, 1.0), A1, RandomMat(&rng, 1.0)});
     add({h0, x3}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
   }
+  if (ego_only_groups) {
+    for (int64_t g = 3; g < 5; ++g) {
+      const Key h0{'h', g, 0};
+      s.x[h0] = RandomVec(&rng);
+      add({h0, x1}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
+      add({h0, g == 3 ? x2 : x3}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
+    }
+  }
   return s;
 }
 
-// Builds the window (blocks backed by `data`) and the three groups.
+// Builds the window (blocks backed by `data`) and the groups (one per
+// object index of the h blocks).
 std::vector<Marginalizer::Group> BuildMergeWindow(const MergeScene& s,
                                                   std::map<Key, Vec2>* data,
                                                   Window* w) {
   *data = s.x;
   for (auto& [key, v] : *data)
     w->AddBlock(key, Module::kEstimation, 0, 2, v.data());
-  std::vector<Marginalizer::Group> groups(3);
-  for (int64_t g = 0; g < 3; ++g) groups[g].keys = {Key{'h', g, 0}};
+  int64_t n = 0;
+  for (const auto& [key, v] : s.x)
+    if (key.symbol == 'h') n = std::max(n, key.i + 1);
+  std::vector<Marginalizer::Group> groups(n);
+  for (int64_t g = 0; g < n; ++g) groups[g].keys = {Key{'h', g, 0}};
   for (const auto& [f, keys] : s.factors) {
     const ceres::ResidualBlockId id =
         w->AddFactor(Module::kEstimation, new LinearCost(f), nullptr, keys);
@@ -749,6 +764,41 @@ void PriorSystem(const Window& w,
       J.middleCols(index.at(keys[b]), 2) = jac[b];
     *H += J.transpose() * J;
     *g += J.transpose() * res;
+  }
+}
+
+// The priors of `plain` and `merged` (windows built alike; the data maps
+// give the keys) are the same function: cost with its constant, gradient
+// and Hessian at the linearisation point and at two random moves of the
+// window's blocks; `merged` has fewer Jacobian entries.
+void ExpectSameFunction(const Window& plain,
+                        const std::vector<Marginalizer::Report>& plain_reports,
+                        std::map<Key, Vec2>* plain_data,
+                        const Window& merged,
+                        const std::vector<Marginalizer::Report>& merged_reports,
+                        std::map<Key, Vec2>* merged_data) {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 3; ++trial) {
+    // Trial 0 at the linearisation point, then random moves.
+    if (trial > 0) {
+      // (The window owns the blocks' storage: move them there.)
+      for (const auto& [key, v] : *plain_data) {
+        if (!plain.Has(key)) continue;
+        const Vec2 d = RandomVec(&rng);
+        Eigen::Map<Vec2>(plain.Data(key)) += d;
+        Eigen::Map<Vec2>(merged.Data(key)) += d;
+      }
+    }
+    double cp, cm;
+    Eigen::MatrixXd Hp, Hm;
+    Eigen::VectorXd gp, gm;
+    int ep, em;
+    PriorSystem(plain, plain_reports, *plain_data, &cp, &Hp, &gp, &ep);
+    PriorSystem(merged, merged_reports, *merged_data, &cm, &Hm, &gm, &em);
+    EXPECT_NEAR(cm, cp, 1e-10 * cp) << "trial " << trial;
+    EXPECT_LT((Hm - Hp).norm(), 1e-10 * Hp.norm()) << "trial " << trial;
+    EXPECT_LT((gm - gp).norm(), 1e-10 * (1.0 + gp.norm())) << "trial " << trial;
+    EXPECT_LT(em, ep);
   }
 }
 
@@ -800,27 +850,49 @@ TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   const Eigen::MatrixXd Hs = shared->Hessian();
   EXPECT_EQ(Eigen::FullPivLU<Eigen::MatrixXd>(Hs).setThreshold(1e-9).rank(), 4);
 
-  std::mt19937 rng(5);
-  for (int trial = 0; trial < 3; ++trial) {
-    // Trial 0 at the linearisation point, then random moves.
-    if (trial > 0) {
-      for (auto& [key, v] : plain_data) {
-        if (!plain.Has(key)) continue;
-        v += RandomVec(&rng);
-        merged_data.at(key) = v;
-      }
-    }
-    double cp, cm;
-    Eigen::MatrixXd Hp, Hm;
-    Eigen::VectorXd gp, gm;
-    int ep, em;
-    PriorSystem(plain, plain_reports, plain_data, &cp, &Hp, &gp, &ep);
-    PriorSystem(merged, merged_reports, merged_data, &cm, &Hm, &gm, &em);
-    EXPECT_NEAR(cm, cp, 1e-10 * cp) << "trial " << trial;
-    EXPECT_LT((Hm - Hp).norm(), 1e-10 * Hp.norm()) << "trial " << trial;
-    EXPECT_LT((gm - gp).norm(), 1e-10 * (1.0 + gp.norm())) << "trial " << trial;
-    EXPECT_LT(em, ep);
+  ExpectSameFunction(
+      plain, plain_reports, &plain_data, merged, merged_reports, &merged_data);
+}
+
+// Groups whose priors are over shared blocks only move whole into the
+// merged prior (no prior of their own is left). Here the shared parts'
+// ranks add up to more than dim(x) (2 + 2 + 2 + 2 > 6), so the merged
+// prior alone is below the moved constants: its constant row is needed.
+TEST(MarginalizeGroups, GroupsWithOnlySharedBlocksMoveWhole) {
+  const MergeScene s = MakeMergeScene(/*ego_only_groups=*/true);
+  Window plain, merged;
+  std::map<Key, Vec2> plain_data, merged_data;
+  const auto plain_groups = BuildMergeWindow(s, &plain_data, &plain);
+  const auto merged_groups = BuildMergeWindow(s, &merged_data, &merged);
+  ASSERT_EQ(plain_groups.size(), 5u);
+  Marginalizer::Options mo;
+  mo.merge_shared_blocks = true;
+  std::vector<Marginalizer::Report> plain_reports, merged_reports;
+  std::string error;
+  ASSERT_TRUE(Marginalizer().MarginalizeGroups(
+      plain_groups, &plain, &plain_reports, &error))
+      << error;
+  ASSERT_TRUE(Marginalizer(mo).MarginalizeGroups(
+      merged_groups, &merged, &merged_reports, &error))
+      << error;
+  ASSERT_EQ(merged_reports.size(), 6u);
+  const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
+  ASSERT_NE(plain_reports[3].prior, nullptr);
+  EXPECT_EQ(plain.Factor(plain_reports[3].prior)->keys,
+            (std::vector<Key>{x1, x2}));
+  EXPECT_EQ(plain.Factor(plain_reports[4].prior)->keys,
+            (std::vector<Key>{x1, x3}));
+  for (int g = 3; g < 5; ++g) {
+    EXPECT_EQ(merged_reports[g].prior, nullptr);
+    EXPECT_EQ(merged_reports[g].prior_rank, 0);
   }
+  ASSERT_NE(merged_reports[5].prior, nullptr);
+  const MarginalPriorFactor* shared = PriorOf(merged, merged_reports[5].prior);
+  ASSERT_EQ(shared->num_residuals(), 7);  // rank 6 and the constant's row
+  EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
+  EXPECT_GT(shared->r0()[6], 0.0);
+  ExpectSameFunction(
+      plain, plain_reports, &plain_data, merged, merged_reports, &merged_data);
 }
 
 }  // namespace
