@@ -1162,7 +1162,8 @@ bool Marginalizer::ComputePrior(
     reduced->g = dim_k > 0 ? gs : Eigen::VectorXd(0);
     return true;
   }
-  // The prior: a square root of H* (SquareRoot) over the kept blocks.
+  // The prior: H*, g* over the kept blocks, factored (FactorPrior: a square
+  // root of H*, SquareRoot) unless the caller does that later.
   prior->kept.clear();
   for (int l : order_k) prior->kept.push_back(locals[l].key);
   prior->specs.clear();
@@ -1170,25 +1171,10 @@ bool Marginalizer::ComputePrior(
   prior->r0.resize(0);
   prior->JtJ.resize(0, 0);
   prior->Jtr0.resize(0);
-  prior->factored = factor;
-  if (dim_k > 0 && !factor) {
+  prior->factored = false;
+  if (dim_k > 0) {
     prior->JtJ = Hs;
     prior->Jtr0 = gs;
-  } else if (dim_k > 0) {
-    SquareRoot(Hs,
-               gs,
-               eps,
-               reference,
-               options_.report_eigenvalues,
-               &prior->J,
-               &prior->r0,
-               &prior->JtJ,
-               &prior->Jtr0,
-               &rep.min_eigenvalue,
-               &rep.max_eigenvalue,
-               &rep.square_root);
-  }
-  if (dim_k > 0) {
     for (int l : order_k) {
       const BlockInfo& info = *locals[l].info;
       MarginalPriorFactor::BlockSpec spec;
@@ -1206,7 +1192,8 @@ bool Marginalizer::ComputePrior(
   rep.num_blanket_factors = static_cast<int>(blanket.size());
   rep.marginalized_dim = dim_m + dim_e;
   rep.kept_dim = dim_k;
-  rep.prior_rank = static_cast<int>(prior->r0.size());
+  rep.prior_rank = 0;
+  if (factor) FactorPrior(prior, &rep);
   return true;
 }
 

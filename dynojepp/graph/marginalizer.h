@@ -241,8 +241,9 @@ class Marginalizer {
     Eigen::VectorXd g;
   };
   // The prior of eliminating `marg` from `blanket` plus `weight` x `extra`
-  // (the window unchanged); with `reduced` set, the reduced system (not
-  // factored) instead.
+  // (the window unchanged), factored by FactorPrior unless `factor` is
+  // false (then only its JtJ = H*, Jtr0 = g*); with `reduced` set, the
+  // reduced system (not factored) instead.
   bool ComputePrior(const std::set<Key>& marg,
                     const std::vector<ceres::ResidualBlockId>& blanket,
                     const std::map<ceres::ResidualBlockId, double>& weights,
@@ -255,8 +256,9 @@ class Marginalizer {
                     double weight = 0.0,
                     Dense* reduced = nullptr,
                     bool factor = true) const;
-  // Factors a prior that ComputePrior left unfactored (factor = false: only
-  // its JtJ = H*, Jtr0 = g*), as ComputePrior would have.
+  // Factors an unfactored prior (a square root of its JtJ, Jtr0 by
+  // SquareRoot) and sets the report's square-root fields and prior_rank;
+  // nothing if it is factored.
   void FactorPrior(Prior* prior, Report* report) const;
 
   // Options::merge_shared_blocks: rewrites `priors`, all unfactored
