@@ -705,13 +705,11 @@ MergeScene MakeMergeScene(bool ego_only_groups = false) {
   return s;
 }
 
-// Builds the window (blocks backed by `data`) and the groups (one per
+// Builds the window (it copies the blocks' values) and the groups (one per
 // object index of the h blocks).
 std::vector<Marginalizer::Group> BuildMergeWindow(const MergeScene& s,
-                                                  std::map<Key, Vec2>* data,
                                                   Window* w) {
-  *data = s.x;
-  for (auto& [key, v] : *data)
+  for (const auto& [key, v] : s.x)
     w->AddBlock(key, Module::kEstimation, 0, 2, v.data());
   int64_t n = 0;
   for (const auto& [key, v] : s.x)
@@ -726,17 +724,40 @@ std::vector<Marginalizer::Group> BuildMergeWindow(const MergeScene& s,
   return groups;
 }
 
+// Two windows built alike from a scene, marginalised by groups without
+// (plain) and with (merged) Options::merge_shared_blocks.
+struct MergeRun {
+  Window plain, merged;
+  std::vector<Marginalizer::Report> plain_reports, merged_reports;
+  size_t num_groups = 0;
+};
+
+void RunMerge(const MergeScene& s, MergeRun* run) {
+  const auto plain_groups = BuildMergeWindow(s, &run->plain);
+  const auto merged_groups = BuildMergeWindow(s, &run->merged);
+  run->num_groups = plain_groups.size();
+  Marginalizer::Options mo;
+  mo.merge_shared_blocks = true;
+  std::string error;
+  ASSERT_TRUE(Marginalizer().MarginalizeGroups(
+      plain_groups, &run->plain, &run->plain_reports, &error))
+      << error;
+  ASSERT_TRUE(Marginalizer(mo).MarginalizeGroups(
+      merged_groups, &run->merged, &run->merged_reports, &error))
+      << error;
+}
+
 // The priors' cost (with their constants), gradient and Gauss-Newton
-// Hessian over all blocks of `data`, at the window's current values.
+// Hessian over all blocks of the scene, at the window's current values.
 void PriorSystem(const Window& w,
                  const std::vector<Marginalizer::Report>& reports,
-                 const std::map<Key, Vec2>& data,
+                 const MergeScene& s,
                  double* cost,
                  Eigen::MatrixXd* H,
                  Eigen::VectorXd* g,
                  int* entries) {
   std::map<Key, int> index;
-  for (const auto& [key, v] : data) {
+  for (const auto& [key, v] : s.x) {
     const int n = static_cast<int>(index.size());
     index[key] = 2 * n;
   }
@@ -767,34 +788,27 @@ void PriorSystem(const Window& w,
   }
 }
 
-// The priors of `plain` and `merged` (windows built alike; the data maps
-// give the keys) are the same function: cost with its constant, gradient
-// and Hessian at the linearisation point and at two random moves of the
-// window's blocks; `merged` has fewer Jacobian entries.
-void ExpectSameFunction(const Window& plain,
-                        const std::vector<Marginalizer::Report>& plain_reports,
-                        std::map<Key, Vec2>* plain_data,
-                        const Window& merged,
-                        const std::vector<Marginalizer::Report>& merged_reports,
-                        std::map<Key, Vec2>* merged_data) {
+// The priors of run.plain and run.merged are the same function: cost with
+// its constant, gradient and Hessian at the linearisation point and at two
+// random moves of the windows' blocks; merged has fewer Jacobian entries.
+void ExpectSameFunction(const MergeScene& s, const MergeRun& run) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 3; ++trial) {
     // Trial 0 at the linearisation point, then random moves.
     if (trial > 0) {
-      // (The window owns the blocks' storage: move them there.)
-      for (const auto& [key, v] : *plain_data) {
-        if (!plain.Has(key)) continue;
+      for (const auto& [key, v] : s.x) {
+        if (!run.plain.Has(key)) continue;
         const Vec2 d = RandomVec(&rng);
-        Eigen::Map<Vec2>(plain.Data(key)) += d;
-        Eigen::Map<Vec2>(merged.Data(key)) += d;
+        Eigen::Map<Vec2>(run.plain.Data(key)) += d;
+        Eigen::Map<Vec2>(run.merged.Data(key)) += d;
       }
     }
     double cp, cm;
     Eigen::MatrixXd Hp, Hm;
     Eigen::VectorXd gp, gm;
     int ep, em;
-    PriorSystem(plain, plain_reports, *plain_data, &cp, &Hp, &gp, &ep);
-    PriorSystem(merged, merged_reports, *merged_data, &cm, &Hm, &gm, &em);
+    PriorSystem(run.plain, run.plain_reports, s, &cp, &Hp, &gp, &ep);
+    PriorSystem(run.merged, run.merged_reports, s, &cm, &Hm, &gm, &em);
     EXPECT_NEAR(cm, cp, 1e-10 * cp) << "trial " << trial;
     EXPECT_LT((Hm - Hp).norm(), 1e-10 * Hp.norm()) << "trial " << trial;
     EXPECT_LT((gm - gp).norm(), 1e-10 * (1.0 + gp.norm())) << "trial " << trial;
@@ -810,20 +824,13 @@ void ExpectSameFunction(const Window& plain,
 // gauge, is test/estimation's MergedEgoPriorKeepsTheWindowFunction).
 TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   const MergeScene s = MakeMergeScene();
-  Window plain, merged;
-  std::map<Key, Vec2> plain_data, merged_data;
-  const auto plain_groups = BuildMergeWindow(s, &plain_data, &plain);
-  const auto merged_groups = BuildMergeWindow(s, &merged_data, &merged);
-  Marginalizer::Options mo;
-  mo.merge_shared_blocks = true;
-  std::vector<Marginalizer::Report> plain_reports, merged_reports;
-  std::string error;
-  ASSERT_TRUE(Marginalizer().MarginalizeGroups(
-      plain_groups, &plain, &plain_reports, &error))
-      << error;
-  ASSERT_TRUE(Marginalizer(mo).MarginalizeGroups(
-      merged_groups, &merged, &merged_reports, &error))
-      << error;
+  MergeRun run;
+  RunMerge(s, &run);
+  if (HasFatalFailure()) return;
+  const Window& plain = run.plain;
+  const Window& merged = run.merged;
+  const auto& plain_reports = run.plain_reports;
+  const auto& merged_reports = run.merged_reports;
   ASSERT_EQ(plain_reports.size(), 3u);
   ASSERT_EQ(merged_reports.size(), 4u);
   const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
@@ -850,8 +857,7 @@ TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   const Eigen::MatrixXd Hs = shared->Hessian();
   EXPECT_EQ(Eigen::FullPivLU<Eigen::MatrixXd>(Hs).setThreshold(1e-9).rank(), 4);
 
-  ExpectSameFunction(
-      plain, plain_reports, &plain_data, merged, merged_reports, &merged_data);
+  ExpectSameFunction(s, run);
 }
 
 // Groups whose priors are over shared blocks only move whole into the
@@ -860,21 +866,14 @@ TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
 // prior alone is below the moved constants: its constant row is needed.
 TEST(MarginalizeGroups, GroupsWithOnlySharedBlocksMoveWhole) {
   const MergeScene s = MakeMergeScene(/*ego_only_groups=*/true);
-  Window plain, merged;
-  std::map<Key, Vec2> plain_data, merged_data;
-  const auto plain_groups = BuildMergeWindow(s, &plain_data, &plain);
-  const auto merged_groups = BuildMergeWindow(s, &merged_data, &merged);
-  ASSERT_EQ(plain_groups.size(), 5u);
-  Marginalizer::Options mo;
-  mo.merge_shared_blocks = true;
-  std::vector<Marginalizer::Report> plain_reports, merged_reports;
-  std::string error;
-  ASSERT_TRUE(Marginalizer().MarginalizeGroups(
-      plain_groups, &plain, &plain_reports, &error))
-      << error;
-  ASSERT_TRUE(Marginalizer(mo).MarginalizeGroups(
-      merged_groups, &merged, &merged_reports, &error))
-      << error;
+  MergeRun run;
+  RunMerge(s, &run);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(run.num_groups, 5u);
+  const Window& plain = run.plain;
+  const Window& merged = run.merged;
+  const auto& plain_reports = run.plain_reports;
+  const auto& merged_reports = run.merged_reports;
   ASSERT_EQ(merged_reports.size(), 6u);
   const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
   ASSERT_NE(plain_reports[3].prior, nullptr);
@@ -891,8 +890,7 @@ TEST(MarginalizeGroups, GroupsWithOnlySharedBlocksMoveWhole) {
   ASSERT_EQ(shared->num_residuals(), 7);  // rank 6 and the constant's row
   EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
   EXPECT_GT(shared->r0()[6], 0.0);
-  ExpectSameFunction(
-      plain, plain_reports, &plain_data, merged, merged_reports, &merged_data);
+  ExpectSameFunction(s, run);
 }
 
 }  // namespace
