@@ -73,7 +73,9 @@ DEFINE_string(
     "solvers, e.g. prec_schur_jacobi), explicitschur "
     "(use_explicit_schur_complement), etaX (CG forcing "
     "sequence), gtolX (LM gradient tolerance), trrX (initial trust region "
-    "radius), nomerge (Marginalizer::Options::merge_shared_blocks off), "
+    "radius), remtolX (the estimation stage's "
+    "remaining_decrease_tolerance; remtol0: off), nomerge "
+    "(Marginalizer::Options::merge_shared_blocks off), "
     "plantrrX (the planning stage's initial trust region "
     "radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
@@ -196,6 +198,9 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
                                              &c->solver.preconditioner_type)) {
         return false;
       }
+    } else if (part.rfind("remtol", 0) == 0) {
+      c->estimation_stage.remaining_decrease_tolerance =
+          std::stod(part.substr(6));
     } else if (part == "nomerge") {
       c->estimator.marginalizer.merge_shared_blocks = false;
     } else if (part.rfind("plantrr", 0) == 0) {

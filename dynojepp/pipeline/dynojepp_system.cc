@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +17,7 @@
 #include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/graph/remaining_decrease.h"
 
 namespace dynojepp {
 namespace {
@@ -99,6 +101,10 @@ DynoJeppConfig::DynoJeppConfig() {
   // iterations on the bench. Only the iterative solvers read these.
   solver.preconditioner_type = ceres::SCHUR_JACOBI;
   estimation_stage.linear_solver = ceres::ITERATIVE_SCHUR;
+  // Stop the estimation stage once what is left to gain is noise (README
+  // "Performance", session 7): with Ceres' relative 1e-6 alone its last LM
+  // iteration gained ~0.005 of a cost of ~3000 and was the dearest one.
+  estimation_stage.remaining_decrease_tolerance = 0.01;
 }
 
 DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
@@ -118,6 +124,16 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
   if (!s.ok()) {
     throw std::invalid_argument("DynoJeppSystem: estimator options: " +
                                 s.message());
+  }
+  for (const DynoJeppConfig::StageOptions* o : {&config.estimation_stage,
+                                                &config.prediction_stage,
+                                                &config.planning_stage}) {
+    if (!(o->remaining_decrease_tolerance >= 0.0) ||
+        !std::isfinite(o->remaining_decrease_tolerance)) {
+      throw std::invalid_argument(
+          "DynoJeppSystem: StageOptions::remaining_decrease_tolerance must be "
+          "finite and >= 0");
+    }
   }
   if (config.mpc.horizon < 1 || !(config.mpc.dt > 0.0)) {
     throw std::invalid_argument("DynoJeppSystem: horizon >= 1 and dt > 0");
@@ -310,10 +326,12 @@ SolveReport DynoJeppSystem::SolveStage(
     }
   }
   ceres::Solver::Options options = config_.solver;
+  std::unique_ptr<RemainingDecreaseCallback> converged;
   if (StagedEstimation() && variable_modules.size() < 3) {
     int cap = 0;
     double ftol = 0.0;
     double radius = 0.0;
+    double remaining = 0.0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
     for (Module m : variable_modules) {
@@ -329,6 +347,8 @@ SolveReport DynoJeppSystem::SolveStage(
       linear =
           first || linear == o.linear_solver ? o.linear_solver : std::nullopt;
       radius = std::max(radius, o.initial_trust_region_radius);
+      remaining = first ? o.remaining_decrease_tolerance
+                        : std::min(remaining, o.remaining_decrease_tolerance);
       first = false;
     }
     if (cap > 0)
@@ -339,6 +359,10 @@ SolveReport DynoJeppSystem::SolveStage(
       options.initial_trust_region_radius = radius;
       options.max_trust_region_radius =
           std::max(options.max_trust_region_radius, radius);
+    }
+    if (remaining > 0.0) {
+      converged = std::make_unique<RemainingDecreaseCallback>(remaining);
+      options.callbacks.push_back(converged.get());
     }
   }
   SolveReport report =

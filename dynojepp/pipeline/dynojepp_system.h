@@ -197,11 +197,19 @@ struct DynoJeppConfig {
   // radius (with 1e6 for them too, test/pipeline's reverse escape test
   // collided). Planning 1e6 (4 LM iterations per step on the bench instead
   // of 7) is not the default: README "Performance", session 6.
+  // remaining_decrease_tolerance: an absolute stopping criterion next to
+  // Ceres' relative ones (RemainingDecreaseCallback: the stage ends once the
+  // extrapolated cost decrease still to come is at most this, in cost units;
+  // 0: off; a stage over several modules uses it only when all of them do,
+  // with the smallest). Default: the estimation stage's 0.01 (the remaining
+  // step within sqrt(0.02) ~ 0.14 sigma of the whole window state), see the
+  // constructor.
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
     std::optional<ceres::LinearSolverType> linear_solver;
     double initial_trust_region_radius = 0.0;
+    double remaining_decrease_tolerance = 0.0;
   };
   StageOptions estimation_stage;
   StageOptions prediction_stage;

@@ -39,6 +39,9 @@ DynoJeppConfig TestConfig(const sim::SimulatorConfig& sim_config,
   DynoJeppConfig c = SimDynoJeppConfig(sim_config, resolution, flow);
   Tighten(&c.solver);
   Tighten(&c.estimator.solver);
+  // Converged solves, so without the estimation stage's absolute criterion
+  // too (RemainingDecreaseEndsOnlyTheEstimationStage tests it).
+  c.estimation_stage.remaining_decrease_tolerance = 0.0;
   c.max_rounds = 5;
   // A shorter window keeps the test's cost down (five runs of 100 steps).
   c.estimator.window_size = 10;
@@ -333,6 +336,77 @@ TEST(DynoJeppSystemTest, PlanningTrustRegionRadiusIsPerStage) {
   EXPECT_LT(tiny_upstream, base_upstream + base_upstream * 3 / 10);
   // From 1e-3 the radius needs ~15 successful steps to reach the default's.
   EXPECT_GT(tiny_planning, base_planning + 5 * static_cast<int>(kFrames));
+}
+
+// DynoJeppConfig::StageOptions::remaining_decrease_tolerance (the
+// estimation stage's default) ends estimation stages early and only them,
+// and the estimates are as close to the truth as those of the stage solved
+// to tight tolerances (TestConfig). Open loop on the recorded frames.
+TEST(DynoJeppSystemTest, RemainingDecreaseEndsOnlyTheEstimationStage) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 40;
+  const double tolerance =
+      DynoJeppConfig().estimation_stage.remaining_decrease_tolerance;
+  ASSERT_GT(tolerance, 0.0);
+  const std::vector<StepResult> base = Replay(
+      rec,
+      FlowConfig::kDirected,
+      false,
+      [tolerance](DynoJeppConfig* c) {
+        c->estimation_stage.remaining_decrease_tolerance = tolerance;
+      },
+      kFrames);
+  const std::vector<StepResult> off =
+      Replay(rec, FlowConfig::kDirected, false, nullptr, kFrames);
+  ASSERT_EQ(base.size(), kFrames);
+  ASSERT_EQ(off.size(), kFrames);
+  int ended = 0, base_iterations = 0, off_iterations = 0;
+  double max_pose_difference = 0.0, base_error = 0.0, off_error = 0.0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(base[k].ok) << k << ": " << base[k].reason;
+    ASSERT_TRUE(off[k].ok) << k << ": " << off[k].reason;
+    ASSERT_FALSE(base[k].stages.empty());
+    ASSERT_FALSE(off[k].stages.empty());
+    ended += base[k].stages[0].termination == ceres::USER_SUCCESS;
+    EXPECT_NE(off[k].stages[0].termination, ceres::USER_SUCCESS) << k;
+    for (const std::vector<StepResult>* run : {&base, &off}) {
+      for (size_t s = 1; s < (*run)[k].stages.size(); ++s)
+        EXPECT_NE((*run)[k].stages[s].termination, ceres::USER_SUCCESS)
+            << k << " " << s;
+    }
+    base_iterations += base[k].stages[0].iterations;
+    off_iterations += off[k].stages[0].iterations;
+    max_pose_difference = std::max(
+        max_pose_difference, PoseDistance(base[k].ego_pose, off[k].ego_pose));
+    const Eigen::Vector3d truth =
+        rec.ground_truth[k].T_world_body.translation();
+    base_error += (base[k].ego_pose.translation() - truth).norm();
+    off_error += (off[k].ego_pose.translation() - truth).norm();
+  }
+  base_error /= kFrames;
+  off_error /= kFrames;
+  std::cout << "mean position error " << off_error << " -> " << base_error
+            << "\n";
+  std::cout << "estimation stages ended early " << ended << "/" << kFrames
+            << ", estimation iterations " << off_iterations << " -> "
+            << base_iterations << ", max pose difference "
+            << max_pose_difference << "\n";
+  EXPECT_GT(ended, static_cast<int>(kFrames) / 4);
+  EXPECT_LT(base_iterations, off_iterations);
+  // Measured: 626 -> 125 iterations, 6.48 -> 6.47 mm mean error, the two
+  // at most 1.4 mm apart (the steps of the window's marginalisation differ a
+  // little; not a drift: 0.05 mm again at frame 38).
+  EXPECT_LT(base_error, 1.02 * off_error);
+  EXPECT_LT(max_pose_difference, 2e-3);
+
+  DynoJeppConfig bad = TestConfig(
+      rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
+  for (double t :
+       {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    bad.planning_stage.remaining_decrease_tolerance = t;
+    EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument)
+        << t;
+  }
 }
 
 TEST(DynoJeppSystemTest, UndirectedPlanningMovesTheEstimate) {
