@@ -76,8 +76,8 @@ DEFINE_string(
     "radius), remtolX (the estimation stage's "
     "remaining_decrease_tolerance; remtol0: off), nomerge "
     "(Marginalizer::Options::merge_shared_blocks off), "
-    "plantrrX (the planning stage's initial trust region "
-    "radius; 0: the solver's), eigensparse "
+    "plantrrX / esttrrX (the planning / estimation stage's initial "
+    "trust region radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
     "scaling), truecost (Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
@@ -203,6 +203,9 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
           std::stod(part.substr(6));
     } else if (part == "nomerge") {
       c->estimator.marginalizer.merge_shared_blocks = false;
+    } else if (part.rfind("esttrr", 0) == 0) {
+      c->estimation_stage.initial_trust_region_radius =
+          std::stod(part.substr(6));
     } else if (part.rfind("plantrr", 0) == 0) {
       c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {
