@@ -95,11 +95,16 @@ DynoJeppConfig::DynoJeppConfig() {
   // ~5e-10), which then rejected ~15 steps until the trust region collapsed.
   solver.gradient_tolerance = 1e-8;
   // The estimation stage (issue #8, README "Performance"): conjugate
-  // gradients on the implicit Schur complement with its block-diagonal
-  // preconditioner. Per LM iteration it avoids building, sorting and
-  // factoring the reduced system (SPARSE_SCHUR); same number of LM
-  // iterations on the bench. Only the iterative solvers read these.
-  solver.preconditioner_type = ceres::SCHUR_JACOBI;
+  // gradients on the implicit Schur complement. Per LM iteration it avoids
+  // building, sorting and factoring the reduced system (SPARSE_SCHUR); same
+  // number of LM iterations on the bench. Preconditioner: the block
+  // diagonal of J^T J over the kept blocks (JACOBI) rather than of the
+  // Schur complement (SCHUR_JACOBI, until session 7): with two LM
+  // iterations per stage, building SCHUR_JACOBI's (an elimination pass over
+  // every point per iteration) cost more than the ~2 CG iterations it saves
+  // (linear solver 1.3-3.5 ms less per step in five interleaved pairs).
+  // Only the iterative solvers read it.
+  solver.preconditioner_type = ceres::JACOBI;
   estimation_stage.linear_solver = ceres::ITERATIVE_SCHUR;
   // Stop the estimation stage once what is left to gain is noise (README
   // "Performance", session 7): with Ceres' relative 1e-6 alone its last LM

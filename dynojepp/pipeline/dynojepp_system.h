@@ -180,7 +180,7 @@ struct DynoJeppConfig {
   bool prediction_uses_estimator_smoothing = true;
 
   // The joint solve (defaults set by the constructor: LM, SPARSE_SCHUR,
-  // 30 iterations, gradient tolerance 1e-8, SCHUR_JACOBI for the iterative
+  // 30 iterations, gradient tolerance 1e-8, JACOBI for the iterative
   // solvers, one thread, silent).
   ceres::Solver::Options solver;
   // Overrides of `solver` for the stages of a staged solve (kModuleSweep's
