@@ -74,6 +74,7 @@ DEFINE_string(
     "(use_explicit_schur_complement), etaX (CG forcing "
     "sequence), gtolX (LM gradient tolerance), trrX (initial trust region "
     "radius), nomerge (Marginalizer::Options::merge_shared_blocks off), "
+    "nobatch (Marginalizer::Options::batched_point_elimination off), "
     "plantrrX (the planning stage's initial trust region "
     "radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
@@ -198,6 +199,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       }
     } else if (part == "nomerge") {
       c->estimator.marginalizer.merge_shared_blocks = false;
+    } else if (part == "nobatch") {
+      c->estimator.marginalizer.batched_point_elimination = false;
     } else if (part.rfind("plantrr", 0) == 0) {
       c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {

@@ -1051,7 +1051,155 @@ bool Marginalizer::ComputePrior(
   std::vector<Run> runs;  // of the sorted C
   Eigen::MatrixXd C, Cs, M, P;
   Eigen::VectorXd Cg;
+
+  // Options::batched_point_elimination: H_Re H_ee^+ H_eR = X X^T with
+  // X = H_Re F, F F^T = H_ee^+ (F = L^{-T} for H_ee = L L^T certified, else
+  // from the thresholded eigendecomposition). The columns X of many
+  // independent blocks are stacked side by side in W, rows compacted to the
+  // blocks they couple to, and subtracted as one symmetric rank update
+  // H_RR -= W W^T per batch instead of one dense product per block; g_R -=
+  // X (F^T g_e) directly.
+  const bool batched = !reference && options_.batched_point_elimination;
+  constexpr int kBatchColumns = 192;
+  Eigen::MatrixXd W, T;
+  std::vector<int> batch_blocks;  // locals with rows in W, in order
+  std::vector<int> batch_row;     // per local: first row in W, or -1
+  std::vector<int> slot;          // per local: coupling index, or -1
+  int batch_rows = 0, batch_cols = 0;
+  Eigen::MatrixXd Hee_b, Xt, Fe;
+  Eigen::VectorXd ge_b, ye;
+  if (batched) {
+    batch_row.assign(locals.size(), -1);
+    slot.assign(locals.size(), -1);
+  }
+  auto flush_batch = [&]() {
+    if (batch_cols > 0) {
+      T.setZero(batch_rows, batch_rows);
+      T.selfadjointView<Eigen::Lower>().rankUpdate(
+          W.topLeftCorner(batch_rows, batch_cols));
+      for (int a : batch_blocks) {
+        const int oa = locals[a].offset;
+        const int ra = batch_row[a];
+        const int ta = locals[a].info->tangent_size;
+        for (int b : batch_blocks) {
+          const int ob = locals[b].offset;
+          const int rb = batch_row[b];
+          const int tb = locals[b].info->tangent_size;
+          if (ra > rb) {
+            H.block(oa, ob, ta, tb) -= T.block(ra, rb, ta, tb);
+          } else if (ra < rb) {
+            H.block(oa, ob, ta, tb) -= T.block(rb, ra, tb, ta).transpose();
+          } else {
+            H.block(oa, oa, ta, ta) -=
+                T.block(ra, ra, ta, ta).selfadjointView<Eigen::Lower>();
+          }
+        }
+      }
+      W.topLeftCorner(batch_rows, batch_cols).setZero();
+    }
+    for (int a : batch_blocks) batch_row[a] = -1;
+    batch_blocks.clear();
+    batch_rows = batch_cols = 0;
+  };
+  // Only blocks whose factors are all linearised through their Jacobians.
+  auto batchable = [&](int e) {
+    if (!batched || locals[e].info->tangent_size > kBatchColumns) return false;
+    for (int f : locals[e].factors) {
+      if (fl[f].prior != nullptr) return false;
+    }
+    return true;
+  };
+  auto eliminate_batched = [&](int e) {
+    const int te = locals[e].info->tangent_size;
+    Hee_b.setZero(te, te);
+    ge_b.setZero(te);
+    int bound = 0;
+    for (int f : locals[e].factors) {
+      for (int l : fl[f].effective) {
+        if (l != e) bound += locals[l].info->tangent_size;
+      }
+    }
+    C.setZero(bound, te);
+    couplings.clear();
+    int D = 0;
+    for (int f : locals[e].factors) {
+      if (!linearize(f)) return false;
+      const std::vector<int>& keys = fl[f].effective;
+      size_t ie = 0;
+      while (keys[ie] != e) ++ie;
+      if (J[ie] == nullptr) continue;
+      const MatrixRM& Je = *J[ie];
+      Hee_b.noalias() += Je.transpose() * Je;
+      ge_b.noalias() += Je.transpose() * r;
+      for (size_t a = 0; a < keys.size(); ++a) {
+        if (a == ie || J[a] == nullptr) continue;
+        const MatrixRM& Ja = *J[a];
+        const int ta = static_cast<int>(Ja.cols());
+        int& c = slot[keys[a]];
+        if (c < 0) {
+          c = static_cast<int>(couplings.size());
+          couplings.push_back(Coupling{keys[a], D, locals[keys[a]].offset, ta});
+          D += ta;
+        }
+        C.block(couplings[c].row, 0, ta, te).noalias() += Ja.transpose() * Je;
+      }
+      add_to_system(f, static_cast<int>(ie));
+    }
+    for (const Coupling& c : couplings) slot[c.local] = -1;
+    if (couplings.empty()) return true;  // nothing to carry over
+    // Xt = F^T C^T (columns: the coupled blocks' rows), ye = F^T g_e.
+    Xt = C.topRows(D).transpose();
+    ye = ge_b;
+    int cols = te;
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    if (CertifiedCholesky(Hee_b, eps, &llt)) {
+      llt.matrixL().solveInPlace(Xt);
+      llt.matrixL().solveInPlace(ye);
+    } else {
+      // F = V_k S_k^{-1/2} over the eigenvalues above the threshold.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hee_b);
+      const Eigen::VectorXd& l = es.eigenvalues();
+      const double lmax = l.size() > 0 ? l.maxCoeff() : 0.0;
+      std::vector<int> keep;
+      for (int i = 0; i < te; ++i) {
+        if (lmax > 0.0 && l[i] > eps * lmax) keep.push_back(i);
+      }
+      cols = static_cast<int>(keep.size());
+      if (cols == 0) return true;
+      Fe.resize(te, cols);
+      for (int i = 0; i < cols; ++i) {
+        Fe.col(i) = es.eigenvectors().col(keep[i]) / std::sqrt(l[keep[i]]);
+      }
+      Xt = (Fe.transpose() * C.topRows(D).transpose()).eval();
+      ye = (Fe.transpose() * ge_b).eval();
+    }
+    if (batch_cols + cols > kBatchColumns) flush_batch();
+    if (W.rows() < dim || W.cols() < kBatchColumns) {
+      W.setZero(dim, kBatchColumns);
+    }
+    for (const Coupling& c : couplings) {
+      int& row = batch_row[c.local];
+      if (row < 0) {
+        row = batch_rows;
+        batch_rows += c.size;
+        batch_blocks.push_back(c.local);
+      }
+      const auto Xa = Xt.middleCols(c.row, c.size).transpose();
+      W.block(row, batch_cols, c.size, cols) = Xa;
+      g.segment(c.offset, c.size).noalias() -= Xa * ye;
+    }
+    batch_cols += cols;
+    return true;
+  };
+
   for (int e : independent) {
+    if (batchable(e)) {
+      if (!eliminate_batched(e)) {
+        if (error) *error = "marginalize: a blanket factor failed to evaluate";
+        return false;
+      }
+      continue;
+    }
     const int te = locals[e].info->tangent_size;
     Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
     Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
@@ -1149,6 +1297,8 @@ bool Marginalizer::ComputePrior(
       }
     }
   }
+
+  flush_batch();
 
   // Dense Schur complement of the rest of M onto K.
   Eigen::MatrixXd Hs;

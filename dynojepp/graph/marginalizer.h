@@ -138,6 +138,14 @@ class Marginalizer {
     // dim(P) block instead of one per group (issue #8). The shared prior's
     // Report is appended after the groups'. Off in the reference mode.
     bool merge_shared_blocks = false;
+    // Eliminate the blocks of M that no factor couples to each other (the
+    // points) in batches: H_RR -= W W^T, W the stacked H_Re F_e with
+    // F_e F_e^T = H_ee^+, one symmetric rank update per batch of points
+    // instead of one dense product per point (issue #8: a generation of
+    // static tracks leaving the window). The same Schur complement up to
+    // round-off; false: one update per point as before. Off in the
+    // reference mode.
+    bool batched_point_elimination = true;
   };
 
   struct Report {
