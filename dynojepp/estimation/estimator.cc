@@ -684,25 +684,29 @@ bool Estimator::ObjectGroups(const std::vector<Key>& marg,
   for (const Key& key : marg) by_object[object_of(key)].keys.push_back(key);
   // In insertion order (never by address): the groups' factor lists below
   // keep this order.
-  std::vector<ceres::ResidualBlockId> touching;
+  std::vector<ceres::ResidualBlockId> touching, ids;
   for (const Key& key : marg) {
-    for (ceres::ResidualBlockId id : window_.FactorsOf(key)) {
+    const double* d = window_.Data(key);
+    if (d == nullptr) continue;
+    window_.problem().GetResidualBlocksForParameterBlock(d, &ids);
+    for (ceres::ResidualBlockId id : ids) {
       const FactorInfo* info = window_.Factor(id);
       if (info != nullptr && info->owner == Module::kEstimation &&
           !info->directed)
         touching.push_back(id);
     }
   }
-  window_.SortByInsertion(&touching);
+  window_.SortByInsertion(&touching);  // also removes the repeats
   for (ceres::ResidualBlockId id : touching) {
-    std::set<int64_t> objects;
+    int64_t object = -1;
     for (const Key& key : window_.Factor(id)->keys) {
       const int64_t o = object_of(key);
-      if (o >= 0) objects.insert(o);
+      if (o < 0) continue;
+      // A factor over two objects (a dense prior made before): exact.
+      if (object >= 0 && o != object) return false;
+      object = o;
     }
-    // A factor over two objects (a dense prior made before): exact.
-    if (objects.size() > 1) return false;
-    by_object[objects.empty() ? -1 : *objects.begin()].factors.push_back(id);
+    by_object[object].factors.push_back(id);
   }
   if (by_object.size() < 2) return false;  // no object: exact anyway
   if (options_.object_priors == ObjectPriors::kShared) {

@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "Eigen/Cholesky"
@@ -662,7 +664,7 @@ bool Marginalizer::ComputePrior(
     std::vector<int> factors;  // blanket indices whose linearisation uses it
   };
   std::vector<Local> locals;
-  std::map<Key, int> index;
+  std::unordered_map<Key, int, KeyHash> index;  // lookups only
   auto local_of = [&](const Key& key) {
     auto [it, inserted] = index.emplace(key, static_cast<int>(locals.size()));
     if (inserted) {
@@ -1605,11 +1607,15 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   // The factors touching M: the estimation blanket and the dropped rest.
   // In insertion order, so that the prior does not depend on heap addresses.
   std::vector<ceres::ResidualBlockId> touching;
-  for (const Key& key : marg) {
-    for (ceres::ResidualBlockId id : window->FactorsOf(key))
-      touching.push_back(id);
+  {
+    std::vector<ceres::ResidualBlockId> ids;
+    for (const Key& key : marg) {
+      window->problem().GetResidualBlocksForParameterBlock(window->Data(key),
+                                                           &ids);
+      touching.insert(touching.end(), ids.begin(), ids.end());
+    }
   }
-  window->SortByInsertion(&touching);
+  window->SortByInsertion(&touching);  // also removes the repeats
   std::vector<ceres::ResidualBlockId> blanket;
   for (ceres::ResidualBlockId id : touching) {
     const FactorInfo* f = window->Factor(id);
@@ -1681,13 +1687,16 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
   // Every blanket factor in exactly one group or shared with weights
   // summing to 1; groups touch marginalised blocks only among their keys
   // and substitutions.
-  std::set<ceres::ResidualBlockId> owned;
+  // Lookups only (their order reaches nothing).
+  const std::unordered_set<Key, KeyHash> marg_lookup(marg.begin(), marg.end());
+  std::unordered_set<ceres::ResidualBlockId> owned;
   std::map<ceres::ResidualBlockId, double> share;
   std::vector<std::map<ceres::ResidualBlockId, double>> weights(groups.size());
   std::vector<std::vector<ceres::ResidualBlockId>> blankets(groups.size());
   for (size_t g = 0; g < groups.size(); ++g) {
-    std::set<Key> own(groups[g].keys.begin(), groups[g].keys.end());
-    std::set<Key> from;
+    const std::unordered_set<Key, KeyHash> own(groups[g].keys.begin(),
+                                               groups[g].keys.end());
+    std::unordered_set<Key, KeyHash> from;
     for (const Substitution& s : groups[g].substitutions) {
       if (!window->Has(s.to) || marg.count(s.to) ||
           window->Find(s.from) == nullptr ||
@@ -1726,7 +1735,7 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
         return false;
       }
       for (const Key& key : f->keys) {
-        if (marg.count(key) && !own.count(key) && !from.count(key)) {
+        if (marg_lookup.count(key) && !own.count(key) && !from.count(key)) {
           if (error)
             *error = "marginalize: a factor of group " + std::to_string(g) +
                      " touches " + KeyToString(key) +
@@ -1760,11 +1769,16 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
   }
   int dropped = 0;
   {
-    std::set<ceres::ResidualBlockId> touching;
+    // Counted once each; the order reaches nothing.
+    std::vector<ceres::ResidualBlockId> touching, ids;
     for (const Key& key : marg) {
-      for (ceres::ResidualBlockId id : window->FactorsOf(key))
-        touching.insert(id);
+      window->problem().GetResidualBlocksForParameterBlock(window->Data(key),
+                                                           &ids);
+      touching.insert(touching.end(), ids.begin(), ids.end());
     }
+    std::sort(touching.begin(), touching.end());
+    touching.erase(std::unique(touching.begin(), touching.end()),
+                   touching.end());
     for (ceres::ResidualBlockId id : touching) {
       const FactorInfo* f = window->Factor(id);
       if (owned.count(id) || share.count(id)) continue;

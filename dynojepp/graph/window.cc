@@ -23,13 +23,17 @@ std::string KeyToString(const Key& key) {
 Window::Window() {
   ceres::Problem::Options options;
   options.enable_fast_removal = true;
-  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  // The window owns the costs and losses (OwnedFactor).
+  options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_ = std::make_unique<ceres::Problem>(options);
 }
 
-Window::~Window() = default;
+Window::~Window() {
+  // The problem's residual blocks first, then the costs they point to.
+  problem_.reset();
+}
 
 double* Window::AddBlock(const Key& key,
                          Module module,
@@ -200,22 +204,27 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   factor.sequence = next_sequence_++;
   factor.id = problem_->AddResidualBlock(cost, loss, blocks);
   by_owner_[static_cast<int>(owner)].emplace(factor.sequence, factor.id);
-  factors_.emplace(factor.id, factor);
-  return factor.id;
+  const ceres::ResidualBlockId id = factor.id;
+  OwnedFactor& owned = factors_[id];
+  owned.info = std::move(factor);
+  owned.cost.reset(cost);
+  owned.loss.reset(loss);
+  return id;
 }
 
 bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   auto it = factors_.find(id);
   if (it == factors_.end()) return false;
   problem_->RemoveResidualBlock(id);
-  by_owner_[static_cast<int>(it->second.owner)].erase(it->second.sequence);
-  factors_.erase(it);
+  by_owner_[static_cast<int>(it->second.info.owner)].erase(
+      it->second.info.sequence);
+  factors_.erase(it);  // deletes the cost and loss
   return true;
 }
 
 const FactorInfo* Window::Factor(ceres::ResidualBlockId id) const {
   auto it = factors_.find(id);
-  return it == factors_.end() ? nullptr : &it->second;
+  return it == factors_.end() ? nullptr : &it->second.info;
 }
 
 std::vector<ceres::ResidualBlockId> Window::FactorsOf(const Key& key) const {

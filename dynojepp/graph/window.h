@@ -6,9 +6,13 @@
 // first observation). Every residual block (factor) is tagged with its owner
 // Module and whether it is directed (its cost is a DirectedCostFunction). The
 // window owns the block storage (addresses are stable until removal), the
-// cost and loss functions (the Problem takes ownership) and never owns
-// manifolds: they are set with DO_NOT_TAKE_OWNERSHIP and must outlive the
-// window (use the shared instances, e.g. SharedSE3Manifold()).
+// cost and loss functions of its factors (itself, not through the Problem:
+// Ceres' reference counts of shared costs, two std::maps over every factor,
+// were a third of the cost of removing a factor; so a cost or loss object
+// belongs to exactly one factor) and never owns manifolds: they are set
+// with DO_NOT_TAKE_OWNERSHIP and must outlive the window (use the shared
+// instances, e.g. SharedSE3Manifold()). Residual blocks added to problem()
+// directly keep their costs and losses owned by the caller.
 //
 // Other modules add their blocks and factors here too. The usual way is the
 // AddFactorFn made by MakeFlowAddFactorFn (graph/flow_policy.h): the flow
@@ -57,6 +61,16 @@ struct Key {
 };
 
 std::string KeyToString(const Key& key);
+
+// A hash of Key for lookup tables (never iterated where order matters).
+struct KeyHash {
+  size_t operator()(const Key& key) const {
+    uint64_t h = static_cast<uint64_t>(static_cast<unsigned char>(key.symbol));
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(key.i);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(key.j);
+    return static_cast<size_t>(h ^ (h >> 29));
+  }
+};
 
 struct BlockInfo {
   Key key;
@@ -126,8 +140,9 @@ class Window {
   bool IsConstant(const Key& key) const;
 
   // ---- Factors -------------------------------------------------------------
-  // Adds `cost` (and optional `loss`; both owned by the window's problem from
-  // now on) over the blocks `keys`, owned by `owner`. Directedness is read off
+  // Adds `cost` (and optional `loss`; both owned by the window from now on,
+  // and by this factor alone: never pass one object to two factors) over the
+  // blocks `keys`, owned by `owner`. Directedness is read off
   // the cost (a DirectedCostFunction is directed). Returns nullptr (cost and
   // loss deleted) if a key is unknown or repeated, or the block sizes do not
   // match.
@@ -172,7 +187,12 @@ class Window {
   // removal iterates these two (their order is the heap's); lists are
   // returned by key or insertion order.
   std::unordered_map<const double*, Key> key_of_data_;
-  std::unordered_map<ceres::ResidualBlockId, FactorInfo> factors_;
+  struct OwnedFactor {
+    FactorInfo info;
+    std::unique_ptr<ceres::CostFunction> cost;
+    std::unique_ptr<ceres::LossFunction> loss;
+  };
+  std::unordered_map<ceres::ResidualBlockId, OwnedFactor> factors_;
   // The same factors per owner module, by insertion sequence:
   // FactorsOfModule() without a pass over every factor (RemoveModule runs
   // twice per joint step).

@@ -4,6 +4,8 @@
 #include <vector>
 
 #include "ceres/autodiff_cost_function.h"
+#include "ceres/loss_function.h"
+#include "ceres/sized_cost_function.h"
 #include "ceres/solver.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/graph/directed_cost_function.h"
@@ -135,6 +137,91 @@ TEST(Window, ExternalBlocksStayOwnedByTheCaller) {
   EXPECT_FALSE(w.Has({'p', 1}));
   EXPECT_EQ(w.problem().NumParameterBlocks(), 0);
   EXPECT_EQ(storage[1], 2.0);
+}
+
+// The window owns its factors' costs and losses: each is deleted exactly
+// once, when its factor is removed (alone, with a block or with a module)
+// or with the window, and a rejected factor's at once.
+int live_costs = 0;
+int live_losses = 0;
+struct CountedCost final : ceres::SizedCostFunction<1, 1, 1> {
+  CountedCost() { ++live_costs; }
+  ~CountedCost() override { --live_costs; }
+  bool Evaluate(double const* const* x, double* r, double** j) const override {
+    r[0] = x[1][0] - x[0][0];
+    if (j != nullptr) {
+      if (j[0] != nullptr) j[0][0] = -1.0;
+      if (j[1] != nullptr) j[1][0] = 1.0;
+    }
+    return true;
+  }
+};
+struct CountedLoss final : ceres::LossFunction {
+  CountedLoss() { ++live_losses; }
+  ~CountedLoss() override { --live_losses; }
+  void Evaluate(double s, double rho[3]) const override {
+    rho[0] = s;
+    rho[1] = 1.0;
+    rho[2] = 0.0;
+  }
+};
+
+TEST(Window, OwnsTheCostsAndLossesOfItsFactors) {
+  live_costs = live_losses = 0;
+  {
+    Window w;
+    const double zero = 0.0;
+    w.AddBlock({'x', 0}, Module::kEstimation, 0, 1, &zero);
+    w.AddBlock({'x', 1}, Module::kEstimation, 1, 1, &zero);
+    w.AddBlock({'x', 2}, Module::kEstimation, 2, 1, &zero);
+    w.AddBlock({'u', 0}, Module::kPlanning, 0, 1, &zero);
+    w.AddBlock({'u', 1}, Module::kPlanning, 1, 1, &zero);
+    const auto f01 = w.AddFactor(Module::kEstimation,
+                                 new CountedCost,
+                                 new CountedLoss,
+                                 std::vector<Key>{{'x', 0}, {'x', 1}});
+    w.AddFactor(Module::kEstimation,
+                new CountedCost,
+                new CountedLoss,
+                std::vector<Key>{{'x', 1}, {'x', 2}});
+    w.AddFactor(Module::kEstimation,
+                new CountedCost,
+                nullptr,
+                std::vector<Key>{{'x', 0}, {'x', 2}});
+    w.AddFactor(Module::kPlanning,
+                new CountedCost,
+                new CountedLoss,
+                std::vector<Key>{{'u', 0}, {'u', 1}});
+    w.AddFactor(Module::kPlanning,
+                new CountedCost,
+                new CountedLoss,
+                std::vector<Key>{{'x', 2}, {'u', 0}});
+    EXPECT_EQ(live_costs, 5);
+    EXPECT_EQ(live_losses, 4);
+    // Rejected (unknown key): deleted at once.
+    EXPECT_EQ(w.AddFactor(Module::kEstimation,
+                          new CountedCost,
+                          new CountedLoss,
+                          std::vector<Key>{{'x', 0}, {'x', 9}}),
+              nullptr);
+    EXPECT_EQ(live_costs, 5);
+    EXPECT_EQ(live_losses, 4);
+    ASSERT_TRUE(w.RemoveFactor(f01));
+    EXPECT_EQ(live_costs, 4);
+    EXPECT_EQ(live_losses, 3);
+    // x_0 takes the factor (x_0, x_2) with it.
+    ASSERT_TRUE(w.RemoveBlock({'x', 0}));
+    EXPECT_EQ(live_costs, 3);
+    EXPECT_EQ(live_losses, 3);
+    // Both planning factors.
+    w.RemoveModule(Module::kPlanning);
+    EXPECT_EQ(live_costs, 1);
+    EXPECT_EQ(live_losses, 1);
+    EXPECT_EQ(w.NumFactors(), 1);
+    EXPECT_EQ(w.problem().NumResidualBlocks(), 1);
+  }
+  EXPECT_EQ(live_costs, 0);
+  EXPECT_EQ(live_losses, 0);
 }
 
 }  // namespace
