@@ -975,6 +975,15 @@ bool Marginalizer::ComputePrior(
         if (a == skip || J[a] == nullptr) continue;
         const int oa = locals[keys[a]].offset;
         const MatrixRM& Ja = *J[a];
+        if (Ja.rows() == 3 && Ja.cols() == 6) {
+          // A point observation's pose block (the usual case): fixed size.
+          const Eigen::Map<const Eigen::Matrix<double, 3, 6, Eigen::RowMajor>>
+              J6(Ja.data());
+          const Eigen::Map<const Eigen::Vector3d> r3(r.data());
+          g.segment<6>(oa).noalias() += J6.transpose() * r3;
+          H.block<6, 6>(oa, oa).noalias() += J6.transpose() * J6;
+          continue;
+        }
         g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
         for (int b = 0; b < n; ++b) {
           if (b == skip || J[b] == nullptr) continue;
