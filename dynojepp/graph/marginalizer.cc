@@ -733,6 +733,9 @@ bool Marginalizer::ComputePrior(
       if (lin.prior != nullptr && !lin.prior->has_normal_equations())
         lin.prior = nullptr;
     }
+    lin.raw.reserve(lin.info->keys.size());
+    lin.raw_to.reserve(lin.info->keys.size());
+    lin.effective.reserve(lin.info->keys.size());
     for (const Key& key : lin.info->keys) {
       const int raw = local_of(key);
       const Substitution* s = substitution_of(raw);
