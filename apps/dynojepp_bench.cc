@@ -76,6 +76,7 @@ DEFINE_string(
     "radius), remtolX (the estimation stage's "
     "remaining_decrease_tolerance; remtol0: off), nomerge "
     "(Marginalizer::Options::merge_shared_blocks off), "
+    "nobatch (Marginalizer::Options::batched_point_elimination off), "
     "plantrrX / esttrrX (the planning / estimation stage's initial "
     "trust region radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
@@ -206,6 +207,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
     } else if (part.rfind("esttrr", 0) == 0) {
       c->estimation_stage.initial_trust_region_radius =
           std::stod(part.substr(6));
+    } else if (part == "nobatch") {
+      c->estimator.marginalizer.batched_point_elimination = false;
     } else if (part.rfind("plantrr", 0) == 0) {
       c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {

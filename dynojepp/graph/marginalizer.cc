@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "Eigen/Cholesky"
@@ -662,7 +664,7 @@ bool Marginalizer::ComputePrior(
     std::vector<int> factors;  // blanket indices whose linearisation uses it
   };
   std::vector<Local> locals;
-  std::map<Key, int> index;
+  std::unordered_map<Key, int, KeyHash> index;  // lookups only
   auto local_of = [&](const Key& key) {
     auto [it, inserted] = index.emplace(key, static_cast<int>(locals.size()));
     if (inserted) {
@@ -731,6 +733,9 @@ bool Marginalizer::ComputePrior(
       if (lin.prior != nullptr && !lin.prior->has_normal_equations())
         lin.prior = nullptr;
     }
+    lin.raw.reserve(lin.info->keys.size());
+    lin.raw_to.reserve(lin.info->keys.size());
+    lin.effective.reserve(lin.info->keys.size());
     for (const Key& key : lin.info->keys) {
       const int raw = local_of(key);
       const Substitution* s = substitution_of(raw);
@@ -973,6 +978,15 @@ bool Marginalizer::ComputePrior(
         if (a == skip || J[a] == nullptr) continue;
         const int oa = locals[keys[a]].offset;
         const MatrixRM& Ja = *J[a];
+        if (Ja.rows() == 3 && Ja.cols() == 6) {
+          // A point observation's pose block (the usual case): fixed size.
+          const Eigen::Map<const Eigen::Matrix<double, 3, 6, Eigen::RowMajor>>
+              J6(Ja.data());
+          const Eigen::Map<const Eigen::Vector3d> r3(r.data());
+          g.segment<6>(oa).noalias() += J6.transpose() * r3;
+          H.block<6, 6>(oa, oa).noalias() += J6.transpose() * J6;
+          continue;
+        }
         g.segment(oa, Ja.cols()).noalias() += Ja.transpose() * r;
         for (int b = 0; b < n; ++b) {
           if (b == skip || J[b] == nullptr) continue;
@@ -1051,7 +1065,155 @@ bool Marginalizer::ComputePrior(
   std::vector<Run> runs;  // of the sorted C
   Eigen::MatrixXd C, Cs, M, P;
   Eigen::VectorXd Cg;
+
+  // Options::batched_point_elimination: H_Re H_ee^+ H_eR = X X^T with
+  // X = H_Re F, F F^T = H_ee^+ (F = L^{-T} for H_ee = L L^T certified, else
+  // from the thresholded eigendecomposition). The columns X of many
+  // independent blocks are stacked side by side in W, rows compacted to the
+  // blocks they couple to, and subtracted as one symmetric rank update
+  // H_RR -= W W^T per batch instead of one dense product per block; g_R -=
+  // X (F^T g_e) directly.
+  const bool batched = !reference && options_.batched_point_elimination;
+  constexpr int kBatchColumns = 192;
+  Eigen::MatrixXd W, T;
+  std::vector<int> batch_blocks;  // locals with rows in W, in order
+  std::vector<int> batch_row;     // per local: first row in W, or -1
+  std::vector<int> slot;          // per local: coupling index, or -1
+  int batch_rows = 0, batch_cols = 0;
+  Eigen::MatrixXd Hee_b, Xt, Fe;
+  Eigen::VectorXd ge_b, ye;
+  if (batched) {
+    batch_row.assign(locals.size(), -1);
+    slot.assign(locals.size(), -1);
+  }
+  auto flush_batch = [&]() {
+    if (batch_cols > 0) {
+      T.setZero(batch_rows, batch_rows);
+      T.selfadjointView<Eigen::Lower>().rankUpdate(
+          W.topLeftCorner(batch_rows, batch_cols));
+      for (int a : batch_blocks) {
+        const int oa = locals[a].offset;
+        const int ra = batch_row[a];
+        const int ta = locals[a].info->tangent_size;
+        for (int b : batch_blocks) {
+          const int ob = locals[b].offset;
+          const int rb = batch_row[b];
+          const int tb = locals[b].info->tangent_size;
+          if (ra > rb) {
+            H.block(oa, ob, ta, tb) -= T.block(ra, rb, ta, tb);
+          } else if (ra < rb) {
+            H.block(oa, ob, ta, tb) -= T.block(rb, ra, tb, ta).transpose();
+          } else {
+            H.block(oa, oa, ta, ta) -=
+                T.block(ra, ra, ta, ta).selfadjointView<Eigen::Lower>();
+          }
+        }
+      }
+      W.topLeftCorner(batch_rows, batch_cols).setZero();
+    }
+    for (int a : batch_blocks) batch_row[a] = -1;
+    batch_blocks.clear();
+    batch_rows = batch_cols = 0;
+  };
+  // Only blocks whose factors are all linearised through their Jacobians.
+  auto batchable = [&](int e) {
+    if (!batched || locals[e].info->tangent_size > kBatchColumns) return false;
+    for (int f : locals[e].factors) {
+      if (fl[f].prior != nullptr) return false;
+    }
+    return true;
+  };
+  auto eliminate_batched = [&](int e) {
+    const int te = locals[e].info->tangent_size;
+    Hee_b.setZero(te, te);
+    ge_b.setZero(te);
+    int bound = 0;
+    for (int f : locals[e].factors) {
+      for (int l : fl[f].effective) {
+        if (l != e) bound += locals[l].info->tangent_size;
+      }
+    }
+    C.setZero(bound, te);
+    couplings.clear();
+    int D = 0;
+    for (int f : locals[e].factors) {
+      if (!linearize(f)) return false;
+      const std::vector<int>& keys = fl[f].effective;
+      size_t ie = 0;
+      while (keys[ie] != e) ++ie;
+      if (J[ie] == nullptr) continue;
+      const MatrixRM& Je = *J[ie];
+      Hee_b.noalias() += Je.transpose() * Je;
+      ge_b.noalias() += Je.transpose() * r;
+      for (size_t a = 0; a < keys.size(); ++a) {
+        if (a == ie || J[a] == nullptr) continue;
+        const MatrixRM& Ja = *J[a];
+        const int ta = static_cast<int>(Ja.cols());
+        int& c = slot[keys[a]];
+        if (c < 0) {
+          c = static_cast<int>(couplings.size());
+          couplings.push_back(Coupling{keys[a], D, locals[keys[a]].offset, ta});
+          D += ta;
+        }
+        C.block(couplings[c].row, 0, ta, te).noalias() += Ja.transpose() * Je;
+      }
+      add_to_system(f, static_cast<int>(ie));
+    }
+    for (const Coupling& c : couplings) slot[c.local] = -1;
+    if (couplings.empty()) return true;  // nothing to carry over
+    // Xt = F^T C^T (columns: the coupled blocks' rows), ye = F^T g_e.
+    Xt = C.topRows(D).transpose();
+    ye = ge_b;
+    int cols = te;
+    Eigen::LLT<Eigen::MatrixXd> llt;
+    if (CertifiedCholesky(Hee_b, eps, &llt)) {
+      llt.matrixL().solveInPlace(Xt);
+      llt.matrixL().solveInPlace(ye);
+    } else {
+      // F = V_k S_k^{-1/2} over the eigenvalues above the threshold.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hee_b);
+      const Eigen::VectorXd& l = es.eigenvalues();
+      const double lmax = l.size() > 0 ? l.maxCoeff() : 0.0;
+      std::vector<int> keep;
+      for (int i = 0; i < te; ++i) {
+        if (lmax > 0.0 && l[i] > eps * lmax) keep.push_back(i);
+      }
+      cols = static_cast<int>(keep.size());
+      if (cols == 0) return true;
+      Fe.resize(te, cols);
+      for (int i = 0; i < cols; ++i) {
+        Fe.col(i) = es.eigenvectors().col(keep[i]) / std::sqrt(l[keep[i]]);
+      }
+      Xt = (Fe.transpose() * C.topRows(D).transpose()).eval();
+      ye = (Fe.transpose() * ge_b).eval();
+    }
+    if (batch_cols + cols > kBatchColumns) flush_batch();
+    if (W.rows() < dim || W.cols() < kBatchColumns) {
+      W.setZero(dim, kBatchColumns);
+    }
+    for (const Coupling& c : couplings) {
+      int& row = batch_row[c.local];
+      if (row < 0) {
+        row = batch_rows;
+        batch_rows += c.size;
+        batch_blocks.push_back(c.local);
+      }
+      const auto Xa = Xt.middleCols(c.row, c.size).transpose();
+      W.block(row, batch_cols, c.size, cols) = Xa;
+      g.segment(c.offset, c.size).noalias() -= Xa * ye;
+    }
+    batch_cols += cols;
+    return true;
+  };
+
   for (int e : independent) {
+    if (batchable(e)) {
+      if (!eliminate_batched(e)) {
+        if (error) *error = "marginalize: a blanket factor failed to evaluate";
+        return false;
+      }
+      continue;
+    }
     const int te = locals[e].info->tangent_size;
     Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
     Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
@@ -1149,6 +1311,8 @@ bool Marginalizer::ComputePrior(
       }
     }
   }
+
+  flush_batch();
 
   // Dense Schur complement of the rest of M onto K.
   Eigen::MatrixXd Hs;
@@ -1455,11 +1619,15 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
   // The factors touching M: the estimation blanket and the dropped rest.
   // In insertion order, so that the prior does not depend on heap addresses.
   std::vector<ceres::ResidualBlockId> touching;
-  for (const Key& key : marg) {
-    for (ceres::ResidualBlockId id : window->FactorsOf(key))
-      touching.push_back(id);
+  {
+    std::vector<ceres::ResidualBlockId> ids;
+    for (const Key& key : marg) {
+      window->problem().GetResidualBlocksForParameterBlock(window->Data(key),
+                                                           &ids);
+      touching.insert(touching.end(), ids.begin(), ids.end());
+    }
   }
-  window->SortByInsertion(&touching);
+  window->SortByInsertion(&touching);  // also removes the repeats
   std::vector<ceres::ResidualBlockId> blanket;
   for (ceres::ResidualBlockId id : touching) {
     const FactorInfo* f = window->Factor(id);
@@ -1531,13 +1699,16 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
   // Every blanket factor in exactly one group or shared with weights
   // summing to 1; groups touch marginalised blocks only among their keys
   // and substitutions.
-  std::set<ceres::ResidualBlockId> owned;
+  // Lookups only (their order reaches nothing).
+  const std::unordered_set<Key, KeyHash> marg_lookup(marg.begin(), marg.end());
+  std::unordered_set<ceres::ResidualBlockId> owned;
   std::map<ceres::ResidualBlockId, double> share;
   std::vector<std::map<ceres::ResidualBlockId, double>> weights(groups.size());
   std::vector<std::vector<ceres::ResidualBlockId>> blankets(groups.size());
   for (size_t g = 0; g < groups.size(); ++g) {
-    std::set<Key> own(groups[g].keys.begin(), groups[g].keys.end());
-    std::set<Key> from;
+    const std::unordered_set<Key, KeyHash> own(groups[g].keys.begin(),
+                                               groups[g].keys.end());
+    std::unordered_set<Key, KeyHash> from;
     for (const Substitution& s : groups[g].substitutions) {
       if (!window->Has(s.to) || marg.count(s.to) ||
           window->Find(s.from) == nullptr ||
@@ -1576,7 +1747,7 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
         return false;
       }
       for (const Key& key : f->keys) {
-        if (marg.count(key) && !own.count(key) && !from.count(key)) {
+        if (marg_lookup.count(key) && !own.count(key) && !from.count(key)) {
           if (error)
             *error = "marginalize: a factor of group " + std::to_string(g) +
                      " touches " + KeyToString(key) +
@@ -1610,11 +1781,16 @@ bool Marginalizer::MarginalizeGroups(const std::vector<Group>& groups,
   }
   int dropped = 0;
   {
-    std::set<ceres::ResidualBlockId> touching;
+    // Counted once each; the order reaches nothing.
+    std::vector<ceres::ResidualBlockId> touching, ids;
     for (const Key& key : marg) {
-      for (ceres::ResidualBlockId id : window->FactorsOf(key))
-        touching.insert(id);
+      window->problem().GetResidualBlocksForParameterBlock(window->Data(key),
+                                                           &ids);
+      touching.insert(touching.end(), ids.begin(), ids.end());
     }
+    std::sort(touching.begin(), touching.end());
+    touching.erase(std::unique(touching.begin(), touching.end()),
+                   touching.end());
     for (ceres::ResidualBlockId id : touching) {
       const FactorInfo* f = window->Factor(id);
       if (owned.count(id) || share.count(id)) continue;
