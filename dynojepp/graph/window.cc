@@ -203,7 +203,9 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   factor.frame = frame;
   factor.sequence = next_sequence_++;
   factor.id = problem_->AddResidualBlock(cost, loss, blocks);
-  by_owner_[static_cast<int>(owner)].emplace(factor.sequence, factor.id);
+  OwnerList& list = by_owner_[static_cast<int>(owner)];
+  list.entries.emplace_back(factor.sequence, factor.id);
+  ++list.live;
   const ceres::ResidualBlockId id = factor.id;
   OwnedFactor& owned = factors_[id];
   owned.info = std::move(factor);
@@ -216,9 +218,16 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   auto it = factors_.find(id);
   if (it == factors_.end()) return false;
   problem_->RemoveResidualBlock(id);
-  by_owner_[static_cast<int>(it->second.info.owner)].erase(
-      it->second.info.sequence);
+  OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
   factors_.erase(it);  // deletes the cost and loss
+  --list.live;
+  if (list.entries.size() > 64 && list.entries.size() > 2 * list.live) {
+    list.entries.erase(
+        std::remove_if(list.entries.begin(),
+                       list.entries.end(),
+                       [this](const auto& entry) { return !IsLive(entry); }),
+        list.entries.end());
+  }
   return true;
 }
 
@@ -259,10 +268,18 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
     Module owner) const {
   // Already in insertion order (what SortByInsertion would give).
   std::vector<ceres::ResidualBlockId> ids;
-  const auto& of_owner = by_owner_[static_cast<int>(owner)];
-  ids.reserve(of_owner.size());
-  for (const auto& kv : of_owner) ids.push_back(kv.second);
+  const OwnerList& list = by_owner_[static_cast<int>(owner)];
+  ids.reserve(list.live);
+  for (const auto& entry : list.entries) {
+    if (IsLive(entry)) ids.push_back(entry.second);
+  }
   return ids;
+}
+
+bool Window::IsLive(
+    const std::pair<int64_t, ceres::ResidualBlockId>& entry) const {
+  auto it = factors_.find(entry.second);
+  return it != factors_.end() && it->second.info.sequence == entry.first;
 }
 
 void Window::RemoveModule(Module module) {

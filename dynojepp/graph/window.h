@@ -195,8 +195,17 @@ class Window {
   std::unordered_map<ceres::ResidualBlockId, OwnedFactor> factors_;
   // The same factors per owner module, by insertion sequence:
   // FactorsOfModule() without a pass over every factor (RemoveModule runs
-  // twice per joint step).
-  std::map<int64_t, ceres::ResidualBlockId> by_owner_[3];
+  // twice per joint step). Appended in sequence order; a removed factor's
+  // entry stays until the list is compacted (more than half of it removed),
+  // so that removing a factor costs no tree erase (issue #8: thousands per
+  // marginalisation). An entry is live if factors_ holds its id with its
+  // sequence (Ceres may reuse a removed factor's address).
+  struct OwnerList {
+    std::vector<std::pair<int64_t, ceres::ResidualBlockId>> entries;
+    size_t live = 0;
+  };
+  bool IsLive(const std::pair<int64_t, ceres::ResidualBlockId>& entry) const;
+  OwnerList by_owner_[3];
   int64_t next_sequence_ = 0;
 };
 

@@ -1,6 +1,8 @@
 #include "dynojepp/graph/window.h"
 
+#include <algorithm>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "ceres/autodiff_cost_function.h"
@@ -222,6 +224,50 @@ TEST(Window, OwnsTheCostsAndLossesOfItsFactors) {
   }
   EXPECT_EQ(live_costs, 0);
   EXPECT_EQ(live_losses, 0);
+}
+
+// FactorsOfModule stays the live factors of a module in insertion order
+// through many removals (the list is compacted lazily) and additions that
+// may reuse removed factors' addresses; against a list kept here.
+TEST(Window, FactorsOfModuleThroughManyRemovals) {
+  Window w;
+  const double zero = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    w.AddBlock({'x', k}, Module::kEstimation, k, 1, &zero);
+    w.AddBlock({'u', k}, Module::kPlanning, k, 1, &zero);
+  }
+  std::vector<ceres::ResidualBlockId> expected[2];  // estimation, planning
+  std::mt19937 rng(4);
+  for (int round = 0; round < 6; ++round) {
+    for (int i = 0; i < 150; ++i) {
+      const bool planning = (i + round) % 3 == 0;
+      const char s = planning ? 'u' : 'x';
+      const auto id =
+          w.AddFactor(planning ? Module::kPlanning : Module::kEstimation,
+                      MakeDifference(1.0),
+                      nullptr,
+                      std::vector<Key>{{s, i % 4}, {s, (i + 1) % 4}});
+      ASSERT_NE(id, nullptr);
+      expected[planning ? 1 : 0].push_back(id);
+    }
+    // Remove about two thirds of each list, in a random order.
+    for (auto& list : expected) {
+      std::vector<ceres::ResidualBlockId> order = list;
+      std::shuffle(order.begin(), order.end(), rng);
+      order.resize(order.size() * 2 / 3);
+      for (ceres::ResidualBlockId id : order) {
+        ASSERT_TRUE(w.RemoveFactor(id));
+        list.erase(std::find(list.begin(), list.end(), id));
+      }
+    }
+    EXPECT_EQ(w.FactorsOfModule(Module::kEstimation), expected[0]);
+    EXPECT_EQ(w.FactorsOfModule(Module::kPlanning), expected[1]);
+    EXPECT_TRUE(w.FactorsOfModule(Module::kPrediction).empty());
+  }
+  w.RemoveModule(Module::kPlanning);
+  EXPECT_TRUE(w.FactorsOfModule(Module::kPlanning).empty());
+  EXPECT_EQ(w.FactorsOfModule(Module::kEstimation), expected[0]);
+  EXPECT_EQ(w.NumFactors(), static_cast<int>(expected[0].size()));
 }
 
 }  // namespace
