@@ -1062,6 +1062,7 @@ bool Marginalizer::ComputePrior(
     int size = 0;
   };
   std::vector<Coupling> couplings;
+  int D = 0;              // rows of C in use
   std::vector<Run> runs;  // of the sorted C
   Eigen::MatrixXd C, Cs, M, P;
   Eigen::VectorXd Cg;
@@ -1082,10 +1083,7 @@ bool Marginalizer::ComputePrior(
   int batch_rows = 0, batch_cols = 0;
   Eigen::MatrixXd Hee_b, Xt, Fe;
   Eigen::VectorXd ge_b, ye;
-  if (batched) {
-    batch_row.assign(locals.size(), -1);
-    slot.assign(locals.size(), -1);
-  }
+  if (batched) batch_row.assign(locals.size(), -1);
   auto flush_batch = [&]() {
     if (batch_cols > 0) {
       T.setZero(batch_rows, batch_rows);
@@ -1115,6 +1113,69 @@ bool Marginalizer::ComputePrior(
     batch_blocks.clear();
     batch_rows = batch_cols = 0;
   };
+  // Linearises the factors of independent block e and accumulates H_ee,
+  // g_e and the couplings H_{r e} (rows of C, in first-seen order; also
+  // adds the factors' other terms to H, g). False if a factor fails.
+  slot.assign(locals.size(), -1);
+  auto gather = [&](int e, Eigen::MatrixXd* Hee, Eigen::VectorXd* ge) {
+    const int te = locals[e].info->tangent_size;
+    Hee->setZero(te, te);
+    ge->setZero(te);
+    int bound = 0;  // rows of C needed at most
+    for (int f : locals[e].factors) {
+      for (int l : fl[f].effective) {
+        if (l != e) bound += locals[l].info->tangent_size;
+      }
+    }
+    C.setZero(bound, te);
+    couplings.clear();
+    D = 0;
+    auto coupling_row = [&](int local, int ta) {
+      int& c = slot[local];
+      if (c < 0) {
+        c = static_cast<int>(couplings.size());
+        couplings.push_back(Coupling{local, D, locals[local].offset, ta});
+        D += ta;
+      }
+      return couplings[c].row;
+    };
+    bool ok = true;
+    for (int f : locals[e].factors) {
+      if (!linearize(f)) {
+        ok = false;
+        break;
+      }
+      const std::vector<int>& keys = fl[f].effective;
+      size_t ie = 0;
+      while (keys[ie] != e) ++ie;
+      if (J[ie] == nullptr) continue;
+      if (normal) {
+        const int ce = ncol[ie];
+        *Hee += Hn.block(ce, ce, te, te);
+        *ge += gn.segment(ce, te);
+        for (size_t a = 0; a < keys.size(); ++a) {
+          if (a == ie) continue;
+          const int ta = locals[keys[a]].info->tangent_size;
+          C.block(coupling_row(keys[a], ta), 0, ta, te) +=
+              Hn.block(ncol[a], ce, ta, te);
+        }
+      } else {
+        const MatrixRM& Je = *J[ie];
+        Hee->noalias() += Je.transpose() * Je;
+        ge->noalias() += Je.transpose() * r;
+        for (size_t a = 0; a < keys.size(); ++a) {
+          if (a == ie || J[a] == nullptr) continue;
+          const MatrixRM& Ja = *J[a];
+          const int ta = static_cast<int>(Ja.cols());
+          C.block(coupling_row(keys[a], ta), 0, ta, te).noalias() +=
+              Ja.transpose() * Je;
+        }
+      }
+      add_to_system(f, static_cast<int>(ie));
+    }
+    for (const Coupling& c : couplings) slot[c.local] = -1;
+    return ok;
+  };
   // Only blocks whose factors are all linearised through their Jacobians.
   auto batchable = [&](int e) {
     if (!batched || locals[e].info->tangent_size > kBatchColumns) return false;
@@ -1125,41 +1186,7 @@ bool Marginalizer::ComputePrior(
   };
   auto eliminate_batched = [&](int e) {
     const int te = locals[e].info->tangent_size;
-    Hee_b.setZero(te, te);
-    ge_b.setZero(te);
-    int bound = 0;
-    for (int f : locals[e].factors) {
-      for (int l : fl[f].effective) {
-        if (l != e) bound += locals[l].info->tangent_size;
-      }
-    }
-    C.setZero(bound, te);
-    couplings.clear();
-    int D = 0;
-    for (int f : locals[e].factors) {
-      if (!linearize(f)) return false;
-      const std::vector<int>& keys = fl[f].effective;
-      size_t ie = 0;
-      while (keys[ie] != e) ++ie;
-      if (J[ie] == nullptr) continue;
-      const MatrixRM& Je = *J[ie];
-      Hee_b.noalias() += Je.transpose() * Je;
-      ge_b.noalias() += Je.transpose() * r;
-      for (size_t a = 0; a < keys.size(); ++a) {
-        if (a == ie || J[a] == nullptr) continue;
-        const MatrixRM& Ja = *J[a];
-        const int ta = static_cast<int>(Ja.cols());
-        int& c = slot[keys[a]];
-        if (c < 0) {
-          c = static_cast<int>(couplings.size());
-          couplings.push_back(Coupling{keys[a], D, locals[keys[a]].offset, ta});
-          D += ta;
-        }
-        C.block(couplings[c].row, 0, ta, te).noalias() += Ja.transpose() * Je;
-      }
-      add_to_system(f, static_cast<int>(ie));
-    }
-    for (const Coupling& c : couplings) slot[c.local] = -1;
+    if (!gather(e, &Hee_b, &ge_b)) return false;
     if (couplings.empty()) return true;  // nothing to carry over
     // Xt = F^T C^T (columns: the coupled blocks' rows), ye = F^T g_e.
     Xt = C.topRows(D).transpose();
@@ -1215,62 +1242,11 @@ bool Marginalizer::ComputePrior(
       continue;
     }
     const int te = locals[e].info->tangent_size;
-    Eigen::MatrixXd Hee = Eigen::MatrixXd::Zero(te, te);
-    Eigen::VectorXd ge = Eigen::VectorXd::Zero(te);
-    int bound = 0;  // rows of C needed at most
-    for (int f : locals[e].factors) {
-      for (int l : fl[f].effective) {
-        if (l != e) bound += locals[l].info->tangent_size;
-      }
-    }
-    C.setZero(bound, te);
-    couplings.clear();
-    int D = 0;
-    for (int f : locals[e].factors) {
-      if (!linearize(f)) {
-        if (error) *error = "marginalize: a blanket factor failed to evaluate";
-        return false;
-      }
-      const std::vector<int>& keys = fl[f].effective;
-      size_t ie = 0;
-      while (keys[ie] != e) ++ie;
-      if (J[ie] == nullptr) continue;
-      if (normal) {
-        const int ce = ncol[ie];
-        Hee += Hn.block(ce, ce, te, te);
-        ge += gn.segment(ce, te);
-        for (size_t a = 0; a < keys.size(); ++a) {
-          if (a == ie) continue;
-          const int ta = locals[keys[a]].info->tangent_size;
-          size_t c = 0;
-          while (c < couplings.size() && couplings[c].local != keys[a]) ++c;
-          if (c == couplings.size()) {
-            couplings.push_back(
-                Coupling{keys[a], D, locals[keys[a]].offset, ta});
-            D += ta;
-          }
-          C.block(couplings[c].row, 0, ta, te) += Hn.block(ncol[a], ce, ta, te);
-        }
-        add_to_system(f, static_cast<int>(ie));
-        continue;
-      }
-      const MatrixRM& Je = *J[ie];
-      Hee.noalias() += Je.transpose() * Je;
-      ge.noalias() += Je.transpose() * r;
-      for (size_t a = 0; a < keys.size(); ++a) {
-        if (a == ie || J[a] == nullptr) continue;
-        const int oa = locals[keys[a]].offset;
-        const MatrixRM& Ja = *J[a];
-        const int ta = static_cast<int>(Ja.cols());
-        size_t c = 0;
-        while (c < couplings.size() && couplings[c].local != keys[a]) ++c;
-        if (c == couplings.size()) {
-          couplings.push_back(Coupling{keys[a], D, oa, ta});
-          D += ta;
-        }
-        C.block(couplings[c].row, 0, ta, te).noalias() += Ja.transpose() * Je;
-      }
-      add_to_system(f, static_cast<int>(ie));
+    Eigen::MatrixXd Hee;
+    Eigen::VectorXd ge;
+    if (!gather(e, &Hee, &ge)) {
+      if (error) *error = "marginalize: a blanket factor failed to evaluate";
+      return false;
     }
     if (couplings.empty()) continue;  // nothing to carry over
     const Eigen::MatrixXd Hee_inv =
