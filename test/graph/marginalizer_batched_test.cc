@@ -9,13 +9,13 @@
 
 #include "Eigen/Eigenvalues"
 #include "ceres/loss_function.h"
-#include "dynojepp/factors/odometry_factor.h"
 #include "dynojepp/factors/pose_prior_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
 #include "dynojepp/geometry/se3.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/graph/marginalizer.h"
 #include "gtest/gtest.h"
+#include "pose_chain.h"
 
 namespace dynojepp {
 namespace {
@@ -31,26 +31,7 @@ void BuildScene(Window* w) {
   std::mt19937 rng(17);
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_int_distribution<int> pick(0, kPoses - 1);
-  SE3d pose;
-  for (int k = 0; k < kPoses; ++k) {
-    Vector6d v;
-    v << 0.4, 0.05 * n(rng), 0.02 * n(rng), 0.01 * n(rng), 0.01 * n(rng),
-        0.1 + 0.05 * n(rng);
-    if (k > 0) pose = pose * SE3d::Exp(v);
-    Vector6d d;
-    for (int i = 0; i < 6; ++i) d[i] = 0.02 * n(rng);
-    const SE3d init = pose * SE3d::Exp(d);
-    double a[7];
-    init.ToArray(a);
-    w->AddBlock({'x', k}, Module::kEstimation, k, 7, a, SharedSE3Manifold());
-    if (k > 0) {
-      w->AddFactor(
-          Module::kEstimation,
-          OdometryFactor::Create(SE3d::Exp(v), 20.0 * Matrix6d::Identity()),
-          nullptr,
-          std::vector<Key>{{'x', k - 1}, {'x', k}});
-    }
-  }
+  testing_util::AddPoseChain(kPoses, 0.4, &rng, w);
   w->AddFactor(Module::kEstimation,
                PosePriorFactor::Create(SE3d(), 100.0 * Matrix6d::Identity()),
                nullptr,

@@ -10,13 +10,13 @@
 
 #include "../factors/estimation_jacobian_check.h"
 #include "Eigen/LU"
-#include "dynojepp/factors/odometry_factor.h"
 #include "dynojepp/factors/pose_prior_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
 #include "dynojepp/geometry/se3.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/graph/marginalizer.h"
 #include "gtest/gtest.h"
+#include "pose_chain.h"
 
 namespace dynojepp {
 namespace {
@@ -92,25 +92,7 @@ void BuildScene(Anchor anchor, Window* w) {
   std::mt19937 rng(11);
   std::normal_distribution<double> n(0.0, 1.0);
   constexpr int kPoses = 6;
-  SE3d pose;
-  for (int k = 0; k < kPoses; ++k) {
-    Vector6d v;
-    v << 0.5, 0.05 * n(rng), 0.02 * n(rng), 0.01 * n(rng), 0.01 * n(rng),
-        0.1 + 0.05 * n(rng);
-    if (k > 0) pose = pose * SE3d::Exp(v);
-    const SE3d init =
-        pose * SE3d::Exp(0.02 * testing_util::RandomTangent(&rng, 1.0));
-    double a[7];
-    init.ToArray(a);
-    w->AddBlock({'x', k}, Module::kEstimation, k, 7, a, SharedSE3Manifold());
-    if (k > 0) {
-      w->AddFactor(
-          Module::kEstimation,
-          OdometryFactor::Create(SE3d::Exp(v), 20.0 * Matrix6d::Identity()),
-          nullptr,
-          std::vector<Key>{{'x', k - 1}, {'x', k}});
-    }
-  }
+  testing_util::AddPoseChain(kPoses, 0.5, &rng, w);
   if (anchor != Anchor::kNone) {
     Matrix6d sqrt_info = 100.0 * Matrix6d::Identity();
     if (anchor == Anchor::kWeakRotation) {
