@@ -684,19 +684,13 @@ bool Estimator::ObjectGroups(const std::vector<Key>& marg,
   for (const Key& key : marg) by_object[object_of(key)].keys.push_back(key);
   // In insertion order (never by address): the groups' factor lists below
   // keep this order.
-  std::vector<ceres::ResidualBlockId> touching, ids;
-  for (const Key& key : marg) {
-    const double* d = window_.Data(key);
-    if (d == nullptr) continue;
-    window_.problem().GetResidualBlocksForParameterBlock(d, &ids);
-    for (ceres::ResidualBlockId id : ids) {
-      const FactorInfo* info = window_.Factor(id);
-      if (info != nullptr && info->owner == Module::kEstimation &&
-          !info->directed)
-        touching.push_back(id);
-    }
+  std::vector<ceres::ResidualBlockId> touching;
+  for (ceres::ResidualBlockId id : window_.FactorsOfAny(marg)) {
+    const FactorInfo* info = window_.Factor(id);
+    if (info != nullptr && info->owner == Module::kEstimation &&
+        !info->directed)
+      touching.push_back(id);
   }
-  window_.SortByInsertion(&touching);  // also removes the repeats
   for (ceres::ResidualBlockId id : touching) {
     int64_t object = -1;
     for (const Key& key : window_.Factor(id)->keys) {

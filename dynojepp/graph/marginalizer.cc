@@ -1594,18 +1594,9 @@ bool Marginalizer::Marginalize(const std::vector<Key>& keys,
 
   // The factors touching M: the estimation blanket and the dropped rest.
   // In insertion order, so that the prior does not depend on heap addresses.
-  std::vector<ceres::ResidualBlockId> touching;
-  {
-    std::vector<ceres::ResidualBlockId> ids;
-    for (const Key& key : marg) {
-      window->problem().GetResidualBlocksForParameterBlock(window->Data(key),
-                                                           &ids);
-      touching.insert(touching.end(), ids.begin(), ids.end());
-    }
-  }
-  window->SortByInsertion(&touching);  // also removes the repeats
   std::vector<ceres::ResidualBlockId> blanket;
-  for (ceres::ResidualBlockId id : touching) {
+  for (ceres::ResidualBlockId id :
+       window->FactorsOfAny(std::vector<Key>(marg.begin(), marg.end()))) {
     const FactorInfo* f = window->Factor(id);
     if (f != nullptr && f->owner == Module::kEstimation && !f->directed) {
       blanket.push_back(id);

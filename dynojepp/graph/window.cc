@@ -245,6 +245,19 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOf(const Key& key) const {
   return ids;
 }
 
+std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
+    const std::vector<Key>& keys) const {
+  std::vector<ceres::ResidualBlockId> touching, ids;
+  for (const Key& key : keys) {
+    const double* d = Data(key);
+    if (d == nullptr) continue;
+    problem_->GetResidualBlocksForParameterBlock(d, &ids);
+    touching.insert(touching.end(), ids.begin(), ids.end());
+  }
+  SortByInsertion(&touching);  // also removes the repeats
+  return touching;
+}
+
 void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {
   std::vector<std::pair<int64_t, ceres::ResidualBlockId>> keyed;
   keyed.reserve(ids->size());

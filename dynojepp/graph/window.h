@@ -162,6 +162,10 @@ class Window {
   const FactorInfo* Factor(ceres::ResidualBlockId id) const;
   std::vector<ceres::ResidualBlockId> FactorsOf(const Key& key) const;
   std::vector<ceres::ResidualBlockId> FactorsOfModule(Module owner) const;
+  // The factors touching any of `keys` (unknown keys skipped), in insertion
+  // order, each once.
+  std::vector<ceres::ResidualBlockId> FactorsOfAny(
+      const std::vector<Key>& keys) const;
   // Sorts ids by insertion order (factors unknown to the window last, in their
   // given order) and removes duplicates.
   void SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const;

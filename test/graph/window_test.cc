@@ -126,6 +126,44 @@ TEST(Window, FactorsOfModuleInInsertionOrder) {
   EXPECT_EQ(left, w.NumFactors());
 }
 
+// FactorsOfAny: the factors touching any of the keys, each once, in
+// insertion order (not the problem's address order), unknown keys skipped;
+// the reference is a pass over the factors in the order they were added.
+TEST(Window, FactorsOfAnyInInsertionOrderOnce) {
+  Window w;
+  const double zero = 0.0;
+  for (int i = 0; i < 8; ++i)
+    w.AddBlock({'x', i}, Module::kEstimation, i, 1, &zero);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> pick(0, 7);
+  std::vector<ceres::ResidualBlockId> all;
+  for (int i = 0; i < 60; ++i) {
+    const int a = pick(rng);
+    int b = pick(rng);
+    if (b == a) b = (a + 1) % 8;
+    all.push_back(w.AddFactor(Module::kEstimation,
+                              MakeDifference(i),
+                              nullptr,
+                              std::vector<Key>{{'x', a}, {'x', b}}));
+  }
+  for (int i = 0; i < 60; i += 7) ASSERT_TRUE(w.RemoveFactor(all[i]));
+  const std::vector<Key> keys = {{'x', 5}, {'q', 1}, {'x', 1}, {'x', 5}};
+  std::vector<ceres::ResidualBlockId> expected;
+  for (ceres::ResidualBlockId id : all) {
+    const FactorInfo* f = w.Factor(id);
+    if (f == nullptr) continue;
+    for (const Key& k : f->keys) {
+      if (k == Key{'x', 5} || k == Key{'x', 1}) {
+        expected.push_back(id);
+        break;
+      }
+    }
+  }
+  ASSERT_GT(expected.size(), 10u);
+  EXPECT_EQ(w.FactorsOfAny(keys), expected);
+  EXPECT_TRUE(w.FactorsOfAny({{'q', 1}}).empty());
+}
+
 TEST(Window, ExternalBlocksStayOwnedByTheCaller) {
   Window w;
   double storage[2] = {1.0, 2.0};
