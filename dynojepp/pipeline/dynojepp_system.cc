@@ -110,6 +110,12 @@ DynoJeppConfig::DynoJeppConfig() {
   // "Performance", session 7): with Ceres' relative 1e-6 alone its last LM
   // iteration gained ~0.005 of a cost of ~3000 and was the dearest one.
   estimation_stage.remaining_decrease_tolerance = 0.01;
+  // At most 20 CG iterations per LM iteration of the estimation stage
+  // (README "Performance", session 8): a typical LM iteration needs ~7; on
+  // the bench the hardest solves took up to 98 over three LM iterations
+  // (p99 78, each ~0.3 ms) and were the slowest steps; capped: max 46, p99
+  // 36, the same LM iteration count in every step.
+  estimation_stage.max_linear_solver_iterations = 20;
 }
 
 DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
@@ -138,6 +144,11 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
       throw std::invalid_argument(
           "DynoJeppSystem: StageOptions::remaining_decrease_tolerance must be "
           "finite and >= 0");
+    }
+    if (o->max_linear_solver_iterations < 0) {
+      throw std::invalid_argument(
+          "DynoJeppSystem: StageOptions::max_linear_solver_iterations must be "
+          ">= 0");
     }
   }
   if (config.mpc.horizon < 1 || !(config.mpc.dt > 0.0)) {
@@ -337,6 +348,7 @@ SolveReport DynoJeppSystem::SolveStage(
     double ftol = 0.0;
     double radius = 0.0;
     double remaining = 0.0;
+    int linear_cap = 0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
     for (Module m : variable_modules) {
@@ -354,7 +366,17 @@ SolveReport DynoJeppSystem::SolveStage(
       radius = std::max(radius, o.initial_trust_region_radius);
       remaining = first ? o.remaining_decrease_tolerance
                         : std::min(remaining, o.remaining_decrease_tolerance);
+      linear_cap =
+          (first || (linear_cap > 0 && o.max_linear_solver_iterations > 0))
+              ? std::max(linear_cap, o.max_linear_solver_iterations)
+              : 0;
       first = false;
+    }
+    if (linear_cap > 0) {
+      options.max_linear_solver_iterations =
+          std::min(options.max_linear_solver_iterations, linear_cap);
+      options.min_linear_solver_iterations =
+          std::min(options.min_linear_solver_iterations, linear_cap);
     }
     if (cap > 0)
       options.max_num_iterations = std::min(options.max_num_iterations, cap);

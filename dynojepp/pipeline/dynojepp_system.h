@@ -204,12 +204,17 @@ struct DynoJeppConfig {
   // with the smallest). Default: the estimation stage's 0.01 (the remaining
   // step within sqrt(0.02) ~ 0.14 sigma of the whole window state), see the
   // constructor.
+  // max_linear_solver_iterations: a cap on the CG iterations per LM
+  // iteration of the iterative linear solvers (0: solver's; a stage over
+  // several modules takes the largest, none if one has none). Default: the
+  // estimation stage's 20 (README "Performance", session 8).
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
     std::optional<ceres::LinearSolverType> linear_solver;
     double initial_trust_region_radius = 0.0;
     double remaining_decrease_tolerance = 0.0;
+    int max_linear_solver_iterations = 0;
   };
   StageOptions estimation_stage;
   StageOptions prediction_stage;

@@ -42,6 +42,11 @@ DynoJeppConfig TestConfig(const sim::SimulatorConfig& sim_config,
   // Converged solves, so without the estimation stage's absolute criterion
   // too (RemainingDecreaseEndsOnlyTheEstimationStage tests it).
   c.estimation_stage.remaining_decrease_tolerance = 0.0;
+  // Nor with its CG cap: at these tolerances a capped stage (inexact steps)
+  // can run into the iteration limit (step 50 of the exp03 run: 101
+  // iterations, ego 3e-6 from the converged estimate);
+  // LinearSolverCapBoundsTheEstimationStage tests it.
+  c.estimation_stage.max_linear_solver_iterations = 0;
   c.max_rounds = 5;
   // A shorter window keeps the test's cost down (five runs of 100 steps).
   c.estimator.window_size = 10;
@@ -407,6 +412,69 @@ TEST(DynoJeppSystemTest, RemainingDecreaseEndsOnlyTheEstimationStage) {
     EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument)
         << t;
   }
+}
+
+// DynoJeppConfig::StageOptions::max_linear_solver_iterations caps the CG
+// iterations of every LM iteration of its stage, and the estimates stay
+// those of the uncapped stage (inexact steps, the same optimum at the
+// tests' tight tolerances). Open loop on the recorded frames.
+TEST(DynoJeppSystemTest, LinearSolverCapBoundsTheEstimationStage) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 40;
+  constexpr int kCap = 2;
+  const auto with_cap = [&](int cap) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [cap](DynoJeppConfig* c) {
+          c->estimation_stage.max_linear_solver_iterations = cap;
+        },
+        kFrames);
+  };
+  const std::vector<StepResult> capped = with_cap(kCap);
+  const std::vector<StepResult> free = with_cap(0);  // the solver's 500
+  ASSERT_EQ(capped.size(), kFrames);
+  ASSERT_EQ(free.size(), kFrames);
+  int binding = 0, capped_cg = 0, free_cg = 0;
+  double max_pose_difference = 0.0, capped_error = 0.0, free_error = 0.0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(capped[k].ok) << k << ": " << capped[k].reason;
+    ASSERT_TRUE(free[k].ok) << k << ": " << free[k].reason;
+    ASSERT_FALSE(capped[k].stages.empty());
+    ASSERT_FALSE(free[k].stages.empty());
+    const SolveReport& c = capped[k].stages[0];
+    const SolveReport& f = free[k].stages[0];
+    EXPECT_LE(c.linear_solver_iterations, kCap * c.iterations) << k;
+    binding += f.linear_solver_iterations > kCap * f.iterations;
+    capped_cg += c.linear_solver_iterations;
+    free_cg += f.linear_solver_iterations;
+    max_pose_difference =
+        std::max(max_pose_difference,
+                 PoseDistance(capped[k].ego_pose, free[k].ego_pose));
+    const Eigen::Vector3d truth =
+        rec.ground_truth[k].T_world_body.translation();
+    capped_error += (capped[k].ego_pose.translation() - truth).norm();
+    free_error += (free[k].ego_pose.translation() - truth).norm();
+  }
+  capped_error /= kFrames;
+  free_error /= kFrames;
+  std::cout << "estimation CG iterations " << free_cg << " -> " << capped_cg
+            << " (cap binding in " << binding << "/" << kFrames
+            << " uncapped stages), max pose difference " << max_pose_difference
+            << ", mean position error " << free_error << " -> " << capped_error
+            << "\n";
+  EXPECT_GT(binding, static_cast<int>(kFrames) / 2);
+  // Measured: 5486 -> 6200 CG iterations (more, cruder LM steps), 1.8 mm
+  // apart at most (the marginalisations linearise at slightly different
+  // points, as in RemainingDecreaseEndsOnlyTheEstimationStage).
+  EXPECT_LT(capped_error, 1.05 * free_error);
+  EXPECT_LT(max_pose_difference, 5e-3);
+
+  DynoJeppConfig bad = TestConfig(
+      rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
+  bad.prediction_stage.max_linear_solver_iterations = -1;
+  EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument);
 }
 
 TEST(DynoJeppSystemTest, UndirectedPlanningMovesTheEstimate) {
