@@ -77,6 +77,7 @@ DEFINE_string(
     "remaining_decrease_tolerance; remtol0: off), nomerge "
     "(Marginalizer::Options::merge_shared_blocks off), "
     "nobatch (Marginalizer::Options::batched_point_elimination off), "
+    "nostagger (EstimatorOptions::stagger_static_tracks off), "
     "estlinitersK (the estimation stage's max_linear_solver_iterations; "
     "estliniters0: the solver's), "
     "plantrrX / esttrrX (the planning / estimation stage's initial "
@@ -214,6 +215,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
     } else if (part.rfind("estliniters", 0) == 0) {
       c->estimation_stage.max_linear_solver_iterations =
           std::stoi(part.substr(11));
+    } else if (part == "nostagger") {
+      c->estimator.stagger_static_tracks = false;
     } else if (part.rfind("plantrr", 0) == 0) {
       c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {

@@ -621,6 +621,12 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
       }
     }
   }
+  if (policy == PointMarginalization::kMarginalizeTracks &&
+      options_.stagger_static_tracks) {
+    sum->early_static_points = StaggerStaticTracks(&marg, &marg_points);
+  }
+  for (const Key& key : marg_points)
+    if (key.symbol == 'l') ++sum->marginalized_static_points;
   if (options_.point_marginalization ==
       PointMarginalization::kDropObservations) {
     for (const auto& obs : observations) {
@@ -659,6 +665,48 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
   return Status::Ok();
+}
+
+int Estimator::StaggerStaticTracks(std::vector<Key>* marg,
+                                   std::set<Key>* marg_points) {
+  int leaving = 0;  // static tracks marginalised with the oldest frame
+  for (const Key& key : *marg_points)
+    if (key.symbol == 'l') ++leaving;
+  // The other static tracks by generation (the frame their variable was
+  // made in), each in key order.
+  std::map<int64_t, std::vector<Key>> generations;
+  int live = leaving;
+  for (const auto& [key, last] : point_last_frame_) {
+    if (key.symbol != 'l' || marg_points->count(key)) continue;
+    const BlockInfo* block = window_.Find(key);
+    if (block == nullptr) continue;
+    generations[block->frame].push_back(key);
+    ++live;
+  }
+  const double mean =
+      static_cast<double>(live) / static_cast<double>(window_frames_.size());
+  int wanted = static_cast<int>(std::lround(mean)) - leaving;
+  int early = 0;
+  for (auto& [frame, keys] : generations) {
+    if (wanted <= 0) break;
+    if (static_cast<double>(keys.size()) <= 2.0 * mean) continue;
+    // Down to the mean at most; the tracks seen least recently first (they
+    // are the likeliest to have left the view), ties by key.
+    const int n = std::min<int>(
+        wanted,
+        static_cast<int>(keys.size()) - static_cast<int>(std::lround(mean)));
+    std::stable_sort(keys.begin(), keys.end(), [&](const Key& a, const Key& b) {
+      return point_last_frame_.at(a) < point_last_frame_.at(b);
+    });
+    for (int i = 0; i < n; ++i) {
+      marg->push_back(keys[i]);
+      marg_points->insert(keys[i]);
+      point_last_frame_.erase(keys[i]);
+    }
+    wanted -= n;
+    early += n;
+  }
+  return early;
 }
 
 bool Estimator::ObjectGroups(const std::vector<Key>& marg,

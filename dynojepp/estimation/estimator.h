@@ -191,6 +191,24 @@ struct EstimatorOptions {
   // (ObjectPriors above; the default keeps the cost of a solve linear in
   // the number of objects).
   ObjectPriors object_priors = ObjectPriors::kShared;
+  // kMarginalizeTracks: spread the static tracks' restarts over the frames
+  // (issue #8, README "Performance"). A static track is marginalised when
+  // the frame it started in leaves and restarts at its next observation, so
+  // tracks that started together leave together again window_size + 1
+  // frames later: after the first frame (which starts every visible track)
+  // the marginalisation eliminates almost nothing for window_size frames
+  // and then a whole generation at once (~300 points with ~6000 factors on
+  // the reference scene: the step's slowest part). With this on, when the
+  // frame leaving has fewer static tracks than the window's mean per frame
+  // (the live static tracks over the frames in the window), tracks of the
+  // oldest generation holding more than twice that mean are marginalised
+  // with it, early, up to the mean: they restart one frame later, so the
+  // generations even out within one window length and then stay even. A
+  // track marginalised early keeps all its observations' information (in
+  // the prior, linearised like every other marginalised track); what it
+  // loses, once, is the link between its two segments, which every track
+  // loses at each restart anyway. false: the generations as they come.
+  bool stagger_static_tracks = true;
   Marginalizer::Options marginalizer;
   // The object-centre fit (ObjectCentre below); its radius is the default
   // when a query gives none (unset: the radius is fitted too, bounded).
@@ -213,6 +231,10 @@ struct FrameSummary {
   int num_parameter_blocks = 0;
   int num_residual_blocks = 0;
   int prior_rank = 0;
+  // Static point variables eliminated by this frame's marginalisation, and
+  // of those the tracks marginalised early (stagger_static_tracks).
+  int marginalized_static_points = 0;
+  int early_static_points = 0;
 };
 
 // The centre of an object in its current keyframe (Estimator::ObjectCentre).
@@ -338,6 +360,10 @@ class Estimator {
   // Copies the window's solved pose and motion blocks into the query state.
   void UpdateFromWindow();
   Status MarginalizeOldest(FrameSummary* summary);
+  // stagger_static_tracks: adds the static tracks to marginalise early to
+  // `marg` and `marg_points` (which hold the oldest frame's); returns how
+  // many.
+  int StaggerStaticTracks(std::vector<Key>* marg, std::set<Key>* marg_points);
   // Copies the window's dynamic points of every object's current keyframe
   // (and where they were last seen from) into surfaces_.
   void UpdateSurfaces();
