@@ -77,7 +77,8 @@ DEFINE_string(
     "remaining_decrease_tolerance; remtol0: off), nomerge "
     "(Marginalizer::Options::merge_shared_blocks off), "
     "nobatch (Marginalizer::Options::batched_point_elimination off), "
-    "nostagger (EstimatorOptions::stagger_static_tracks off), "
+    "nostagger (EstimatorOptions::stagger_static_tracks off), nogate "
+    "(EstimatorOptions::max_motion_init_rotation 0: no gate), "
     "estlinitersK (the estimation stage's max_linear_solver_iterations; "
     "estliniters0: the solver's), "
     "plantrrX / esttrrX (the planning / estimation stage's initial "
@@ -217,6 +218,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
           std::stoi(part.substr(11));
     } else if (part == "nostagger") {
       c->estimator.stagger_static_tracks = false;
+    } else if (part == "nogate") {
+      c->estimator.max_motion_init_rotation = 0.0;
     } else if (part.rfind("plantrr", 0) == 0) {
       c->planning_stage.initial_trust_region_radius = std::stod(part.substr(7));
     } else if (part.rfind("trr", 0) == 0) {

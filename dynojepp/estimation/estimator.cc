@@ -115,6 +115,10 @@ Status Estimator::ValidateOptions(const EstimatorOptions& o) {
     return Status::Error(
         "options.max_anchor_tracks_per_object: must be >= -1 (-1: all)");
   }
+  if (!std::isfinite(o.max_motion_init_rotation)) {
+    return Status::Error(
+        "options.max_motion_init_rotation: must be finite (<= 0: no gate)");
+  }
   if (o.min_object_points < 1) {
     return Status::Error("options.min_object_points: must be >= 1");
   }
@@ -406,6 +410,15 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
           it2->second.keyframe == o.keyframe) {
         H_init = H_prev * it2->second.H.inverse() * H_prev;
       }
+      // The constant-velocity prediction: what an alignment may not turn
+      // away from by more than max_motion_init_rotation.
+      const SE3d H_rolled = H_init;
+      const double gate = options_.max_motion_init_rotation;
+      auto plausible = [&](const SE3d& H) {
+        return gate <= 0.0 ||
+               Eigen::AngleAxisd((H_rolled.inverse() * H).rotation()).angle() <=
+                   gate;
+      };
       if (n_known >= 3) {
         const Eigen::Matrix3Xd s = src.leftCols(n_known),
                                d = dst.leftCols(n_known);
@@ -413,7 +426,7 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
             (s.colwise() - s.rowwise().mean()).jacobiSvd().singularValues();
         if (spread[1] > 1e-3) {
           const Eigen::Matrix4d T = Eigen::umeyama(s, d, false);
-          if (T.allFinite()) H_init = FromMatrix(T);
+          if (T.allFinite() && plausible(FromMatrix(T))) H_init = FromMatrix(T);
         }
       }
       if (options_.align_new_motions) {
@@ -433,7 +446,8 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
         }
         const PoseAlignment aligned = AlignPose(
             known, H_init.inverse() * X_init, Matrix6d::Zero(), alignment);
-        if (aligned.aligned) H_init = X_init * aligned.T_world_body.inverse();
+        const SE3d H_aligned = X_init * aligned.T_world_body.inverse();
+        if (aligned.aligned && plausible(H_aligned)) H_init = H_aligned;
       }
     }
     H_init.ToArray(buffer);

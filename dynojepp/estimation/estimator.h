@@ -179,6 +179,19 @@ struct EstimatorOptions {
   bool align_new_motions = true;
   // Its settings (huber_threshold is taken from the option above).
   PoseAlignmentOptions alignment;
+  // A new motion H_k of a tracked object starts from the constant-velocity
+  // prediction H_{k-1} H_{k-2}^{-1} H_{k-1} (H_{k-1} at the second frame of
+  // a keyframe), replaced by the alignment of the object's known points
+  // (Umeyama, then the refinement above) only if that turns at most this
+  // (rad) away from the prediction. With the few noisy points of a small or
+  // distant object (3-6), Umeyama fits the noise with a motion turned by
+  // 40-165 deg often enough, and the solve then keeps that local minimum
+  // (no smoothing factor holds the first two motions of a keyframe): the
+  // object's estimate flips and its motion error (ME_r) jumps (README
+  // "Experiments", the bullet on the object-rotation failure mode). 0.5 rad
+  // in one frame is far beyond the change of turn rate of the objects
+  // planned around; the solve itself is not bounded. <= 0: no gate.
+  double max_motion_init_rotation = 0.5;
   // An object needs this many points in a frame to get a motion there (fewer
   // are ignored for that frame): H_k has 6 degrees of freedom.
   int min_object_points = 3;
