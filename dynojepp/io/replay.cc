@@ -138,6 +138,10 @@ void ApplyEstimatorConfig(const std::string& path, EstimatorOptions* o) {
     } else if (e.key == "max_iterations") {
       o->solver.max_num_iterations = kv.ToInt(e);
       if (o->solver.max_num_iterations < 1) kv.Fail(e, "expected >= 1");
+    } else if (e.key == "stagger_static_tracks") {
+      o->stagger_static_tracks = kv.ToBool(e);
+    } else if (e.key == "max_motion_init_rotation") {
+      o->max_motion_init_rotation = kv.ToDouble(e);  // finite
     } else if (e.key == "point_marginalization") {
       if (e.value == "markov_blanket") {
         o->point_marginalization = PointMarginalization::kMarkovBlanket;
@@ -220,6 +224,8 @@ DynoJeppConfig JointConfig(const MeasurementDataset& d,
   c.estimator.window_size = eo.window_size;
   c.estimator.huber_threshold = eo.huber_threshold;
   c.estimator.min_object_points = eo.min_object_points;
+  c.estimator.stagger_static_tracks = eo.stagger_static_tracks;
+  c.estimator.max_motion_init_rotation = eo.max_motion_init_rotation;
   return c;
 }
 

@@ -97,8 +97,10 @@ struct ReplayResult {
 
 // Estimator options from a "key: value" file (window_size, huber_threshold,
 // min_object_points, max_iterations, point_marginalization:
-// markov_blanket|marginalize_tracks|drop_observations); unknown keys and bad
-// values throw ParseError.
+// markov_blanket|marginalize_tracks|drop_observations, stagger_static_tracks:
+// true|false, max_motion_init_rotation: rad; EstimatorOptions has their
+// meaning); unknown keys and bad values throw ParseError. The joint step
+// (plan) takes all but max_iterations and point_marginalization.
 void ApplyEstimatorConfig(const std::string& path, EstimatorOptions* options);
 
 // Replays the dataset. options.T_body_camera and initial_pose should come

@@ -251,13 +251,26 @@ TEST(ReplayTest, EstimatorConfigFile) {
   {
     std::ofstream out(path);
     out << "window_size: 6\nhuber_threshold: 1.5\n"
-           "point_marginalization: drop_observations\n";
+           "point_marginalization: drop_observations\n"
+           "stagger_static_tracks: false\nmax_motion_init_rotation: 0.25\n";
   }
   EstimatorOptions o;
+  ASSERT_TRUE(o.stagger_static_tracks);
+  ASSERT_NE(o.max_motion_init_rotation, 0.25);
   ApplyEstimatorConfig(path, &o);
   EXPECT_EQ(o.window_size, 6);
   EXPECT_EQ(o.huber_threshold, 1.5);
   EXPECT_EQ(o.point_marginalization, PointMarginalization::kDropObservations);
+  EXPECT_FALSE(o.stagger_static_tracks);
+  EXPECT_EQ(o.max_motion_init_rotation, 0.25);
+  for (const char* bad :
+       {"stagger_static_tracks: maybe\n", "max_motion_init_rotation: nan\n"}) {
+    {
+      std::ofstream out(path);
+      out << "window_size: 6\n" << bad;
+    }
+    EXPECT_THROW(ApplyEstimatorConfig(path, &o), ParseError) << bad;
+  }
   {
     std::ofstream out(path);
     out << "window_size: 6\nwindow_sise: 4\n";
