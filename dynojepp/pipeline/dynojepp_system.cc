@@ -351,14 +351,18 @@ SolveReport DynoJeppSystem::SolveStage(
     int linear_cap = 0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
+    // A cap over several modules: the largest, none (0) if one has none.
+    auto largest_cap = [&first](int combined, int module_cap) {
+      return (first || (combined > 0 && module_cap > 0))
+                 ? std::max(combined, module_cap)
+                 : 0;
+    };
     for (Module m : variable_modules) {
       const DynoJeppConfig::StageOptions& o =
           m == Module::kEstimation   ? config_.estimation_stage
           : m == Module::kPrediction ? config_.prediction_stage
                                      : config_.planning_stage;
-      cap = (first || (cap > 0 && o.max_num_iterations > 0))
-                ? std::max(cap, o.max_num_iterations)
-                : 0;
+      cap = largest_cap(cap, o.max_num_iterations);
       ftol =
           first ? o.function_tolerance : std::min(ftol, o.function_tolerance);
       linear =
@@ -366,10 +370,7 @@ SolveReport DynoJeppSystem::SolveStage(
       radius = std::max(radius, o.initial_trust_region_radius);
       remaining = first ? o.remaining_decrease_tolerance
                         : std::min(remaining, o.remaining_decrease_tolerance);
-      linear_cap =
-          (first || (linear_cap > 0 && o.max_linear_solver_iterations > 0))
-              ? std::max(linear_cap, o.max_linear_solver_iterations)
-              : 0;
+      linear_cap = largest_cap(linear_cap, o.max_linear_solver_iterations);
       first = false;
     }
     if (linear_cap > 0) {
