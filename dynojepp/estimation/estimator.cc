@@ -426,7 +426,10 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
             (s.colwise() - s.rowwise().mean()).jacobiSvd().singularValues();
         if (spread[1] > 1e-3) {
           const Eigen::Matrix4d T = Eigen::umeyama(s, d, false);
-          if (T.allFinite() && plausible(FromMatrix(T))) H_init = FromMatrix(T);
+          if (T.allFinite()) {
+            const SE3d H_umeyama = FromMatrix(T);
+            if (plausible(H_umeyama)) H_init = H_umeyama;
+          }
         }
       }
       if (options_.align_new_motions) {
@@ -635,12 +638,15 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
       }
     }
   }
+  int leaving = 0;  // static tracks marginalised with frame f
+  for (const Key& key : marg_points)
+    if (key.symbol == 'l') ++leaving;
   if (policy == PointMarginalization::kMarginalizeTracks &&
       options_.stagger_static_tracks) {
-    sum->early_static_points = StaggerStaticTracks(&marg, &marg_points);
+    sum->early_static_points =
+        StaggerStaticTracks(leaving, &marg, &marg_points);
   }
-  for (const Key& key : marg_points)
-    if (key.symbol == 'l') ++sum->marginalized_static_points;
+  sum->marginalized_static_points = leaving + sum->early_static_points;
   if (options_.point_marginalization ==
       PointMarginalization::kDropObservations) {
     for (const auto& obs : observations) {
@@ -681,11 +687,9 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
   return Status::Ok();
 }
 
-int Estimator::StaggerStaticTracks(std::vector<Key>* marg,
+int Estimator::StaggerStaticTracks(int leaving,
+                                   std::vector<Key>* marg,
                                    std::set<Key>* marg_points) {
-  int leaving = 0;  // static tracks marginalised with the oldest frame
-  for (const Key& key : *marg_points)
-    if (key.symbol == 'l') ++leaving;
   // The other static tracks by generation (the frame their variable was
   // made in), each in key order.
   std::map<int64_t, std::vector<Key>> generations;
@@ -699,16 +703,15 @@ int Estimator::StaggerStaticTracks(std::vector<Key>* marg,
   }
   const double mean =
       static_cast<double>(live) / static_cast<double>(window_frames_.size());
-  int wanted = static_cast<int>(std::lround(mean)) - leaving;
+  const int target = static_cast<int>(std::lround(mean));
+  int wanted = target - leaving;
   int early = 0;
   for (auto& [frame, keys] : generations) {
     if (wanted <= 0) break;
     if (static_cast<double>(keys.size()) <= 2.0 * mean) continue;
     // Down to the mean at most; the tracks seen least recently first (they
     // are the likeliest to have left the view), ties by key.
-    const int n = std::min<int>(
-        wanted,
-        static_cast<int>(keys.size()) - static_cast<int>(std::lround(mean)));
+    const int n = std::min<int>(wanted, static_cast<int>(keys.size()) - target);
     std::stable_sort(keys.begin(), keys.end(), [&](const Key& a, const Key& b) {
       return point_last_frame_.at(a) < point_last_frame_.at(b);
     });

@@ -374,9 +374,11 @@ class Estimator {
   void UpdateFromWindow();
   Status MarginalizeOldest(FrameSummary* summary);
   // stagger_static_tracks: adds the static tracks to marginalise early to
-  // `marg` and `marg_points` (which hold the oldest frame's); returns how
-  // many.
-  int StaggerStaticTracks(std::vector<Key>* marg, std::set<Key>* marg_points);
+  // `marg` and `marg_points` (which hold the oldest frame's, `leaving` of
+  // them static tracks); returns how many.
+  int StaggerStaticTracks(int leaving,
+                          std::vector<Key>* marg,
+                          std::set<Key>* marg_points);
   // Copies the window's dynamic points of every object's current keyframe
   // (and where they were last seen from) into surfaces_.
   void UpdateSurfaces();
