@@ -80,7 +80,9 @@ DEFINE_string(
     "nostagger (EstimatorOptions::stagger_static_tracks off), nogate "
     "(EstimatorOptions::max_motion_init_rotation 0: no gate), "
     "estlinitersK (the estimation stage's max_linear_solver_iterations; "
-    "estliniters0: the solver's), "
+    "estliniters0: the solver's), eststepsK (the estimation stage's "
+    "max_successful_steps; eststeps0: no limit), objrefK "
+    "(DynoJeppConfig::object_refinement_steps; objref0: none), "
     "plantrrX / esttrrX (the planning / estimation stage's initial "
     "trust region radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), nojacobi (no Jacobi "
@@ -213,6 +215,10 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
           std::stod(part.substr(6));
     } else if (part == "nobatch") {
       c->estimator.marginalizer.batched_point_elimination = false;
+    } else if (part.rfind("objref", 0) == 0) {
+      c->object_refinement_steps = std::stoi(part.substr(6));
+    } else if (part.rfind("eststeps", 0) == 0) {
+      c->estimation_stage.max_successful_steps = std::stoi(part.substr(8));
     } else if (part.rfind("estliniters", 0) == 0) {
       c->estimation_stage.max_linear_solver_iterations =
           std::stoi(part.substr(11));

@@ -18,6 +18,7 @@
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/graph/remaining_decrease.h"
+#include "dynojepp/graph/step_limit.h"
 
 namespace dynojepp {
 namespace {
@@ -116,6 +117,19 @@ DynoJeppConfig::DynoJeppConfig() {
   // (p99 78, each ~0.3 ms) and were the slowest steps; capped: max 46, p99
   // 36, the same LM iteration count in every step.
   estimation_stage.max_linear_solver_iterations = 20;
+  // Not set here (README "Performance", session 9): the estimation stage's
+  // max_successful_steps, an initial_trust_region_radius of 1e8 (a
+  // Gauss-Newton first step) and object_refinement_steps. Ceres starts every
+  // solve at its initial radius (1e4: damping 1e-4 diag(J^T J)), which holds
+  // back the weakly observed directions (the motion of an object seen with
+  // 3-6 points): one exp04 route-replay frame took 6 LM steps (670 -> 602
+  // -> 588 -> 584 -> 583.5), from 1e8 one (670 -> 582.4). One or two steps
+  // per frame from 1e8 cut the step's instructions by 4-32 % on the bench,
+  // but each variant cost accuracy or robustness somewhere: one step grew
+  // the closed-loop object motion errors ~40 %; one step + 2 object steps
+  // (-12 %) and two steps (-4 %) recovered from a 1 m odometry spike a frame
+  // or two later than the unlimited stage (test/eval's fault loop); 1e8
+  // alone had one closed-loop run at 11.7 deg ME_r in 100.
 }
 
 DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
@@ -150,6 +164,20 @@ DynoJeppSystem::DynoJeppSystem(const DynoJeppConfig& config, const Esdf* esdf)
           "DynoJeppSystem: StageOptions::max_linear_solver_iterations must be "
           ">= 0");
     }
+    if (o->max_successful_steps < 0) {
+      throw std::invalid_argument(
+          "DynoJeppSystem: StageOptions::max_successful_steps must be >= 0");
+    }
+    if (!(o->initial_trust_region_radius >= 0.0) ||
+        !std::isfinite(o->initial_trust_region_radius)) {
+      throw std::invalid_argument(
+          "DynoJeppSystem: StageOptions::initial_trust_region_radius must be "
+          "finite and >= 0");
+    }
+  }
+  if (config.object_refinement_steps < 0) {
+    throw std::invalid_argument(
+        "DynoJeppSystem: object_refinement_steps must be >= 0");
   }
   if (config.mpc.horizon < 1 || !(config.mpc.dt > 0.0)) {
     throw std::invalid_argument("DynoJeppSystem: horizon >= 1 and dt > 0");
@@ -317,6 +345,29 @@ void DynoJeppSystem::WarmStartHorizon(const Eigen::Vector3d& pose,
   ShiftHorizon(previous_plan_, config_.mpc.dt, &horizon_);
 }
 
+namespace {
+
+// Adds a follow-up solve of the same stage to its report: counts and times
+// summed, the final cost the follow-up's (a true cost of the whole problem,
+// as the stage's); the stage's termination stays.
+void AddRefinement(const SolveReport& r, SolveReport* stage) {
+  stage->rounds += r.rounds;
+  stage->iterations += r.iterations;
+  stage->successful_steps += r.successful_steps;
+  stage->unsuccessful_steps += r.unsuccessful_steps;
+  if (r.usable()) stage->final_cost = r.final_cost;
+  stage->true_cost_evaluations += r.true_cost_evaluations;
+  stage->reevaluated_residual_blocks += r.reevaluated_residual_blocks;
+  stage->time_seconds += r.time_seconds;
+  stage->preprocessor_seconds += r.preprocessor_seconds;
+  stage->residual_seconds += r.residual_seconds;
+  stage->jacobian_seconds += r.jacobian_seconds;
+  stage->linear_solver_seconds += r.linear_solver_seconds;
+  stage->linear_solver_iterations += r.linear_solver_iterations;
+}
+
+}  // namespace
+
 bool DynoJeppSystem::StagedEstimation() const {
   return config_.flow == FlowConfig::kDecoupled ||
          (config_.strategy == SolveStrategy::kModuleSweep &&
@@ -324,31 +375,48 @@ bool DynoJeppSystem::StagedEstimation() const {
 }
 
 SolveReport DynoJeppSystem::SolveStage(
-    const std::vector<Module>& variable_modules, int max_rounds, bool resolve) {
+    const std::vector<Module>& variable_modules,
+    int max_rounds,
+    bool resolve,
+    bool objects_only) {
   Window& window = estimator_.window();
   ceres::Problem& problem = window.problem();
   // One map lookup per block (the block's data pointer is in its info),
   // then Ceres directly: this runs over every block of the window for each
   // stage.
   std::vector<double*> frozen;
+  int variable_objects = 0;
   for (const Key& key : window.Keys()) {
     const BlockInfo* info = window.Find(key);
-    if (std::find(variable_modules.begin(),
-                  variable_modules.end(),
-                  info->module) == variable_modules.end() &&
+    const bool held = objects_only && info->module == Module::kEstimation &&
+                      key.symbol != MotionKey(0, 0).symbol &&
+                      key.symbol != DynamicPointKey(0, 0).symbol;
+    if ((held || std::find(variable_modules.begin(),
+                           variable_modules.end(),
+                           info->module) == variable_modules.end()) &&
         !problem.IsParameterBlockConstant(info->data)) {
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
+    } else if (objects_only && !held &&
+               info->module == Module::kEstimation &&
+               !problem.IsParameterBlockConstant(info->data)) {
+      ++variable_objects;
     }
+  }
+  if (objects_only && variable_objects == 0) {
+    for (double* data : frozen) problem.SetParameterBlockVariable(data);
+    return SolveReport{};  // nothing to refine (no rounds)
   }
   ceres::Solver::Options options = config_.solver;
   std::unique_ptr<RemainingDecreaseCallback> converged;
+  std::unique_ptr<SuccessfulStepLimitCallback> step_limit;
   if (StagedEstimation() && variable_modules.size() < 3) {
     int cap = 0;
     double ftol = 0.0;
     double radius = 0.0;
     double remaining = 0.0;
     int linear_cap = 0;
+    int step_cap = 0;
     std::optional<ceres::LinearSolverType> linear;
     bool first = true;
     // A cap over several modules: the largest, none (0) if one has none.
@@ -371,6 +439,7 @@ SolveReport DynoJeppSystem::SolveStage(
       remaining = first ? o.remaining_decrease_tolerance
                         : std::min(remaining, o.remaining_decrease_tolerance);
       linear_cap = largest_cap(linear_cap, o.max_linear_solver_iterations);
+      step_cap = largest_cap(step_cap, o.max_successful_steps);
       first = false;
     }
     if (linear_cap > 0) {
@@ -391,6 +460,14 @@ SolveReport DynoJeppSystem::SolveStage(
     if (remaining > 0.0) {
       converged = std::make_unique<RemainingDecreaseCallback>(remaining);
       options.callbacks.push_back(converged.get());
+    }
+    // (With the estimation stage's linear solver: SPARSE_SCHUR instead,
+    // whose symbolic analysis is redone every solve, cost 2 % more
+    // instructions per step on the bench than ~27 CG iterations.)
+    if (objects_only) step_cap = config_.object_refinement_steps;
+    if (step_cap > 0) {
+      step_limit = std::make_unique<SuccessfulStepLimitCallback>(step_cap);
+      options.callbacks.push_back(step_limit.get());
     }
   }
   SolveReport report =
@@ -601,6 +678,12 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   // RefreshPrediction also re-decides the map-aware turn end from them.
   auto estimation_stage = [&]() {
     if (!stage({Module::kEstimation}, 1)) return false;
+    if (config_.object_refinement_steps > 0) {
+      // Reported as part of the estimation stage. A failed refinement
+      // leaves the stage's estimate (Ceres does not write back on FAILURE).
+      const SolveReport r = SolveStage({Module::kEstimation}, 1, false, true);
+      AddRefinement(r, &stages.back());
+    }
     for (size_t j = 0; j < predicted.size(); ++j) {
       const PredictionAnchor& a = predicted_anchors[j];
       RefreshConservativeAnchor(config_.prediction, a);

@@ -208,6 +208,13 @@ struct DynoJeppConfig {
   // iteration of the iterative linear solvers (0: solver's; a stage over
   // several modules takes the largest, none if one has none). Default: the
   // estimation stage's 20 (README "Performance", session 8).
+  // max_successful_steps: the stage ends after this many accepted LM steps
+  // (SuccessfulStepLimitCallback; rejected steps do not count; 0: no limit;
+  // a stage over several modules takes the largest, none if one has none).
+  // Default 0 everywhere; with initial_trust_region_radius 1e8 a stage of
+  // one or two Gauss-Newton-like steps per frame (README "Performance",
+  // session 9: 4-32 % fewer instructions per step, with the accuracy and
+  // robustness costs measured there).
   struct StageOptions {
     int max_num_iterations = 0;
     double function_tolerance = 0.0;
@@ -215,10 +222,24 @@ struct DynoJeppConfig {
     double initial_trust_region_radius = 0.0;
     double remaining_decrease_tolerance = 0.0;
     int max_linear_solver_iterations = 0;
+    int max_successful_steps = 0;
   };
   StageOptions estimation_stage;
   StageOptions prediction_stage;
   StageOptions planning_stage;
+  // After the estimation stage of a staged solve, this many accepted LM steps
+  // on the objects' blocks alone (motions H and dynamic points m; the ego
+  // poses and static points held), with the estimation stage's options; 0
+  // (the default): none. Reported as part of the estimation stage
+  // (StepResult::stages[0]). Meant for estimation_stage.max_successful_steps
+  // 1: one full step leaves the objects' bilinear H m terms short of their
+  // optimum, and this finishes them at about a third of the price of a
+  // second full step. Not the default: one step + 2 here needs 12 % fewer
+  // instructions per step on the bench than the default estimation stage,
+  // with the closed-loop motion errors within a few per cent, but recovers
+  // from a 1 m odometry spike in three frames instead of one (README
+  // "Performance", session 9).
+  int object_refinement_steps = 0;
   SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)
@@ -359,9 +380,13 @@ class DynoJeppSystem {
   bool StagedEstimation() const;
   // resolve: a re-solve of the planning stage (the plan-check retry, the
   // reverse escape), which keeps the solver's initial trust region radius.
+  // objects_only: of the estimation blocks only the objects' (motions H,
+  // dynamic points m) are variable, and the stage ends after
+  // config_.object_refinement_steps accepted steps.
   SolveReport SolveStage(const std::vector<Module>& variable_modules,
                          int max_rounds = 0,
-                         bool resolve = false);
+                         bool resolve = false,
+                         bool objects_only = false);
 
   DynoJeppConfig config_;
   const Esdf* esdf_;

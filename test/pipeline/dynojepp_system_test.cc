@@ -477,6 +477,161 @@ TEST(DynoJeppSystemTest, LinearSolverCapBoundsTheEstimationStage) {
   EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument);
 }
 
+// The estimation stage's step limit (README "Performance", session 9):
+// StageOptions::max_successful_steps with the first step undamped
+// (initial_trust_region_radius 1e8), and object_refinement_steps after one
+// step (all three off by default). Against the stage solved to tight
+// tolerances (TestConfig), open loop on the recorded frames: the ego and the
+// objects' newest frame-to-frame motions are as accurate with two steps and
+// with one; one step at Ceres' initial radius (1e4) leaves the motions
+// behind; the refinement holds the ego, moves the objects and brings their
+// motions back to the converged error.
+TEST(DynoJeppSystemTest, EstimationStepLimitKeepsTheEstimate) {
+  const Recording& rec = DirectedRun();
+  const size_t kFrames = rec.frames.size();  // 100
+  const DynoJeppConfig defaults;
+  EXPECT_EQ(defaults.estimation_stage.max_successful_steps, 0);
+  EXPECT_EQ(defaults.estimation_stage.initial_trust_region_radius, 0.0);
+  EXPECT_EQ(defaults.object_refinement_steps, 0);
+  const auto run = [&](int steps, double radius, int refinement) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [=](DynoJeppConfig* c) {
+          c->estimation_stage.max_successful_steps = steps;
+          c->estimation_stage.initial_trust_region_radius = radius;
+          c->object_refinement_steps = refinement;
+        },
+        kFrames);
+  };
+  constexpr double radius = 1e8;
+  constexpr int kRefinement = 2;
+  const std::vector<StepResult> two = run(2, radius, 0);
+  const std::vector<StepResult> converged = run(0, radius, 0);
+  const std::vector<StepResult> one = run(1, radius, 0);
+  const std::vector<StepResult> fast = run(1, radius, kRefinement);
+  const std::vector<StepResult> damped = run(1, 0.0, 0);  // the solver's 1e4
+  struct Errors {
+    double position = 0.0;  // mean |t - t_true| (m)
+    double motion = 0.0;    // mean rotation error of the newest ^W H (deg)
+    int motions = 0;
+    int iterations = 0;
+  };
+  const auto errors = [&](const std::vector<StepResult>& r) {
+    Errors e;
+    EXPECT_EQ(r.size(), kFrames);
+    for (size_t k = 0; k < r.size(); ++k) {
+      // (Open loop, a plan can fail where the recorded path was not
+      // planned with these estimates; the estimate is there either way.)
+      EXPECT_FALSE(r[k].stages.empty()) << k << ": " << r[k].reason;
+      if (r[k].stages.empty()) continue;
+      e.iterations += r[k].stages[0].iterations;
+      e.position += (r[k].ego_pose.translation() -
+                     rec.ground_truth[k].T_world_body.translation())
+                        .norm();
+      if (k == 0) continue;
+      for (const ObjectEstimate& o : r[k].objects) {
+        if (!o.in_view || !o.frame_to_frame || o.frame != r[k].frame)
+          continue;
+        const sim::ObjectGroundTruth* now = nullptr;
+        const sim::ObjectGroundTruth* before = nullptr;
+        for (const auto& g : rec.ground_truth[k].objects)
+          if (g.object_id == o.object) now = &g;
+        for (const auto& g : rec.ground_truth[k - 1].objects)
+          if (g.object_id == o.object) before = &g;
+        if (now == nullptr || before == nullptr) continue;
+        const SE3d truth =
+            now->T_world_object * before->T_world_object.inverse();
+        e.motion +=
+            truth.rotation().angularDistance(o.frame_to_frame->rotation());
+        ++e.motions;
+      }
+    }
+    e.position /= static_cast<double>(r.size());
+    if (e.motions > 0) e.motion = e.motion * 180.0 / M_PI / e.motions;
+    return e;
+  };
+  // The first frame the refinement changes: until then the runs are the
+  // same, and there the ego is bit for bit the one step's.
+  size_t refined = kFrames;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_FALSE(fast[k].stages.empty());
+    ASSERT_FALSE(one[k].stages.empty());
+    ASSERT_FALSE(two[k].stages.empty());
+    const SolveReport& f = fast[k].stages[0];
+    const SolveReport& s = one[k].stages[0];
+    const SolveReport& t = two[k].stages[0];
+    // Ceres counts iteration 0 as a successful step.
+    EXPECT_EQ(s.successful_steps, 2) << k;
+    EXPECT_EQ(s.termination, ceres::USER_SUCCESS) << k;
+    EXPECT_LE(t.successful_steps, 3) << k;
+    EXPECT_LE(f.successful_steps, 2 + 1 + kRefinement) << k;
+    if (refined == kFrames && f.rounds > s.rounds) refined = k;
+  }
+  ASSERT_LT(refined, kFrames);
+  EXPECT_EQ(fast[refined].ego_pose.translation(),
+            one[refined].ego_pose.translation());
+  EXPECT_EQ(fast[refined].ego_pose.rotation().coeffs(),
+            one[refined].ego_pose.rotation().coeffs());
+  // Later the objects part (and the ego follows through the next frames'
+  // steps).
+  double moved = 0.0;
+  for (size_t k = refined; k < kFrames; ++k) {
+    if (fast[k].objects.size() != one[k].objects.size()) continue;
+    for (size_t j = 0; j < fast[k].objects.size(); ++j) {
+      moved = std::max(
+          moved, PoseDistance(fast[k].objects[j].L, one[k].objects[j].L));
+    }
+  }
+  EXPECT_GT(moved, 1e-4);
+
+  const Errors e2 = errors(two), ec = errors(converged), e1 = errors(one),
+               ef = errors(fast), ed = errors(damped);
+  std::cout << "first refined frame " << refined
+            << " (objects moved by up to " << moved
+            << " later)\nestimation iterations: converged " << ec.iterations
+            << ", two steps " << e2.iterations << ", one step "
+            << e1.iterations << ", one step + refinement " << ef.iterations
+            << ", one damped step " << ed.iterations
+            << "\nmean position error (mm): " << 1e3 * ec.position << ", "
+            << 1e3 * e2.position << ", " << 1e3 * e1.position << ", "
+            << 1e3 * ef.position << ", " << 1e3 * ed.position
+            << "\nmean motion rotation error (deg, " << e2.motions
+            << " motions): " << ec.motion << ", " << e2.motion << ", "
+            << e1.motion << ", " << ef.motion << ", " << ed.motion << "\n";
+  ASSERT_GT(e2.motions, static_cast<int>(kFrames) / 3);
+  // Measured (converged / two / one / one + refinement / damped):
+  // iterations 1785 / 300 / 200 / 373 / 200; position 7.27 / 7.24 / 7.18 /
+  // 7.18 / 7.14 mm; newest motions 0.289 / 0.290 / 0.314 / 0.285 / 0.863
+  // deg (57 motions).
+  EXPECT_LT(e2.iterations, ec.iterations / 3);
+  EXPECT_LT(ef.iterations, ec.iterations / 3);
+  for (const Errors* e : {&e2, &e1, &ef}) {
+    EXPECT_LT(e->position, 1.05 * ec.position);
+  }
+  EXPECT_LT(e2.motion, 1.1 * ec.motion);
+  EXPECT_LT(ef.motion, 1.1 * ec.motion);
+  EXPECT_LT(ef.motion, e1.motion);
+  EXPECT_LT(e1.motion, 1.2 * ec.motion);
+  EXPECT_GT(ed.motion, 2.0 * e1.motion);
+
+  DynoJeppConfig bad = TestConfig(
+      rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
+  bad.estimation_stage.max_successful_steps = -1;
+  EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument);
+  bad.estimation_stage.max_successful_steps = 1;
+  bad.object_refinement_steps = -1;
+  EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument);
+  bad.object_refinement_steps = 1;
+  for (double r :
+       {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    bad.planning_stage.initial_trust_region_radius = r;
+    EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument)
+        << r;
+  }
+}
+
 TEST(DynoJeppSystemTest, UndirectedPlanningMovesTheEstimate) {
   const double diff =
       MaxEstimateDifference(Replay(DirectedRun(), FlowConfig::kUndirected));
