@@ -15,10 +15,14 @@ namespace dynojepp {
 // criteria end the solve. It returns SOLVER_TERMINATE_SUCCESSFULLY, so the
 // accepted iterate is kept.
 //
-// Use: one Levenberg-Marquardt step per frame in a sliding window, the
-// incremental smoother's "relinearise once per update". What a frame's step
-// leaves is taken up by the next frame's, as long as the estimate is not
-// marginalised first.
+// Use: a fixed number of Levenberg-Marquardt steps per frame in a sliding
+// window (DynoJeppConfig::StageOptions::max_successful_steps), where what a
+// frame's steps leave is taken up by the next frame's. Measured on this
+// problem (README "Performance", session 9), that holds for the ego but not
+// for the objects' bilinear motion-point terms (one step per frame: ~40 %
+// larger closed-loop motion errors), nor after a disturbance (a 1 m odometry
+// spike took one to two frames longer to recover from), so it is not the
+// default.
 class SuccessfulStepLimitCallback final : public ceres::IterationCallback {
  public:
   // max_steps <= 0: never ends a solve.
