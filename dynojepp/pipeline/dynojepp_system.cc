@@ -347,23 +347,23 @@ void DynoJeppSystem::WarmStartHorizon(const Eigen::Vector3d& pose,
 
 namespace {
 
-// Adds a follow-up solve of the same stage to its report: counts and times
-// summed, the final cost the follow-up's (a true cost of the whole problem,
-// as the stage's); the stage's termination stays.
-void AddRefinement(const SolveReport& r, SolveReport* stage) {
-  stage->rounds += r.rounds;
-  stage->iterations += r.iterations;
-  stage->successful_steps += r.successful_steps;
-  stage->unsuccessful_steps += r.unsuccessful_steps;
-  if (r.usable()) stage->final_cost = r.final_cost;
-  stage->true_cost_evaluations += r.true_cost_evaluations;
-  stage->reevaluated_residual_blocks += r.reevaluated_residual_blocks;
-  stage->time_seconds += r.time_seconds;
-  stage->preprocessor_seconds += r.preprocessor_seconds;
-  stage->residual_seconds += r.residual_seconds;
-  stage->jacobian_seconds += r.jacobian_seconds;
-  stage->linear_solver_seconds += r.linear_solver_seconds;
-  stage->linear_solver_iterations += r.linear_solver_iterations;
+// Adds the solve r that followed *into to it: counts and times summed, the
+// final cost r's (a true cost of the whole problem, as every stage's). The
+// termination and message stay *into's; the callers merge those.
+void AddFollowingSolve(const SolveReport& r, SolveReport* into) {
+  into->rounds += r.rounds;
+  into->iterations += r.iterations;
+  into->successful_steps += r.successful_steps;
+  into->unsuccessful_steps += r.unsuccessful_steps;
+  into->final_cost = r.final_cost;
+  into->true_cost_evaluations += r.true_cost_evaluations;
+  into->reevaluated_residual_blocks += r.reevaluated_residual_blocks;
+  into->time_seconds += r.time_seconds;
+  into->preprocessor_seconds += r.preprocessor_seconds;
+  into->residual_seconds += r.residual_seconds;
+  into->jacobian_seconds += r.jacobian_seconds;
+  into->linear_solver_seconds += r.linear_solver_seconds;
+  into->linear_solver_iterations += r.linear_solver_iterations;
 }
 
 }  // namespace
@@ -680,9 +680,13 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     if (!stage({Module::kEstimation}, 1)) return false;
     if (config_.object_refinement_steps > 0) {
       // Reported as part of the estimation stage. A failed refinement
-      // leaves the stage's estimate (Ceres does not write back on FAILURE).
+      // leaves the stage's estimate (Ceres does not write back on FAILURE),
+      // and so its final cost.
       const SolveReport r = SolveStage({Module::kEstimation}, 1, false, true);
-      AddRefinement(r, &stages.back());
+      SolveReport& estimation = stages.back();
+      const double cost = estimation.final_cost;
+      AddFollowingSolve(r, &estimation);
+      if (!r.usable()) estimation.final_cost = cost;
     }
     for (size_t j = 0; j < predicted.size(); ++j) {
       const PredictionAnchor& a = predicted_anchors[j];
@@ -901,12 +905,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     SolveReport down = stages[1];
     for (size_t i = 2; i < stages.size(); ++i) {
       const SolveReport& r = stages[i];
-      down.rounds += r.rounds;
-      down.successful_steps += r.successful_steps;
-      down.unsuccessful_steps += r.unsuccessful_steps;
-      down.iterations += r.iterations;
-      down.time_seconds += r.time_seconds;
-      down.final_cost = r.final_cost;
+      AddFollowingSolve(r, &down);
       if (!r.usable() || down.usable()) {
         down.termination = r.termination;
         down.message = r.message;
