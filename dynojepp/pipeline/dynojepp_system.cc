@@ -388,18 +388,15 @@ SolveReport DynoJeppSystem::SolveStage(
   int variable_objects = 0;
   for (const Key& key : window.Keys()) {
     const BlockInfo* info = window.Find(key);
-    const bool held = objects_only && info->module == Module::kEstimation &&
-                      key.symbol != MotionKey(0, 0).symbol &&
+    if (problem.IsParameterBlockConstant(info->data)) continue;
+    const bool held = objects_only && key.symbol != MotionKey(0, 0).symbol &&
                       key.symbol != DynamicPointKey(0, 0).symbol;
-    if ((held || std::find(variable_modules.begin(),
-                           variable_modules.end(),
-                           info->module) == variable_modules.end()) &&
-        !problem.IsParameterBlockConstant(info->data)) {
+    if (held || std::find(variable_modules.begin(),
+                          variable_modules.end(),
+                          info->module) == variable_modules.end()) {
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
-    } else if (objects_only && !held &&
-               info->module == Module::kEstimation &&
-               !problem.IsParameterBlockConstant(info->data)) {
+    } else if (objects_only) {
       ++variable_objects;
     }
   }
@@ -461,9 +458,9 @@ SolveReport DynoJeppSystem::SolveStage(
       converged = std::make_unique<RemainingDecreaseCallback>(remaining);
       options.callbacks.push_back(converged.get());
     }
-    // (With the estimation stage's linear solver: SPARSE_SCHUR instead,
-    // whose symbolic analysis is redone every solve, cost 2 % more
-    // instructions per step on the bench than ~27 CG iterations.)
+    // The object refinement keeps the estimation stage's linear solver (CG):
+    // SPARSE_SCHUR, whose symbolic analysis is redone every solve, cost 2 %
+    // more instructions per step on the bench than its ~27 CG iterations.
     if (objects_only) step_cap = config_.object_refinement_steps;
     if (step_cap > 0) {
       step_limit = std::make_unique<SuccessfulStepLimitCallback>(step_cap);
