@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "dynojepp/eval/metrics.h"
+#include "dynojepp/eval/run_record.h"
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/map/esdf.h"
 #include "dynojepp/pipeline/sim_controller.h"
@@ -518,6 +520,7 @@ TEST(DynoJeppSystemTest, EstimationStepLimitKeepsTheEstimate) {
     int motions = 0;
     int iterations = 0;
   };
+  const auto gt_objects = GroundTruthObjectPoses(rec.ground_truth);
   const auto errors = [&](const std::vector<StepResult>& r) {
     Errors e;
     EXPECT_EQ(r.size(), kFrames);
@@ -530,26 +533,21 @@ TEST(DynoJeppSystemTest, EstimationStepLimitKeepsTheEstimate) {
       e.position += (r[k].ego_pose.translation() -
                      rec.ground_truth[k].T_world_body.translation())
                         .norm();
-      if (k == 0) continue;
       for (const ObjectEstimate& o : r[k].objects) {
         if (!o.in_view || !o.frame_to_frame || o.frame != r[k].frame)
           continue;
-        const sim::ObjectGroundTruth* now = nullptr;
-        const sim::ObjectGroundTruth* before = nullptr;
-        for (const auto& g : rec.ground_truth[k].objects)
-          if (g.object_id == o.object) now = &g;
-        for (const auto& g : rec.ground_truth[k - 1].objects)
-          if (g.object_id == o.object) before = &g;
-        if (now == nullptr || before == nullptr) continue;
-        const SE3d truth =
-            now->T_world_object * before->T_world_object.inverse();
-        e.motion +=
-            truth.rotation().angularDistance(o.frame_to_frame->rotation());
+        const auto gt = gt_objects.find(o.object);
+        if (gt == gt_objects.end()) continue;
+        const auto now = gt->second.find(o.frame);
+        const auto before = gt->second.find(o.frame - 1);
+        if (now == gt->second.end() || before == gt->second.end()) continue;
+        const SE3d truth = now->second * before->second.inverse();
+        e.motion += RotationAngleDeg(truth.inverse() * *o.frame_to_frame);
         ++e.motions;
       }
     }
     e.position /= static_cast<double>(r.size());
-    if (e.motions > 0) e.motion = e.motion * 180.0 / M_PI / e.motions;
+    if (e.motions > 0) e.motion /= e.motions;
     return e;
   };
   // The first frame the refinement changes: until then the runs are the
