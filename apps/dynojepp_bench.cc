@@ -85,8 +85,9 @@ DEFINE_string(
     "(DynoJeppConfig::object_refinement_steps; objref0: none), "
     "plantrrX / esttrrX (the planning / estimation stage's initial "
     "trust region radius; 0: the solver's), eigensparse "
-    "(EIGEN_SPARSE), nojacobi (no Jacobi "
-    "scaling), truecost (Problem::Evaluate for every stage's "
+    "(EIGEN_SPARSE), jacobi / nojacobi (Ceres' Jacobi scaling on / "
+    "off; off is the default since session 10), truecost "
+    "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
     "marginaliser's eigen/autodiff reference paths)");
@@ -175,6 +176,7 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->planning_stage = {};
     } else if (part == "old") {  // the defaults before issue 8's session 3
       c->estimator.object_priors = dynojepp::ObjectPriors::kJoint;
+      c->solver.jacobi_scaling = true;
       c->estimation_stage = {};
       c->prediction_stage = {};
       c->planning_stage = {};
@@ -242,6 +244,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->evaluate_true_costs = true;
     } else if (part == "nojacobi") {
       c->solver.jacobi_scaling = false;
+    } else if (part == "jacobi") {
+      c->solver.jacobi_scaling = true;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

@@ -106,6 +106,18 @@ DynoJeppConfig::DynoJeppConfig() {
   // (linear solver 1.3-3.5 ms less per step in five interleaved pairs).
   // Only the iterative solvers read it.
   solver.preconditioner_type = ceres::JACOBI;
+  // No Jacobi scaling of the Jacobian's columns (README "Performance",
+  // session 10). Ceres' LM damps with diag(J^T J) of the Jacobian it solves
+  // with, so a constant diagonal column scaling S (Ceres': 1 / (1 +
+  // |column|), fixed per solve) changes neither the damped step (S^-1
+  // diag(S J^T J S) S^-1 = diag(J^T J)) nor the CG iterates with a block
+  // diagonal preconditioner: the same solver up to round-off and the
+  // 1e-6 clamp on the damping diagonal. Scaling cost one pass over the
+  // Jacobian per evaluation, 3.5 % of the step's instructions on the bench.
+  // The closed loop (100 runs) came out the same: round-off grows into
+  // different runs there, but the median per-run ratios of ME_t, ME_r and
+  // ATE are 1.000, 17 runs are identical to the digit, 95 succeed (94).
+  solver.jacobi_scaling = false;
   estimation_stage.linear_solver = ceres::ITERATIVE_SCHUR;
   // Stop the estimation stage once what is left to gain is noise (README
   // "Performance", session 7): with Ceres' relative 1e-6 alone its last LM

@@ -479,6 +479,79 @@ TEST(DynoJeppSystemTest, LinearSolverCapBoundsTheEstimationStage) {
   EXPECT_THROW(DynoJeppSystem(bad, rec.esdf.get()), std::invalid_argument);
 }
 
+// Ceres' Jacobi scaling is off by default (README "Performance", session
+// 10): its LM damping is diag(J^T J) of the Jacobian it solves with, so a
+// constant column scaling changes neither the damped steps nor the CG
+// iterates (block-diagonal preconditioner), only round-off. Open loop with
+// the default (inexact) estimation stage, the runs with and without it take
+// the same LM and CG iterations and stay at round-off distance; a solver
+// that is not scale-invariant in the same way (Ceres' damping with the
+// identity instead of diag(J^T J), i.e. min_lm_diagonal = max_lm_diagonal =
+// 1) lands measurably elsewhere.
+TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 60;
+  EXPECT_FALSE(DynoJeppConfig().solver.jacobi_scaling);
+  const auto run = [&](bool scaling, double lm_diagonal) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [=](DynoJeppConfig* c) {
+          // The default solver and estimation stage (TestConfig converges
+          // every stage, where any two solvers agree).
+          const DynoJeppConfig defaults;
+          c->solver = defaults.solver;
+          c->estimation_stage = defaults.estimation_stage;
+          c->solver.jacobi_scaling = scaling;
+          if (lm_diagonal > 0.0) {
+            c->solver.min_lm_diagonal = lm_diagonal;
+            c->solver.max_lm_diagonal = lm_diagonal;
+          }
+        },
+        kFrames);
+  };
+  const std::vector<StepResult> off = run(false, 0.0);
+  const std::vector<StepResult> on = run(true, 0.0);
+  const std::vector<StepResult> unscaled_damping = run(false, 1.0);
+  ASSERT_EQ(off.size(), kFrames);
+  ASSERT_EQ(on.size(), kFrames);
+  ASSERT_EQ(unscaled_damping.size(), kFrames);
+  const auto max_difference = [&](const std::vector<StepResult>& a,
+                                  const std::vector<StepResult>& b) {
+    double worst = 0.0;
+    for (size_t k = 0; k < kFrames; ++k) {
+      worst = std::max(worst, PoseDistance(a[k].ego_pose, b[k].ego_pose));
+      EXPECT_EQ(a[k].objects.size(), b[k].objects.size()) << k;
+      for (size_t j = 0; j < a[k].objects.size() && j < b[k].objects.size();
+           ++j) {
+        worst =
+            std::max(worst, PoseDistance(a[k].objects[j].L, b[k].objects[j].L));
+      }
+    }
+    return worst;
+  };
+  int same_iterations = 0, same_cg = 0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_FALSE(off[k].stages.empty()) << k << ": " << off[k].reason;
+    ASSERT_FALSE(on[k].stages.empty()) << k << ": " << on[k].reason;
+    same_iterations +=
+        off[k].stages[0].iterations == on[k].stages[0].iterations;
+    same_cg += off[k].stages[0].linear_solver_iterations ==
+               on[k].stages[0].linear_solver_iterations;
+  }
+  const double equivalent = max_difference(off, on);
+  const double different = max_difference(off, unscaled_damping);
+  std::cout << "estimation stages with the same LM / CG iteration counts: "
+            << same_iterations << " / " << same_cg << " of " << kFrames
+            << "; largest pose difference " << equivalent
+            << " (identity damping: " << different << ")\n";
+  EXPECT_EQ(same_iterations, static_cast<int>(kFrames));
+  EXPECT_GE(same_cg, static_cast<int>(kFrames) - 2);
+  EXPECT_LT(equivalent, 1e-7);
+  EXPECT_GT(different, 100.0 * equivalent);
+}
+
 // The estimation stage's step limit (README "Performance", session 9):
 // StageOptions::max_successful_steps with the first step undamped
 // (initial_trust_region_radius 1e8), and object_refinement_steps after one
