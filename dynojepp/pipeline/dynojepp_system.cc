@@ -116,7 +116,8 @@ DynoJeppConfig::DynoJeppConfig() {
   // Jacobian per evaluation, 3.5 % of the step's instructions on the bench.
   // The closed loop (100 runs) came out the same: round-off grows into
   // different runs there, but the median per-run ratios of ME_t, ME_r and
-  // ATE are 1.000, 17 runs are identical to the digit, 95 succeed (94).
+  // ATE are 1.000, 17 runs have the same ME_t to the last printed digit, 95
+  // succeed (94).
   solver.jacobi_scaling = false;
   estimation_stage.linear_solver = ceres::ITERATIVE_SCHUR;
   // Stop the estimation stage once what is left to gain is noise (README
