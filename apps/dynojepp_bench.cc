@@ -86,7 +86,9 @@ DEFINE_string(
     "plantrrX / esttrrX (the planning / estimation stage's initial "
     "trust region radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), jacobi / nojacobi (Ceres' Jacobi scaling on / "
-    "off; off is the default since session 10), truecost "
+    "off; off is the default since session 10), fullstages (the "
+    "downstream stages solved on the whole window, as before session "
+    "11), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -177,6 +179,7 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
     } else if (part == "old") {  // the defaults before issue 8's session 3
       c->estimator.object_priors = dynojepp::ObjectPriors::kJoint;
       c->solver.jacobi_scaling = true;
+      c->downstream_subproblems = false;
       c->estimation_stage = {};
       c->prediction_stage = {};
       c->planning_stage = {};
@@ -246,6 +249,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->solver.jacobi_scaling = false;
     } else if (part == "jacobi") {
       c->solver.jacobi_scaling = true;
+    } else if (part == "fullstages") {
+      c->downstream_subproblems = false;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

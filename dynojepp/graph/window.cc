@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <limits>
 #include <sstream>
+#include <unordered_set>
 #include <utility>
 
 #include "dynojepp/graph/directed_cost_function.h"
@@ -57,6 +58,7 @@ double* Window::AddBlock(const Key& key,
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
   key_of_data_[data] = key;
+  AppendToProgramOrder(&block);
   blocks_.emplace(key, std::move(block));
   return data;
 }
@@ -83,6 +85,7 @@ double* Window::AddExternalBlock(const Key& key,
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
   key_of_data_[data] = key;
+  AppendToProgramOrder(&block);
   blocks_.emplace(key, std::move(block));
   return data;
 }
@@ -102,9 +105,20 @@ bool Window::RemoveBlock(const Key& key) {
   // Factors unknown to the window (added to the problem directly) are still
   // removed by Ceres, in its order.
   problem_->RemoveParameterBlock(data);
+  // As Ceres: the last block moves into the removed one's place.
+  const size_t index = it->second.program_index;
+  double* moved = program_order_.back();
+  program_order_[index] = moved;
+  program_order_.pop_back();
+  if (moved != data) blocks_.at(key_of_data_.at(moved)).program_index = index;
   key_of_data_.erase(data);
   blocks_.erase(it);
   return true;
+}
+
+void Window::AppendToProgramOrder(Block* block) {
+  block->program_index = program_order_.size();
+  program_order_.push_back(block->info.data);
 }
 
 bool Window::Has(const Key& key) const { return blocks_.count(key) > 0; }
@@ -211,6 +225,8 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   owned.info = std::move(factor);
   owned.cost.reset(cost);
   owned.loss.reset(loss);
+  owned.program_index = residual_order_.size();
+  residual_order_.push_back(id);
   return id;
 }
 
@@ -218,6 +234,12 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   auto it = factors_.find(id);
   if (it == factors_.end()) return false;
   problem_->RemoveResidualBlock(id);
+  // As Ceres: the last residual block moves into the removed one's place.
+  const size_t index = it->second.program_index;
+  const ceres::ResidualBlockId moved = residual_order_.back();
+  residual_order_[index] = moved;
+  residual_order_.pop_back();
+  if (moved != id) factors_.at(moved).program_index = index;
   OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
   factors_.erase(it);  // deletes the cost and loss
   --list.live;
@@ -256,6 +278,69 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
   }
   SortByInsertion(&touching);  // also removes the repeats
   return touching;
+}
+
+std::unique_ptr<ceres::Problem> Window::SubProblem(
+    const std::vector<Key>& variable) const {
+  ceres::Problem::Options options;
+  options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.enable_fast_removal = false;
+  // Every factor and block was checked when it entered the window.
+  options.disable_all_safety_checks = true;
+  auto sub = std::make_unique<ceres::Problem>(options);
+  std::vector<ceres::ResidualBlockId> ids = FactorsOfAny(variable);
+  SortByProgramOrder(&ids);
+  std::unordered_set<const double*> is_variable, in_use;
+  for (const Key& key : variable) {
+    if (const double* d = Data(key)) is_variable.insert(d);
+  }
+  std::vector<std::vector<double*>> blocks(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    problem_->GetParameterBlocksForResidualBlock(ids[i], &blocks[i]);
+    in_use.insert(blocks[i].begin(), blocks[i].end());
+  }
+  for (double* data : program_order_) {
+    if (in_use.count(data) == 0) continue;
+    const Block& block = blocks_.at(key_of_data_.at(data));
+    sub->AddParameterBlock(
+        data,
+        block.info.size,
+        const_cast<ceres::Manifold*>(block.info.manifold));
+    if (is_variable.count(data) == 0 || problem_->IsParameterBlockConstant(data))
+      sub->SetParameterBlockConstant(data);
+  }
+  for (size_t i = 0; i < ids.size(); ++i) {
+    sub->AddResidualBlock(
+        const_cast<ceres::CostFunction*>(
+            problem_->GetCostFunctionForResidualBlock(ids[i])),
+        const_cast<ceres::LossFunction*>(
+            problem_->GetLossFunctionForResidualBlock(ids[i])),
+        blocks[i]);
+  }
+  return sub;
+}
+
+void Window::SortByProgramOrder(
+    std::vector<ceres::ResidualBlockId>* ids) const {
+  std::vector<std::pair<size_t, ceres::ResidualBlockId>> keyed;
+  keyed.reserve(ids->size());
+  size_t unknown = residual_order_.size();
+  for (ceres::ResidualBlockId id : *ids) {
+    auto it = factors_.find(id);
+    keyed.emplace_back(
+        it == factors_.end() ? unknown++ : it->second.program_index, id);
+  }
+  std::stable_sort(
+      keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+        return a.first < b.first;
+      });
+  ids->clear();
+  for (size_t i = 0; i < keyed.size(); ++i) {
+    if (i > 0 && keyed[i].second == keyed[i - 1].second) continue;
+    ids->push_back(keyed[i].second);
+  }
 }
 
 void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {

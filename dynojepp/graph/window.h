@@ -135,6 +135,31 @@ class Window {
   std::vector<Key> KeysOfModule(Module module) const;
   std::vector<Key> KeysOfFrame(int64_t frame) const;
 
+  // Ceres' program order, which Ceres does not expose
+  // (Problem::GetParameterBlocks lists by address), mirrored: blocks and
+  // factors in the order they were added, each removal moving the last one
+  // into the removed one's place (ProblemImpl::DeleteBlockInVector, Ceres
+  // 2.1). Only what was added through the window is in them. A problem
+  // built from part of the window in this order has the reduced program
+  // Ceres builds from the window's own (DynoJeppSystem's downstream stages).
+  const std::vector<double*>& ProgramOrder() const { return program_order_; }
+  // Sorts ids by the program order of the residual blocks (factors unknown to
+  // the window last, in their given order) and removes duplicates.
+  void SortByProgramOrder(std::vector<ceres::ResidualBlockId>* ids) const;
+
+  // The factors touching any of `variable` (unknown keys skipped) with all
+  // their blocks, as a new problem over the window's storage, costs, losses
+  // and manifolds (none owned by it; it must not outlive them or the
+  // window's changes to them): blocks not in `variable` are constant, and
+  // blocks and factors are in program order. Its reduced program is the one
+  // Ceres builds from problem() with every block outside `variable` constant
+  // (the same residual and parameter blocks in the same order, so the same
+  // solve), without the pass over the whole window that building it and its
+  // fixed cost take there (issue #8: the downstream stages, README
+  // "Performance", session 11). Its costs are those of its factors alone.
+  std::unique_ptr<ceres::Problem> SubProblem(
+      const std::vector<Key>& variable) const;
+
   void SetConstant(const Key& key);
   void SetVariable(const Key& key);
   bool IsConstant(const Key& key) const;
@@ -183,10 +208,14 @@ class Window {
   struct Block {
     BlockInfo info;
     std::unique_ptr<double[]> storage;  // null for an external block
+    size_t program_index = 0;           // in program_order_
   };
+  void AppendToProgramOrder(Block* block);
 
   std::unique_ptr<ceres::Problem> problem_;
   std::map<Key, Block> blocks_;
+  std::vector<double*> program_order_;
+  std::vector<ceres::ResidualBlockId> residual_order_;
   // Lookup only: nothing that reaches a solve, a marginalisation or a
   // removal iterates these two (their order is the heap's); lists are
   // returned by key or insertion order.
@@ -195,6 +224,7 @@ class Window {
     FactorInfo info;
     std::unique_ptr<ceres::CostFunction> cost;
     std::unique_ptr<ceres::LossFunction> loss;
+    size_t program_index = 0;  // in residual_order_
   };
   std::unordered_map<ceres::ResidualBlockId, OwnedFactor> factors_;
   // The same factors per owner module, by insertion sequence:

@@ -397,7 +397,17 @@ SolveReport DynoJeppSystem::SolveStage(
   // One map lookup per block (the block's data pointer is in its info),
   // then Ceres directly: this runs over every block of the window for each
   // stage.
+  // A stage without the estimation blocks is solved on its own factors
+  // (Window::SubProblem: the same reduced program, so the same solve; README
+  // "Performance", session 11) rather than on the whole window with the
+  // rest held, which Ceres would reduce by a pass over every factor.
+  const bool subproblem =
+      config_.downstream_subproblems && !objects_only &&
+      std::find(variable_modules.begin(),
+                variable_modules.end(),
+                Module::kEstimation) == variable_modules.end();
   std::vector<double*> frozen;
+  std::vector<Key> variable;
   int variable_objects = 0;
   for (const Key& key : window.Keys()) {
     const BlockInfo* info = window.Find(key);
@@ -407,10 +417,12 @@ SolveReport DynoJeppSystem::SolveStage(
     if (held || std::find(variable_modules.begin(),
                           variable_modules.end(),
                           info->module) == variable_modules.end()) {
+      if (subproblem) continue;
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
-    } else if (objects_only) {
-      ++variable_objects;
+    } else {
+      if (objects_only) ++variable_objects;
+      if (subproblem) variable.push_back(key);
     }
   }
   if (objects_only && variable_objects == 0) {
@@ -480,9 +492,11 @@ SolveReport DynoJeppSystem::SolveStage(
       options.callbacks.push_back(step_limit.get());
     }
   }
+  std::unique_ptr<ceres::Problem> stage_problem;
+  if (subproblem) stage_problem = window.SubProblem(variable);
   SolveReport report =
       solver_.Solve(options,
-                    &window.problem(),
+                    subproblem ? stage_problem.get() : &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds);
   for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;

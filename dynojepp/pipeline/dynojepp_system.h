@@ -243,6 +243,17 @@ struct DynoJeppConfig {
   SolveStrategy strategy = SolveStrategy::kModuleSweep;
   DirectedPolicy policy = kDefaultDirectedPolicy;
   int max_rounds = 5;  // kFrozenPerSolve re-solves (joint / game stages)
+  // Solve every stage without the estimation blocks (directed: prediction,
+  // planning; decoupled and cooperative: prediction + planning; the plan
+  // check's and the reverse escape's re-solves) on a problem of its own
+  // factors (Window::SubProblem) instead of the whole window with the other
+  // blocks held: the same reduced program and so the same solve (bit for
+  // bit), without Ceres' pass over the window's ~4000 factors to reduce it
+  // and evaluate the held ones' cost (README "Performance", session 11).
+  // Such a stage's SolveReport costs are then those of its own factors
+  // (the held factors' constant cost is not in them). False: the whole
+  // window (bench ablation "fullstages").
+  bool downstream_subproblems = true;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").

@@ -1,6 +1,7 @@
 #include "dynojepp/graph/window.h"
 
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <random>
 #include <vector>
@@ -31,6 +32,193 @@ struct Difference {
 ceres::CostFunction* MakeDifference(double d) {
   return new ceres::AutoDiffCostFunction<Difference, 1, 1, 1>(
       new Difference(d));
+}
+
+// r = x - c (1D).
+struct Offset {
+  explicit Offset(double c) : c(c) {}
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    r[0] = x[0] - T(c);
+    return true;
+  }
+  double c;
+};
+
+// Window::ProgramOrder and SortByProgramOrder mirror Ceres' program order
+// through additions and removals. Ceres shows its order only in
+// Problem::Evaluate (all blocks, program order): block i at 0 with the
+// factor x - c_i has gradient -c_i, and that factor residual -c_i, which
+// names the block and the factor at each position.
+TEST(Window, ProgramOrderIsCeres) {
+  Window w;
+  std::mt19937 rng(7);
+  std::vector<Key> live;
+  std::map<const double*, double> offset_of;
+  std::map<ceres::ResidualBlockId, double> factor_offset;
+  int next = 0;
+  const auto add = [&](int count) {
+    for (int n = 0; n < count; ++n, ++next) {
+      const Key key{'x', next, 0};
+      const double zero = 0.0;
+      const double* data = w.AddBlock(key, Module::kEstimation, 0, 1, &zero);
+      ASSERT_NE(data, nullptr);
+      const double c = 1.0 + next;
+      const ceres::ResidualBlockId id =
+          w.AddFactor(Module::kEstimation,
+                      new ceres::AutoDiffCostFunction<Offset, 1, 1>(
+                          new Offset(c)),
+                      nullptr,
+                      std::vector<Key>{key});
+      ASSERT_NE(id, nullptr);
+      offset_of[data] = c;
+      factor_offset[id] = c;
+      live.push_back(key);
+    }
+  };
+  const auto remove = [&](int count) {
+    for (int n = 0; n < count && !live.empty(); ++n) {
+      const size_t i = std::uniform_int_distribution<size_t>(
+          0, live.size() - 1)(rng);
+      offset_of.erase(w.Data(live[i]));
+      for (ceres::ResidualBlockId id : w.FactorsOf(live[i]))
+        factor_offset.erase(id);
+      ASSERT_TRUE(w.RemoveBlock(live[i]));
+      live.erase(live.begin() + static_cast<std::ptrdiff_t>(i));
+    }
+  };
+  const auto check = [&](const char* phase) {
+    double cost = 0.0;
+    std::vector<double> residuals, gradient;
+    ASSERT_TRUE(w.problem().Evaluate(ceres::Problem::EvaluateOptions(),
+                                     &cost,
+                                     &residuals,
+                                     &gradient,
+                                     nullptr));
+    const std::vector<double*>& order = w.ProgramOrder();
+    ASSERT_EQ(order.size(), gradient.size()) << phase;
+    for (size_t p = 0; p < order.size(); ++p)
+      EXPECT_EQ(offset_of.at(order[p]), -gradient[p]) << phase << " " << p;
+    std::vector<ceres::ResidualBlockId> ids;
+    for (const auto& [id, c] : factor_offset) ids.push_back(id);
+    w.SortByProgramOrder(&ids);
+    ASSERT_EQ(ids.size(), residuals.size()) << phase;
+    for (size_t p = 0; p < ids.size(); ++p)
+      EXPECT_EQ(factor_offset.at(ids[p]), -residuals[p]) << phase << " " << p;
+  };
+  add(12);
+  check("added");
+  remove(5);
+  check("removed");
+  add(7);
+  remove(3);
+  check("mixed");
+  // Factors removed alone (the blocks stay, without a factor).
+  for (int n = 0; n < 3; ++n) {
+    const std::vector<ceres::ResidualBlockId> of = w.FactorsOf(live[2 * n]);
+    ASSERT_EQ(of.size(), 1u);
+    factor_offset.erase(of[0]);
+    ASSERT_TRUE(w.RemoveFactor(of[0]));
+    offset_of.erase(w.Data(live[2 * n]));
+  }
+  {
+    double cost = 0.0;
+    std::vector<double> residuals;
+    ASSERT_TRUE(w.problem().Evaluate(ceres::Problem::EvaluateOptions(),
+                                     &cost,
+                                     &residuals,
+                                     nullptr,
+                                     nullptr));
+    std::vector<ceres::ResidualBlockId> ids;
+    for (const auto& [id, c] : factor_offset) ids.push_back(id);
+    w.SortByProgramOrder(&ids);
+    ASSERT_EQ(ids.size(), residuals.size());
+    for (size_t p = 0; p < ids.size(); ++p)
+      EXPECT_EQ(factor_offset.at(ids[p]), -residuals[p]) << "factors " << p;
+  }
+  EXPECT_EQ(w.ProgramOrder().size(), live.size());
+}
+
+// A chain x0 - x1 - ... with odometry-like differences and a prior on x0,
+// plus "plan" blocks p_i tied to x_last by a difference each and to each
+// other: Window::SubProblem over the p_i solves as the whole window with
+// every x held (the same reduced program: the same iterations, the same
+// result bit for bit), and its cost is the window's minus the held factors'.
+TEST(Window, SubProblemSolvesAsTheHeldWindow) {
+  const auto build = [](Window* w, std::vector<Key>* plan) {
+    std::mt19937 rng(3);
+    std::normal_distribution<double> noise(0.0, 0.3);
+    const double zero = 0.0;
+    for (int i = 0; i < 40; ++i) {
+      const double init = i + noise(rng);
+      w->AddBlock(Key{'x', i, 0}, Module::kEstimation, i, 1, &init);
+      if (i > 0) {
+        w->AddFactor(Module::kEstimation,
+                     MakeDifference(1.0 + 0.1 * noise(rng)),
+                     new ceres::HuberLoss(0.5),
+                     std::vector<Key>{Key{'x', i - 1, 0}, Key{'x', i, 0}});
+      }
+    }
+    w->AddFactor(Module::kEstimation,
+                 new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(0)),
+                 nullptr,
+                 std::vector<Key>{Key{'x', 0, 0}});
+    // Removals, so that the program order is not the insertion order.
+    for (int i : {3, 17, 29}) w->RemoveBlock(Key{'x', i, 0});
+    for (int i = 0; i < 12; ++i) {
+      const Key p{'p', i, 0};
+      w->AddBlock(p, Module::kPlanning, 0, 1, &zero);
+      plan->push_back(p);
+      w->AddFactor(Module::kPlanning,
+                   MakeDifference(0.5 * i + noise(rng)),
+                   new ceres::CauchyLoss(1.0),
+                   std::vector<Key>{Key{'x', 39, 0}, p});
+      if (i > 0) {
+        w->AddFactor(Module::kPlanning,
+                     MakeDifference(0.5 + 0.1 * noise(rng)),
+                     nullptr,
+                     std::vector<Key>{Key{'p', i - 1, 0}, p});
+      }
+    }
+    w->RemoveBlock(Key{'p', 4, 0});
+    plan->erase(plan->begin() + 4);
+  };
+  Window held, own;
+  std::vector<Key> plan_held, plan_own;
+  build(&held, &plan_held);
+  build(&own, &plan_own);
+  for (const Key& key : held.Keys()) {
+    if (key.symbol == 'x') held.SetConstant(key);
+  }
+  const std::unique_ptr<ceres::Problem> sub = own.SubProblem(plan_own);
+  ASSERT_NE(sub, nullptr);
+  EXPECT_EQ(sub->NumParameterBlocks(), static_cast<int>(plan_own.size()) + 1);
+  EXPECT_EQ(sub->NumResidualBlocks(),
+            static_cast<int>(own.FactorsOfModule(Module::kPlanning).size()));
+  EXPECT_TRUE(sub->IsParameterBlockConstant(own.Data(Key{'x', 39, 0})));
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_SCHUR;
+  options.max_num_iterations = 50;
+  ceres::Solver::Summary a, b;
+  ceres::Solve(options, &held.problem(), &a);
+  ceres::Solve(options, sub.get(), &b);
+  ASSERT_TRUE(a.IsSolutionUsable()) << a.message;
+  ASSERT_TRUE(b.IsSolutionUsable()) << b.message;
+  EXPECT_EQ(a.iterations.size(), b.iterations.size());
+  EXPECT_GT(a.iterations.size(), 2u);
+  for (size_t i = 0; i < plan_held.size(); ++i)
+    EXPECT_EQ(*held.Data(plan_held[i]), *own.Data(plan_own[i])) << i;
+  EXPECT_GT(a.fixed_cost, 0.0);
+  EXPECT_EQ(b.fixed_cost, 0.0);
+  EXPECT_NEAR(a.final_cost - a.fixed_cost, b.final_cost,
+              1e-12 * (1.0 + a.final_cost));
+  // The estimation blocks were not touched.
+  for (const Key& key : own.Keys()) {
+    if (key.symbol == 'x') {
+      EXPECT_EQ(*own.Data(key), *held.Data(key));
+    }
+  }
 }
 
 TEST(Window, BlocksCarryTheirTags) {

@@ -554,6 +554,77 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
   EXPECT_GT(different, 100.0 * equivalent);
 }
 
+// DynoJeppConfig::downstream_subproblems (Window::SubProblem): the stages
+// without the estimation blocks solved on their own factors solve exactly as
+// on the whole window with the rest held. Open loop on the recorded frames
+// for the three staged configs: bit for bit the same estimates, predictions
+// and plans, the same iterations per stage, and per downstream stage the
+// same cost decrease (its costs are now those of its own factors: the held
+// factors' constant is not in them).
+TEST(DynoJeppSystemTest, DownstreamSubproblemsSolveTheSame) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 60;
+  EXPECT_TRUE(DynoJeppConfig().downstream_subproblems);
+  for (FlowConfig flow : {FlowConfig::kDirected,
+                          FlowConfig::kDecoupled,
+                          FlowConfig::kCooperative}) {
+    const auto run = [&](bool sub) {
+      return Replay(
+          rec,
+          flow,
+          false,
+          [=](DynoJeppConfig* c) { c->downstream_subproblems = sub; },
+          kFrames);
+    };
+    const std::vector<StepResult> own = run(true);
+    const std::vector<StepResult> held = run(false);
+    ASSERT_EQ(own.size(), kFrames);
+    ASSERT_EQ(held.size(), kFrames);
+    int downstream = 0, cheaper = 0;
+    for (size_t k = 0; k < kFrames; ++k) {
+      const StepResult& a = own[k];
+      const StepResult& b = held[k];
+      ASSERT_EQ(a.ok, b.ok) << k;
+      EXPECT_EQ(a.ego_pose.translation(), b.ego_pose.translation()) << k;
+      EXPECT_EQ(a.plan_poses, b.plan_poses) << k;
+      EXPECT_EQ(a.acceleration, b.acceleration) << k;
+      ASSERT_EQ(a.objects.size(), b.objects.size()) << k;
+      for (size_t j = 0; j < a.objects.size(); ++j) {
+        EXPECT_EQ(a.objects[j].L.translation(), b.objects[j].L.translation())
+            << k;
+      }
+      ASSERT_EQ(a.predictions.size(), b.predictions.size()) << k;
+      for (size_t j = 0; j < a.predictions.size(); ++j) {
+        ASSERT_EQ(a.predictions[j].poses.size(), b.predictions[j].poses.size());
+        for (size_t i = 0; i < a.predictions[j].poses.size(); ++i) {
+          EXPECT_EQ(a.predictions[j].poses[i].translation(),
+                    b.predictions[j].poses[i].translation())
+              << k;
+        }
+      }
+      ASSERT_EQ(a.stages.size(), b.stages.size()) << k;
+      for (size_t s = 0; s < a.stages.size(); ++s) {
+        EXPECT_EQ(a.stages[s].iterations, b.stages[s].iterations) << k;
+        if (s == 0) {  // the estimation stage: the whole window
+          EXPECT_EQ(a.stages[s].final_cost, b.stages[s].final_cost) << k;
+          continue;
+        }
+        ++downstream;
+        cheaper += a.stages[s].initial_cost < b.stages[s].initial_cost;
+        const double decrease_a =
+            a.stages[s].initial_cost - a.stages[s].final_cost;
+        const double decrease_b =
+            b.stages[s].initial_cost - b.stages[s].final_cost;
+        EXPECT_NEAR(decrease_a, decrease_b, 1e-9 * (1.0 + b.stages[s].initial_cost))
+            << k << " " << s;
+      }
+    }
+    EXPECT_GE(downstream, static_cast<int>(kFrames));
+    // The held estimation factors' cost is no longer in a downstream stage's.
+    EXPECT_EQ(cheaper, downstream);
+  }
+}
+
 // The estimation stage's step limit (README "Performance", session 9):
 // StageOptions::max_successful_steps with the first step undamped
 // (initial_trust_region_radius 1e8), and object_refinement_steps after one
