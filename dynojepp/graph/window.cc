@@ -193,6 +193,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   bool ok =
       cost != nullptr && cost->parameter_block_sizes().size() == blocks.size();
   std::vector<Key> keys;
+  keys.reserve(blocks.size());
   for (size_t i = 0; ok && i < blocks.size(); ++i) {
     const BlockInfo* info = FindByData(blocks[i]);
     if (info == nullptr || info->size != cost->parameter_block_sizes()[i]) {
