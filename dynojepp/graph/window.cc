@@ -305,12 +305,13 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   for (double* data : program_order_) {
     if (in_use.count(data) == 0) continue;
     const Block& block = blocks_.at(key_of_data_.at(data));
-    sub->AddParameterBlock(
-        data,
-        block.info.size,
-        const_cast<ceres::Manifold*>(block.info.manifold));
-    if (is_variable.count(data) == 0 || problem_->IsParameterBlockConstant(data))
+    sub->AddParameterBlock(data,
+                           block.info.size,
+                           const_cast<ceres::Manifold*>(block.info.manifold));
+    if (is_variable.count(data) == 0 ||
+        problem_->IsParameterBlockConstant(data)) {
       sub->SetParameterBlockConstant(data);
+    }
   }
   for (size_t i = 0; i < ids.size(); ++i) {
     sub->AddResidualBlock(
@@ -323,16 +324,15 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   return sub;
 }
 
-void Window::SortByProgramOrder(
-    std::vector<ceres::ResidualBlockId>* ids) const {
-  std::vector<std::pair<size_t, ceres::ResidualBlockId>> keyed;
+namespace {
+
+// Sorts ids by key(id) (stable), then drops repeated ids (a known id has one
+// key, so its repeats are adjacent).
+template <typename KeyOf>
+void SortByKeyOnce(std::vector<ceres::ResidualBlockId>* ids, KeyOf key_of) {
+  std::vector<std::pair<int64_t, ceres::ResidualBlockId>> keyed;
   keyed.reserve(ids->size());
-  size_t unknown = residual_order_.size();
-  for (ceres::ResidualBlockId id : *ids) {
-    auto it = factors_.find(id);
-    keyed.emplace_back(
-        it == factors_.end() ? unknown++ : it->second.program_index, id);
-  }
+  for (ceres::ResidualBlockId id : *ids) keyed.emplace_back(key_of(id), id);
   std::stable_sort(
       keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
         return a.first < b.first;
@@ -344,23 +344,25 @@ void Window::SortByProgramOrder(
   }
 }
 
+}  // namespace
+
+void Window::SortByProgramOrder(
+    std::vector<ceres::ResidualBlockId>* ids) const {
+  int64_t unknown = static_cast<int64_t>(residual_order_.size());
+  SortByKeyOnce(ids, [&](ceres::ResidualBlockId id) {
+    auto it = factors_.find(id);
+    return it == factors_.end()
+               ? unknown++
+               : static_cast<int64_t>(it->second.program_index);
+  });
+}
+
 void Window::SortByInsertion(std::vector<ceres::ResidualBlockId>* ids) const {
-  std::vector<std::pair<int64_t, ceres::ResidualBlockId>> keyed;
-  keyed.reserve(ids->size());
   int64_t unknown = std::numeric_limits<int64_t>::max() / 2;
-  for (ceres::ResidualBlockId id : *ids) {
+  SortByKeyOnce(ids, [&](ceres::ResidualBlockId id) {
     const FactorInfo* f = Factor(id);
-    keyed.emplace_back(f != nullptr ? f->sequence : unknown++, id);
-  }
-  std::stable_sort(
-      keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
-        return a.first < b.first;
-      });
-  ids->clear();
-  for (size_t i = 0; i < keyed.size(); ++i) {
-    if (i > 0 && keyed[i].second == keyed[i - 1].second) continue;
-    ids->push_back(keyed[i].second);
-  }
+    return f != nullptr ? f->sequence : unknown++;
+  });
 }
 
 std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(

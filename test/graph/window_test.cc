@@ -64,12 +64,11 @@ TEST(Window, ProgramOrderIsCeres) {
       const double* data = w.AddBlock(key, Module::kEstimation, 0, 1, &zero);
       ASSERT_NE(data, nullptr);
       const double c = 1.0 + next;
-      const ceres::ResidualBlockId id =
-          w.AddFactor(Module::kEstimation,
-                      new ceres::AutoDiffCostFunction<Offset, 1, 1>(
-                          new Offset(c)),
-                      nullptr,
-                      std::vector<Key>{key});
+      const ceres::ResidualBlockId id = w.AddFactor(
+          Module::kEstimation,
+          new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(c)),
+          nullptr,
+          std::vector<Key>{key});
       ASSERT_NE(id, nullptr);
       offset_of[data] = c;
       factor_offset[id] = c;
@@ -78,8 +77,8 @@ TEST(Window, ProgramOrderIsCeres) {
   };
   const auto remove = [&](int count) {
     for (int n = 0; n < count && !live.empty(); ++n) {
-      const size_t i = std::uniform_int_distribution<size_t>(
-          0, live.size() - 1)(rng);
+      const size_t i =
+          std::uniform_int_distribution<size_t>(0, live.size() - 1)(rng);
       offset_of.erase(w.Data(live[i]));
       for (ceres::ResidualBlockId id : w.FactorsOf(live[i]))
         factor_offset.erase(id);
@@ -211,8 +210,8 @@ TEST(Window, SubProblemSolvesAsTheHeldWindow) {
     EXPECT_EQ(*held.Data(plan_held[i]), *own.Data(plan_own[i])) << i;
   EXPECT_GT(a.fixed_cost, 0.0);
   EXPECT_EQ(b.fixed_cost, 0.0);
-  EXPECT_NEAR(a.final_cost - a.fixed_cost, b.final_cost,
-              1e-12 * (1.0 + a.final_cost));
+  EXPECT_NEAR(
+      a.final_cost - a.fixed_cost, b.final_cost, 1e-12 * (1.0 + a.final_cost));
   // The estimation blocks were not touched.
   for (const Key& key : own.Keys()) {
     if (key.symbol == 'x') {

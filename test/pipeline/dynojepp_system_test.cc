@@ -615,7 +615,8 @@ TEST(DynoJeppSystemTest, DownstreamSubproblemsSolveTheSame) {
             a.stages[s].initial_cost - a.stages[s].final_cost;
         const double decrease_b =
             b.stages[s].initial_cost - b.stages[s].final_cost;
-        EXPECT_NEAR(decrease_a, decrease_b, 1e-9 * (1.0 + b.stages[s].initial_cost))
+        EXPECT_NEAR(
+            decrease_a, decrease_b, 1e-9 * (1.0 + b.stages[s].initial_cost))
             << k << " " << s;
       }
     }
