@@ -21,6 +21,22 @@ std::string KeyToString(const Key& key) {
   return s.str();
 }
 
+namespace {
+
+// Removes entry `index` of a program-order list as Ceres removes a block
+// from its program (ProblemImpl::DeleteBlockInVector): the last entry moves
+// into its place. `index_of(entry)` points to an entry's stored index.
+template <typename T, typename IndexOf>
+void EraseAsCeres(std::vector<T>* order, size_t index, IndexOf index_of) {
+  const T moved = order->back();
+  const bool last = index + 1 == order->size();
+  (*order)[index] = moved;
+  order->pop_back();
+  if (!last) *index_of(moved) = index;
+}
+
+}  // namespace
+
 Window::Window() {
   ceres::Problem::Options options;
   options.enable_fast_removal = true;
@@ -105,12 +121,9 @@ bool Window::RemoveBlock(const Key& key) {
   // Factors unknown to the window (added to the problem directly) are still
   // removed by Ceres, in its order.
   problem_->RemoveParameterBlock(data);
-  // As Ceres: the last block moves into the removed one's place.
-  const size_t index = it->second.program_index;
-  double* moved = program_order_.back();
-  program_order_[index] = moved;
-  program_order_.pop_back();
-  if (moved != data) blocks_.at(key_of_data_.at(moved)).program_index = index;
+  EraseAsCeres(&program_order_, it->second.program_index, [&](double* moved) {
+    return &blocks_.at(key_of_data_.at(moved)).program_index;
+  });
   key_of_data_.erase(data);
   blocks_.erase(it);
   return true;
@@ -235,12 +248,11 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   auto it = factors_.find(id);
   if (it == factors_.end()) return false;
   problem_->RemoveResidualBlock(id);
-  // As Ceres: the last residual block moves into the removed one's place.
-  const size_t index = it->second.program_index;
-  const ceres::ResidualBlockId moved = residual_order_.back();
-  residual_order_[index] = moved;
-  residual_order_.pop_back();
-  if (moved != id) factors_.at(moved).program_index = index;
+  EraseAsCeres(&residual_order_,
+               it->second.program_index,
+               [&](ceres::ResidualBlockId moved) {
+                 return &factors_.at(moved).program_index;
+               });
   OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
   factors_.erase(it);  // deletes the cost and loss
   --list.live;
@@ -268,7 +280,7 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOf(const Key& key) const {
   return ids;
 }
 
-std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
+std::vector<ceres::ResidualBlockId> Window::Touching(
     const std::vector<Key>& keys) const {
   std::vector<ceres::ResidualBlockId> touching, ids;
   for (const Key& key : keys) {
@@ -277,6 +289,12 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
     problem_->GetResidualBlocksForParameterBlock(d, &ids);
     touching.insert(touching.end(), ids.begin(), ids.end());
   }
+  return touching;
+}
+
+std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
+    const std::vector<Key>& keys) const {
+  std::vector<ceres::ResidualBlockId> touching = Touching(keys);
   SortByInsertion(&touching);  // also removes the repeats
   return touching;
 }
@@ -291,8 +309,8 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   // Every factor and block was checked when it entered the window.
   options.disable_all_safety_checks = true;
   auto sub = std::make_unique<ceres::Problem>(options);
-  std::vector<ceres::ResidualBlockId> ids = FactorsOfAny(variable);
-  SortByProgramOrder(&ids);
+  std::vector<ceres::ResidualBlockId> ids = Touching(variable);
+  SortByProgramOrder(&ids);  // also removes the repeats
   std::unordered_set<const double*> is_variable, in_use;
   for (const Key& key : variable) {
     if (const double* d = Data(key)) is_variable.insert(d);

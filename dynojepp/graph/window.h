@@ -211,6 +211,10 @@ class Window {
     size_t program_index = 0;           // in program_order_
   };
   void AppendToProgramOrder(Block* block);
+  // The factors touching any of `keys` (unknown keys skipped), with
+  // repeats, in no particular order.
+  std::vector<ceres::ResidualBlockId> Touching(
+      const std::vector<Key>& keys) const;
 
   std::unique_ptr<ceres::Problem> problem_;
   std::map<Key, Block> blocks_;

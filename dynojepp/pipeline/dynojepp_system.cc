@@ -394,9 +394,6 @@ SolveReport DynoJeppSystem::SolveStage(
     bool objects_only) {
   Window& window = estimator_.window();
   ceres::Problem& problem = window.problem();
-  // One map lookup per block (the block's data pointer is in its info),
-  // then Ceres directly: this runs over every block of the window for each
-  // stage.
   // A stage without the estimation blocks is solved on its own factors
   // (Window::SubProblem: the same reduced program, so the same solve; README
   // "Performance", session 11) rather than on the whole window with the
@@ -406,6 +403,9 @@ SolveReport DynoJeppSystem::SolveStage(
       std::find(variable_modules.begin(),
                 variable_modules.end(),
                 Module::kEstimation) == variable_modules.end();
+  // One map lookup per block (the block's data pointer is in its info),
+  // then Ceres directly: this runs over every block of the window for each
+  // stage.
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;

@@ -248,7 +248,7 @@ struct DynoJeppConfig {
   // check's and the reverse escape's re-solves) on a problem of its own
   // factors (Window::SubProblem) instead of the whole window with the other
   // blocks held: the same reduced program and so the same solve (bit for
-  // bit), without Ceres' pass over the window's ~4000 factors to reduce it
+  // bit), without Ceres' pass over the window's ~7500 factors to reduce it
   // and evaluate the held ones' cost (README "Performance", session 11).
   // Such a stage's SolveReport costs are then those of its own factors
   // (the held factors' constant cost is not in them). False: the whole

@@ -112,29 +112,15 @@ TEST(Window, ProgramOrderIsCeres) {
   add(7);
   remove(3);
   check("mixed");
-  // Factors removed alone (the blocks stay, without a factor).
+  // Factors removed alone: the blocks stay, without a factor (gradient 0).
   for (int n = 0; n < 3; ++n) {
     const std::vector<ceres::ResidualBlockId> of = w.FactorsOf(live[2 * n]);
     ASSERT_EQ(of.size(), 1u);
     factor_offset.erase(of[0]);
     ASSERT_TRUE(w.RemoveFactor(of[0]));
-    offset_of.erase(w.Data(live[2 * n]));
+    offset_of[w.Data(live[2 * n])] = 0.0;
   }
-  {
-    double cost = 0.0;
-    std::vector<double> residuals;
-    ASSERT_TRUE(w.problem().Evaluate(ceres::Problem::EvaluateOptions(),
-                                     &cost,
-                                     &residuals,
-                                     nullptr,
-                                     nullptr));
-    std::vector<ceres::ResidualBlockId> ids;
-    for (const auto& [id, c] : factor_offset) ids.push_back(id);
-    w.SortByProgramOrder(&ids);
-    ASSERT_EQ(ids.size(), residuals.size());
-    for (size_t p = 0; p < ids.size(); ++p)
-      EXPECT_EQ(factor_offset.at(ids[p]), -residuals[p]) << "factors " << p;
-  }
+  check("factors removed");
   EXPECT_EQ(w.ProgramOrder().size(), live.size());
 }
 
