@@ -88,7 +88,8 @@ DEFINE_string(
     "(EIGEN_SPARSE), jacobi / nojacobi (Ceres' Jacobi scaling on / "
     "off; off is the default since session 10), fullstages (the "
     "downstream stages solved on the whole window, as before session "
-    "11), truecost "
+    "11), native (DynoJeppConfig::native_estimation: the estimation "
+    "stage by SchurLmSolve), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -251,6 +252,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->solver.jacobi_scaling = true;
     } else if (part == "fullstages") {
       c->downstream_subproblems = false;
+    } else if (part == "native") {
+      c->native_estimation = true;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

@@ -153,11 +153,24 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
 SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
                                   ceres::Problem* problem,
                                   int max_rounds) {
+  return Solve(options, problem, max_rounds, Minimizer());
+}
+
+SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
+                                  ceres::Problem* problem,
+                                  int max_rounds,
+                                  const Minimizer& minimizer) {
   const auto start = std::chrono::steady_clock::now();
   SolveReport report;
   report.policy = policy_;
   const bool per_linearisation =
       policy_ == DirectedPolicy::kFrozenAtLinearisation;
+  if (per_linearisation && minimizer) {
+    report.message =
+        "the frozen-at-linearisation policy needs ceres::Solve (its "
+        "snapshot is Ceres' evaluation callback)";
+    return report;
+  }
   if (per_linearisation && options.use_inner_iterations) {
     report.message =
         "inner iterations are incompatible with the evaluation "
@@ -220,7 +233,11 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
       round_options.callbacks.push_back(settled.get());
     }
     ceres::Solver::Summary summary;
-    ceres::Solve(round_options, problem, &summary);
+    if (minimizer) {
+      minimizer(round_options, problem, &summary);
+    } else {
+      ceres::Solve(round_options, problem, &summary);
+    }
     ++report.rounds;
     // Ceres' initial cost (minimiser cost of the first iterate + the cost of
     // the residual blocks it removed as fixed) is the true cost on entry: the

@@ -75,6 +75,7 @@
 #ifndef DYNOJEPP_GRAPH_DIRECTED_SOLVER_H_
 #define DYNOJEPP_GRAPH_DIRECTED_SOLVER_H_
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -189,6 +190,17 @@ class DirectedSolver {
   SolveReport Solve(const ceres::Solver::Options& options,
                     ceres::Problem* problem,
                     int max_rounds);
+  // What a round runs in place of ceres::Solve: the same contract (the
+  // problem's blocks hold the result, the summary filled as Ceres fills the
+  // fields read here), e.g. SchurLmSolve (graph/schur_lm.h) on a window
+  // stage. Not with kFrozenAtLinearisation, whose snapshot is Ceres'
+  // evaluation callback (a failed report otherwise).
+  using Minimizer = std::function<void(
+      const ceres::Solver::Options&, ceres::Problem*, ceres::Solver::Summary*)>;
+  SolveReport Solve(const ceres::Solver::Options& options,
+                    ceres::Problem* problem,
+                    int max_rounds,
+                    const Minimizer& minimizer);
 
   const SourceSnapshot& snapshot() const { return snapshot_; }
 

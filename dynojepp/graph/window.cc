@@ -239,8 +239,11 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   owned.info = std::move(factor);
   owned.cost.reset(cost);
   owned.loss.reset(loss);
+  owned.blocks.reserve(owned.info.keys.size());
+  for (const Key& key : owned.info.keys)
+    owned.blocks.push_back(&blocks_.at(key));
   owned.program_index = residual_order_.size();
-  residual_order_.push_back(id);
+  residual_order_.push_back(&owned);
   return id;
 }
 
@@ -250,9 +253,7 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
   problem_->RemoveResidualBlock(id);
   EraseAsCeres(&residual_order_,
                it->second.program_index,
-               [&](ceres::ResidualBlockId moved) {
-                 return &factors_.at(moved).program_index;
-               });
+               [](OwnedFactor* moved) { return &moved->program_index; });
   OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
   factors_.erase(it);  // deletes the cost and loss
   --list.live;
@@ -340,6 +341,53 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
         blocks[i]);
   }
   return sub;
+}
+
+void Window::BuildStage(const std::vector<Key>& variable, Stage* stage) const {
+  stage->blocks.clear();
+  stage->variable.clear();
+  stage->block_indices.clear();
+  stage->program_index.clear();
+  stage->factors.clear();
+  stage->fixed.clear();
+  const uint64_t mark = ++stage_count_;
+  for (const Key& key : variable) {
+    auto it = blocks_.find(key);
+    if (it == blocks_.end()) continue;
+    it->second.stage = mark;
+    it->second.stage_variable = true;
+    it->second.stage_index = -1;
+  }
+  for (const OwnedFactor* f : residual_order_) {
+    bool touches = false;
+    for (const Block* b : f->blocks)
+      touches = touches || (b->stage == mark && b->stage_variable);
+    Stage::Factor out;
+    out.id = f->info.id;
+    out.cost = f->cost.get();
+    out.loss = f->loss.get();
+    if (!touches) {
+      stage->fixed.push_back(out);
+      continue;
+    }
+    out.first = static_cast<int>(stage->block_indices.size());
+    out.count = static_cast<int>(f->blocks.size());
+    for (const Block* b : f->blocks) {
+      if (b->stage != mark) {  // a constant block
+        b->stage = mark;
+        b->stage_variable = false;
+        b->stage_index = -1;
+      }
+      if (b->stage_index < 0) {
+        stage->variable.push_back(b->stage_variable);
+        stage->program_index.push_back(b->program_index);
+        b->stage_index = static_cast<int>(stage->blocks.size());
+        stage->blocks.push_back(&b->info);
+      }
+      stage->block_indices.push_back(b->stage_index);
+    }
+    stage->factors.push_back(out);
+  }
 }
 
 namespace {

@@ -160,6 +160,30 @@ class Window {
   std::unique_ptr<ceres::Problem> SubProblem(
       const std::vector<Key>& variable) const;
 
+  // The same stage for a minimiser other than Ceres' (graph/schur_lm.h): the
+  // factors touching any of `variable` in program order (the residual
+  // blocks of the reduced program), each with its cost, loss and blocks
+  // (indices into `blocks`, the blocks in order of first use), and the
+  // factors touching none of them (their cost is the stage's fixed cost).
+  // `variable` must not hold a block that is constant in problem(). Valid
+  // until the window changes. Not thread-safe (it marks the blocks).
+  struct Stage {
+    struct Factor {
+      ceres::ResidualBlockId id = nullptr;
+      const ceres::CostFunction* cost = nullptr;
+      const ceres::LossFunction* loss = nullptr;  // nullptr: none
+      int first = 0;  // its blocks: block_indices[first, first + count)
+      int count = 0;
+    };
+    std::vector<const BlockInfo*> blocks;
+    std::vector<char> variable;         // per block
+    std::vector<size_t> program_index;  // per block: its place in Ceres' order
+    std::vector<int> block_indices;
+    std::vector<Factor> factors;
+    std::vector<Factor> fixed;  // their blocks are not listed
+  };
+  void BuildStage(const std::vector<Key>& variable, Stage* stage) const;
+
   void SetConstant(const Key& key);
   void SetVariable(const Key& key);
   bool IsConstant(const Key& key) const;
@@ -209,6 +233,12 @@ class Window {
     BlockInfo info;
     std::unique_ptr<double[]> storage;  // null for an external block
     size_t program_index = 0;           // in program_order_
+    // BuildStage's marks: the stage it was last seen in, whether it is
+    // variable there, and its index in the stage's blocks (-1: not listed
+    // yet).
+    mutable uint64_t stage = 0;
+    mutable bool stage_variable = false;
+    mutable int stage_index = -1;
   };
   void AppendToProgramOrder(Block* block);
   // The factors touching any of `keys` (unknown keys skipped), with
@@ -219,7 +249,9 @@ class Window {
   std::unique_ptr<ceres::Problem> problem_;
   std::map<Key, Block> blocks_;
   std::vector<double*> program_order_;
-  std::vector<ceres::ResidualBlockId> residual_order_;
+  struct OwnedFactor;
+  std::vector<OwnedFactor*> residual_order_;  // factors_' nodes are stable
+  mutable uint64_t stage_count_ = 0;
   // Lookup only: nothing that reaches a solve, a marginalisation or a
   // removal iterates these two (their order is the heap's); lists are
   // returned by key or insertion order.
@@ -229,6 +261,7 @@ class Window {
     std::unique_ptr<ceres::CostFunction> cost;
     std::unique_ptr<ceres::LossFunction> loss;
     size_t program_index = 0;  // in residual_order_
+    std::vector<const Block*> blocks;  // in the order of info.keys
   };
   std::unordered_map<ceres::ResidualBlockId, OwnedFactor> factors_;
   // The same factors per owner module, by insertion sequence:

@@ -18,6 +18,7 @@
 #include "dynojepp/geometry/se2.h"
 #include "dynojepp/geometry/se3_manifold.h"
 #include "dynojepp/graph/remaining_decrease.h"
+#include "dynojepp/graph/schur_lm.h"
 #include "dynojepp/graph/step_limit.h"
 
 namespace dynojepp {
@@ -406,6 +407,10 @@ SolveReport DynoJeppSystem::SolveStage(
   // One map lookup per block (the block's data pointer is in its info),
   // then Ceres directly: this runs over every block of the window for each
   // stage.
+  const bool native = config_.native_estimation && !objects_only &&
+                      variable_modules.size() == 1 &&
+                      variable_modules[0] == Module::kEstimation &&
+                      config_.policy != DirectedPolicy::kFrozenAtLinearisation;
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;
@@ -417,12 +422,12 @@ SolveReport DynoJeppSystem::SolveStage(
     if (held || std::find(variable_modules.begin(),
                           variable_modules.end(),
                           info->module) == variable_modules.end()) {
-      if (subproblem) continue;
+      if (subproblem || native) continue;  // they list the variable blocks
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
     } else {
       if (objects_only) ++variable_objects;
-      if (subproblem) variable.push_back(key);
+      if (subproblem || native) variable.push_back(key);
     }
   }
   if (objects_only && variable_objects == 0) {
@@ -494,10 +499,19 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   std::unique_ptr<ceres::Problem> stage_problem;
   if (subproblem) stage_problem = window.SubProblem(variable);
+  DirectedSolver::Minimizer minimizer;
+  if (native && SchurLmSupports(options)) {
+    minimizer = [&window, &variable](const ceres::Solver::Options& o,
+                                     ceres::Problem*,
+                                     ceres::Solver::Summary* summary) {
+      SchurLmSolve(o, &window, variable, summary);
+    };
+  }
   SolveReport report =
       solver_.Solve(options,
                     subproblem ? stage_problem.get() : &window.problem(),
-                    max_rounds >= 1 ? max_rounds : config_.max_rounds);
+                    max_rounds >= 1 ? max_rounds : config_.max_rounds,
+                    minimizer);
   for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }

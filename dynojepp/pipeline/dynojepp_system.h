@@ -254,6 +254,12 @@ struct DynoJeppConfig {
   // (the held factors' constant cost is not in them). False: the whole
   // window (bench ablation "fullstages").
   bool downstream_subproblems = true;
+  // Minimise the estimation stage with SchurLmSolve (graph/schur_lm.h: the
+  // same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR + JACOBI,
+  // without Ceres' generic per-solve and per-factor work) instead of
+  // ceres::Solve (README "Performance", session 12). Not bit for bit
+  // Ceres. Not with DirectedPolicy::kFrozenAtLinearisation (then Ceres).
+  bool native_estimation = false;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").

@@ -554,6 +554,83 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
   EXPECT_GT(different, 100.0 * equivalent);
 }
 
+// DynoJeppConfig::native_estimation (graph/schur_lm.h): the estimation stage
+// minimised by SchurLmSolve instead of ceres::Solve is the same solve up to
+// round-off. Open loop on the recorded frames with the default (inexact)
+// estimation stage: the same LM iteration counts, CG counts within one of
+// Ceres', and estimates as close as two runs of Ceres that differ only in
+// round-off (Jacobi scaling on / off, JacobiScalingOffIsTheSameSolver); a
+// solver that differs (identity damping) lands orders of magnitude further.
+TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 60;
+  EXPECT_FALSE(DynoJeppConfig().native_estimation);
+  const auto run = [&](bool native, double lm_diagonal) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [=](DynoJeppConfig* c) {
+          const DynoJeppConfig defaults;
+          c->solver = defaults.solver;
+          c->estimation_stage = defaults.estimation_stage;
+          c->native_estimation = native;
+          if (lm_diagonal > 0.0) {
+            c->solver.min_lm_diagonal = lm_diagonal;
+            c->solver.max_lm_diagonal = lm_diagonal;
+          }
+        },
+        kFrames);
+  };
+  const std::vector<StepResult> ceres_run = run(false, 0.0);
+  const std::vector<StepResult> native = run(true, 0.0);
+  const std::vector<StepResult> identity_damping = run(false, 1.0);
+  ASSERT_EQ(ceres_run.size(), kFrames);
+  ASSERT_EQ(native.size(), kFrames);
+  ASSERT_EQ(identity_damping.size(), kFrames);
+  const auto max_difference = [&](const std::vector<StepResult>& a,
+                                  const std::vector<StepResult>& b) {
+    double worst = 0.0;
+    for (size_t k = 0; k < kFrames; ++k) {
+      worst = std::max(worst, PoseDistance(a[k].ego_pose, b[k].ego_pose));
+      EXPECT_EQ(a[k].objects.size(), b[k].objects.size()) << k;
+      for (size_t j = 0; j < a[k].objects.size() && j < b[k].objects.size();
+           ++j) {
+        worst =
+            std::max(worst, PoseDistance(a[k].objects[j].L, b[k].objects[j].L));
+      }
+    }
+    return worst;
+  };
+  int same_iterations = 0, close_cg = 0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(native[k].ok) << k << ": " << native[k].reason;
+    ASSERT_FALSE(native[k].stages.empty()) << k;
+    ASSERT_FALSE(ceres_run[k].stages.empty()) << k;
+    const SolveReport& a = native[k].stages[0];
+    const SolveReport& b = ceres_run[k].stages[0];
+    EXPECT_TRUE(a.usable()) << k << ": " << a.message;
+    same_iterations += a.iterations == b.iterations;
+    close_cg +=
+        std::abs(a.linear_solver_iterations - b.linear_solver_iterations) <= 1;
+    // (Round-off of earlier frames' estimates: measured up to 4.5e-9.)
+    EXPECT_NEAR(a.initial_cost, b.initial_cost, 1e-7 * b.initial_cost) << k;
+    EXPECT_NEAR(a.final_cost, b.final_cost, 1e-7 * b.final_cost) << k;
+  }
+  const double equivalent = max_difference(ceres_run, native);
+  const double different = max_difference(ceres_run, identity_damping);
+  std::cout << "estimation stages with the same LM iteration count: "
+            << same_iterations << ", CG within one: " << close_cg << " of "
+            << kFrames << "; largest pose difference " << equivalent
+            << " (identity damping: " << different << ")\n";
+  // Measured: the same LM and CG counts in all 60 stages, poses 8.4e-10
+  // apart; identity damping 9.3e-3.
+  EXPECT_EQ(same_iterations, static_cast<int>(kFrames));
+  EXPECT_GE(close_cg, static_cast<int>(kFrames) - 2);
+  EXPECT_LT(equivalent, 1e-7);
+  EXPECT_GT(different, 100.0 * equivalent);
+}
+
 // DynoJeppConfig::downstream_subproblems (Window::SubProblem): the stages
 // without the estimation blocks solved on their own factors solve exactly as
 // on the whole window with the rest held. Open loop on the recorded frames

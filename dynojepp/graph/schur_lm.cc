@@ -1,0 +1,1144 @@
+#include "dynojepp/graph/schur_lm.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <utility>
+
+#include "Eigen/Cholesky"
+#include "Eigen/Core"
+
+namespace dynojepp {
+
+namespace {
+
+using RowMat =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ConstRowMap = Eigen::Map<const RowMat>;
+using ConstVecMap = Eigen::Map<const Eigen::VectorXd>;
+using VecMap = Eigen::Map<Eigen::VectorXd>;
+template <int R, int C>
+using FixedCell =
+    Eigen::Map<const Eigen::Matrix<double, R, C, Eigen::RowMajor>>;
+template <int N>
+using FixedVec = Eigen::Map<Eigen::Matrix<double, N, 1>>;
+template <int N>
+using ConstFixedVec = Eigen::Map<const Eigen::Matrix<double, N, 1>>;
+
+double Now() {
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// The shapes of Jacobian cells (rows x cols, row-major) with fixed-size
+// kernels: point observations (3 x 6 pose, 3 x 3 point), pose factors
+// (6 x 6), and tall cells of 6 or 3 columns (priors).
+enum CellKind : int { k3x6, k3x3, k6x6, kNx6, kNx3, kNxN };
+
+inline CellKind KindOf(int rows, int cols) {
+  if (rows == 3 && cols == 6) return k3x6;
+  if (rows == 3 && cols == 3) return k3x3;
+  if (rows == 6 && cols == 6) return k6x6;
+  if (cols == 6) return kNx6;
+  if (cols == 3) return kNx3;
+  return kNxN;
+}
+
+template <int C>
+using TallCell =
+    Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, C, Eigen::RowMajor>>;
+
+// z (rows) += J x, or -= with Sign -1.
+template <int Sign>
+inline void MulAdd(CellKind kind,
+                   const double* J,
+                   int rows,
+                   int cols,
+                   const double* x,
+                   double* z) {
+  switch (kind) {
+    case k3x6:
+      FixedVec<3>(z).noalias() +=
+          Sign * (FixedCell<3, 6>(J) * ConstFixedVec<6>(x));
+      return;
+    case k3x3:
+      FixedVec<3>(z).noalias() +=
+          Sign * (FixedCell<3, 3>(J) * ConstFixedVec<3>(x));
+      return;
+    case k6x6:
+      FixedVec<6>(z).noalias() +=
+          Sign * (FixedCell<6, 6>(J) * ConstFixedVec<6>(x));
+      return;
+    case kNx6:
+      VecMap(z, rows).noalias() +=
+          Sign * (TallCell<6>(J, rows, 6) * ConstFixedVec<6>(x));
+      return;
+    case kNx3:
+      VecMap(z, rows).noalias() +=
+          Sign * (TallCell<3>(J, rows, 3) * ConstFixedVec<3>(x));
+      return;
+    case kNxN:
+      VecMap(z, rows).noalias() +=
+          Sign * (ConstRowMap(J, rows, cols) * ConstVecMap(x, cols));
+      return;
+  }
+}
+
+// y (cols) += J^T z.
+inline void MulTAdd(CellKind kind,
+                    const double* J,
+                    int rows,
+                    int cols,
+                    const double* z,
+                    double* y) {
+  switch (kind) {
+    case k3x6:
+      FixedVec<6>(y).noalias() +=
+          FixedCell<3, 6>(J).transpose() * ConstFixedVec<3>(z);
+      return;
+    case k3x3:
+      FixedVec<3>(y).noalias() +=
+          FixedCell<3, 3>(J).transpose() * ConstFixedVec<3>(z);
+      return;
+    case k6x6:
+      FixedVec<6>(y).noalias() +=
+          FixedCell<6, 6>(J).transpose() * ConstFixedVec<6>(z);
+      return;
+    case kNx6:
+      FixedVec<6>(y).noalias() +=
+          TallCell<6>(J, rows, 6).transpose() * ConstVecMap(z, rows);
+      return;
+    case kNx3:
+      FixedVec<3>(y).noalias() +=
+          TallCell<3>(J, rows, 3).transpose() * ConstVecMap(z, rows);
+      return;
+    case kNxN:
+      VecMap(y, cols).noalias() +=
+          ConstRowMap(J, rows, cols).transpose() * ConstVecMap(z, rows);
+      return;
+  }
+}
+
+// H (cols x cols, row-major) += J^T J.
+inline void AddJtJ(
+    CellKind kind, const double* J, int rows, int cols, double* H) {
+  switch (kind) {
+    case k3x6:
+      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
+          FixedCell<3, 6>(J).transpose() * FixedCell<3, 6>(J);
+      return;
+    case k3x3:
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(H).noalias() +=
+          FixedCell<3, 3>(J).transpose() * FixedCell<3, 3>(J);
+      return;
+    case k6x6:
+      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
+          FixedCell<6, 6>(J).transpose() * FixedCell<6, 6>(J);
+      return;
+    case kNx6:
+      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
+          TallCell<6>(J, rows, 6)
+              .transpose()
+              .lazyProduct(TallCell<6>(J, rows, 6));
+      return;
+    case kNx3:
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(H).noalias() +=
+          TallCell<3>(J, rows, 3)
+              .transpose()
+              .lazyProduct(TallCell<3>(J, rows, 3));
+      return;
+    case kNxN: {
+      const ConstRowMap Jm(J, rows, cols);
+      Eigen::Map<RowMat>(H, cols, cols).noalias() +=
+          Jm.transpose().lazyProduct(Jm);
+      return;
+    }
+  }
+}
+
+// out (rows x t) = A (rows x a) P (a x t), all row-major: an ambient
+// Jacobian times the manifold's PlusJacobian.
+inline void AmbientToTangent(
+    const double* A, int rows, int a, const double* P, int t, double* out) {
+  if (rows == 3 && a == 7 && t == 6) {
+    Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>>(out).noalias() =
+        FixedCell<3, 7>(A) * FixedCell<7, 6>(P);
+  } else if (rows == 6 && a == 7 && t == 6) {
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(out).noalias() =
+        FixedCell<6, 7>(A) * FixedCell<7, 6>(P);
+  } else {
+    Eigen::Map<RowMat>(out, rows, t).noalias() =
+        ConstRowMap(A, rows, a) * ConstRowMap(P, a, t);
+  }
+}
+
+// The inverse of a symmetric positive definite n x n block (row-major, in
+// place); false if its Cholesky factorisation fails.
+bool InvertSpd(double* M, int n) {
+  if (n == 3) {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> m(M);
+    const Eigen::LLT<Eigen::Matrix3d> llt(m.transpose());
+    if (llt.info() != Eigen::Success) return false;
+    m = llt.solve(Eigen::Matrix3d::Identity());
+    return m.allFinite();
+  }
+  if (n == 6) {
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> m(M);
+    const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(m.transpose());
+    if (llt.info() != Eigen::Success) return false;
+    m = llt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    return m.allFinite();
+  }
+  Eigen::Map<RowMat> m(M, n, n);
+  const Eigen::LLT<Eigen::MatrixXd> llt(m.transpose());
+  if (llt.info() != Eigen::Success) return false;
+  m = llt.solve(Eigen::MatrixXd::Identity(n, n));
+  return m.allFinite();
+}
+
+// out = M in for a t x t row-major block M (out += with Add).
+template <bool Add>
+inline void BlockApply(const double* M, int t, const double* in, double* out) {
+  if (t == 3) {
+    if (Add) {
+      FixedVec<3>(out).noalias() += FixedCell<3, 3>(M) * ConstFixedVec<3>(in);
+    } else {
+      FixedVec<3>(out).noalias() = FixedCell<3, 3>(M) * ConstFixedVec<3>(in);
+    }
+  } else if (t == 6) {
+    if (Add) {
+      FixedVec<6>(out).noalias() += FixedCell<6, 6>(M) * ConstFixedVec<6>(in);
+    } else {
+      FixedVec<6>(out).noalias() = FixedCell<6, 6>(M) * ConstFixedVec<6>(in);
+    }
+  } else if (Add) {
+    VecMap(out, t).noalias() += ConstRowMap(M, t, t) * ConstVecMap(in, t);
+  } else {
+    VecMap(out, t).noalias() = ConstRowMap(M, t, t) * ConstVecMap(in, t);
+  }
+}
+
+// Eliminated blocks up to this tangent size (larger ones stay in F).
+constexpr int kMaxTangent = 16;
+
+class SchurLm {
+ public:
+  SchurLm(const ceres::Solver::Options& options, Window* window)
+      : options_(options), window_(window) {}
+
+  void Solve(const std::vector<Key>& variable, ceres::Solver::Summary* s);
+
+ private:
+  struct Var {
+    double* data = nullptr;
+    const ceres::Manifold* manifold = nullptr;
+    int size = 0;
+    int tangent = 0;
+    int offset = 0;      // in the tangent vector (E blocks first)
+    int ambient = 0;     // in the ambient vector
+    int plus_jac = -1;   // in plus_jac_ (size x tangent), if a manifold
+    int block_diag = 0;  // its (tangent x tangent) block in block_diag_
+    bool e = false;
+  };
+  struct Param {
+    int var = -1;  // -1: constant
+    int jac = -1;  // its (rows x tangent) cell in jac_
+  };
+  struct Factor {
+    const ceres::CostFunction* cost = nullptr;
+    const ceres::LossFunction* loss = nullptr;
+    int rows = 0;
+    int row = 0;    // in residuals_
+    int first = 0;  // its parameters: params_[first, first + count)
+    int count = 0;
+    int cell = 0;  // its cells: cells_[cell, cell + cells), E cell first
+    int cells = 0;
+    bool has_e = false;
+    bool has_f = false;
+  };
+  // A Jacobian cell: a factor's rows over one variable block.
+  struct Cell {
+    int jac = 0;  // rows x cols in jac_
+    int row = 0;  // the factor's first row
+    int rows = 0;
+    int cols = 0;  // the block's tangent size
+    CellKind kind = kNxN;
+    int var = 0;
+    int x = -1;  // F blocks: offset in the reduced (F) vector; E: -1
+    int factor = 0;
+  };
+
+  bool Build(const std::vector<Key>& variable, std::string* error);
+  bool Evaluate(bool jacobians, double* cost);
+  bool EvaluateFixed(double* cost);
+  void Linearize();
+  // The LM step for damping diag / radius into step_; false if the linear
+  // solver failed. CG iterations in *iterations.
+  bool ComputeStep(double radius, int* iterations);
+  void SchurProduct(const double* x, double* y);
+  void Plus(const double* x, const double* delta, double* out) const;
+  void Store(const double* x);
+  void Load(double* x) const;
+
+  const ceres::Solver::Options& options_;
+  Window* window_;
+  Window::Stage stage_;
+  std::vector<Var> vars_;
+  std::vector<int> var_of_block_;
+  std::vector<size_t> var_program_;  // per var: its program index
+  std::vector<Param> params_;
+  std::vector<const double*> param_data_;
+  std::vector<double*> jac_ptrs_;
+  std::vector<Factor> factors_;
+  std::vector<Cell> cells_;    // every factor's, in factor order
+  std::vector<Cell> f_cells_;  // the F cells, in factor order
+  std::vector<int> e_vars_, f_vars_;
+  // Per E block (index into e_vars_) its cells in factors with F cells
+  // (CSR): the factors the elimination couples to the reduced system.
+  std::vector<int> e_first_;
+  std::vector<Cell> e_cells_;
+  int dim_ = 0, dim_e_ = 0, ambient_dim_ = 0, rows_ = 0;
+  int scratch_size_ = 0;
+  std::vector<double> residuals_, candidate_residuals_, jac_, plus_jac_,
+      scratch_;
+  std::vector<double> gradient_, diagonal_, damping_;
+  std::vector<double> block_diag_, inverse_;  // per var: J^T J block, inverse
+  std::vector<double> rows_a_, rows_b_;
+  std::vector<double> step_, reduced_rhs_;
+  std::vector<double> cg_r_, cg_z_, cg_p_, cg_q_, cg_x_;
+  double fixed_cost_ = 0.0;
+};
+
+bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
+  window_->BuildStage(variable, &stage_);
+  const size_t nblocks = stage_.blocks.size();
+  var_of_block_.assign(nblocks, -1);
+  vars_.clear();
+  var_program_.clear();
+  for (size_t b = 0; b < nblocks; ++b) {
+    if (!stage_.variable[b]) continue;
+    const BlockInfo* info = stage_.blocks[b];
+    Var v;
+    v.data = info->data;
+    v.manifold = info->manifold;
+    v.size = info->size;
+    v.tangent = info->tangent_size;
+    var_of_block_[b] = static_cast<int>(vars_.size());
+    vars_.push_back(v);
+    var_program_.push_back(stage_.program_index[b]);
+  }
+  // Factors and their parameters.
+  factors_.clear();
+  params_.clear();
+  param_data_.clear();
+  rows_ = 0;
+  scratch_size_ = 0;
+  for (const Window::Stage::Factor& sf : stage_.factors) {
+    Factor f;
+    f.cost = sf.cost;
+    f.loss = sf.loss;
+    f.rows = sf.cost->num_residuals();
+    f.row = rows_;
+    f.first = static_cast<int>(params_.size());
+    f.count = sf.count;
+    rows_ += f.rows;
+    int scratch = 0;
+    for (int i = sf.first; i < sf.first + sf.count; ++i) {
+      const int b = stage_.block_indices[i];
+      Param p;
+      p.var = var_of_block_[b];
+      params_.push_back(p);
+      param_data_.push_back(stage_.blocks[b]->data);
+      if (p.var >= 0 && vars_[p.var].manifold != nullptr)
+        scratch += f.rows * vars_[p.var].size;
+    }
+    scratch_size_ = std::max(scratch_size_, scratch);
+    factors_.push_back(f);
+  }
+  // E blocks: Ceres' independent set (ComputeStableSchurOrdering): the
+  // variable blocks in program order, stably sorted by degree (distinct
+  // neighbours in the Hessian graph), taken greedily, each blocking its
+  // neighbours.
+  std::vector<int> first(vars_.size() + 1, 0);
+  for (const Factor& f : factors_) {
+    for (int k = f.first; k < f.first + f.count; ++k)
+      if (params_[k].var >= 0) ++first[params_[k].var + 1];
+  }
+  for (size_t v = 0; v < vars_.size(); ++v) first[v + 1] += first[v];
+  std::vector<int> fill(first.begin(), first.end() - 1);
+  std::vector<int> of_var(first.back());  // per var: its factors
+  for (size_t fi = 0; fi < factors_.size(); ++fi) {
+    const Factor& f = factors_[fi];
+    for (int k = f.first; k < f.first + f.count; ++k)
+      if (params_[k].var >= 0)
+        of_var[fill[params_[k].var]++] = static_cast<int>(fi);
+  }
+  std::vector<int> seen(vars_.size(), -1);
+  std::vector<int> degree(vars_.size(), 0);
+  for (size_t v = 0; v < vars_.size(); ++v) {
+    for (int i = first[v]; i < first[v + 1]; ++i) {
+      const Factor& f = factors_[of_var[i]];
+      for (int k = f.first; k < f.first + f.count; ++k) {
+        const int u = params_[k].var;
+        if (u < 0 || u == static_cast<int>(v) || seen[u] == static_cast<int>(v))
+          continue;
+        seen[u] = static_cast<int>(v);
+        ++degree[v];
+      }
+    }
+  }
+  std::vector<int> order(vars_.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return var_program_[a] < var_program_[b];
+  });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return degree[a] < degree[b];
+  });
+  std::vector<char> blocked(vars_.size(), 0);
+  for (int v : order) {
+    if (blocked[v]) continue;
+    vars_[v].e = vars_[v].tangent <= kMaxTangent;
+    for (int i = first[v]; i < first[v + 1]; ++i) {
+      const Factor& f = factors_[of_var[i]];
+      for (int k = f.first; k < f.first + f.count; ++k)
+        if (params_[k].var >= 0) blocked[params_[k].var] = 1;
+    }
+  }
+  // The blocks in program order from here on (offsets, Ceres' column order).
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return var_program_[a] < var_program_[b];
+  });
+  // Offsets: E blocks, then F blocks.
+  e_vars_.clear();
+  f_vars_.clear();
+  dim_ = 0;
+  ambient_dim_ = 0;
+  int nplus = 0;
+  int ndiag = 0;
+  for (int v : order) {
+    if (vars_[v].e) {
+      vars_[v].offset = dim_;
+      dim_ += vars_[v].tangent;
+      e_vars_.push_back(v);
+    }
+  }
+  dim_e_ = dim_;
+  for (int v : order) {
+    Var& var = vars_[v];
+    if (!var.e) {
+      var.offset = dim_;
+      dim_ += var.tangent;
+      f_vars_.push_back(v);
+    }
+    var.ambient = ambient_dim_;
+    ambient_dim_ += var.size;
+    if (var.manifold != nullptr) {
+      var.plus_jac = nplus;
+      nplus += var.size * var.tangent;
+    }
+    var.block_diag = ndiag;
+    ndiag += var.tangent * var.tangent;
+  }
+  // Jacobian cells, per factor its E cell first.
+  int njac = 0;
+  std::vector<int> e_index(vars_.size(), -1);
+  for (size_t i = 0; i < e_vars_.size(); ++i)
+    e_index[e_vars_[i]] = static_cast<int>(i);
+  cells_.clear();
+  f_cells_.clear();
+  for (size_t fi = 0; fi < factors_.size(); ++fi) {
+    Factor& f = factors_[fi];
+    f.cell = static_cast<int>(cells_.size());
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = f.first; k < f.first + f.count; ++k) {
+        Param& p = params_[k];
+        if (p.var < 0 || vars_[p.var].e != (pass == 0)) continue;
+        const Var& v = vars_[p.var];
+        p.jac = njac;
+        Cell c;
+        c.jac = njac;
+        c.row = f.row;
+        c.rows = f.rows;
+        c.cols = v.tangent;
+        c.kind = KindOf(f.rows, v.tangent);
+        c.var = p.var;
+        c.x = v.e ? -1 : v.offset - dim_e_;
+        c.factor = static_cast<int>(fi);
+        njac += f.rows * v.tangent;
+        if (v.e) {
+          if (f.has_e) {
+            *error = "two eliminated blocks in one factor";
+            return false;
+          }
+          f.has_e = true;
+        } else {
+          f.has_f = true;
+          f_cells_.push_back(c);
+        }
+        cells_.push_back(c);
+      }
+    }
+    f.cells = static_cast<int>(cells_.size()) - f.cell;
+  }
+  e_first_.assign(e_vars_.size() + 1, 0);
+  for (const Factor& f : factors_) {
+    if (f.has_e && f.has_f) ++e_first_[e_index[cells_[f.cell].var] + 1];
+  }
+  for (size_t i = 0; i < e_vars_.size(); ++i) e_first_[i + 1] += e_first_[i];
+  e_cells_.assign(e_first_.back(), Cell());
+  {
+    std::vector<int> at(e_first_.begin(), e_first_.end() - 1);
+    for (const Factor& f : factors_) {
+      if (f.has_e && f.has_f) {
+        const Cell& c = cells_[f.cell];
+        e_cells_[at[e_index[c.var]]++] = c;
+      }
+    }
+  }
+  residuals_.assign(rows_, 0.0);
+  candidate_residuals_.assign(rows_, 0.0);
+  jac_.assign(njac, 0.0);
+  plus_jac_.assign(nplus, 0.0);
+  scratch_.assign(std::max(scratch_size_, 1), 0.0);
+  jac_ptrs_.assign(params_.size(), nullptr);
+  gradient_.assign(dim_, 0.0);
+  diagonal_.assign(dim_, 0.0);
+  damping_.assign(dim_, 0.0);
+  block_diag_.assign(ndiag, 0.0);
+  inverse_.assign(ndiag, 0.0);
+  rows_a_.assign(rows_, 0.0);
+  rows_b_.assign(rows_, 0.0);
+  step_.assign(dim_, 0.0);
+  const int dim_f = dim_ - dim_e_;
+  reduced_rhs_.assign(dim_f, 0.0);
+  cg_r_.assign(dim_f, 0.0);
+  cg_z_.assign(dim_f, 0.0);
+  cg_p_.assign(dim_f, 0.0);
+  cg_q_.assign(dim_f, 0.0);
+  cg_x_.assign(dim_f, 0.0);
+  return true;
+}
+
+bool SchurLm::EvaluateFixed(double* cost) {
+  double total = 0.0;
+  std::vector<const double*> data;
+  std::vector<double> r;
+  for (const Window::Stage::Factor& sf : stage_.fixed) {
+    // The fixed factors' blocks are not in the stage: read them from the
+    // problem (a few hundred factors once per solve).
+    std::vector<double*> blocks;
+    window_->problem().GetParameterBlocksForResidualBlock(sf.id, &blocks);
+    data.assign(blocks.begin(), blocks.end());
+    r.resize(sf.cost->num_residuals());
+    if (!sf.cost->Evaluate(data.data(), r.data(), nullptr)) return false;
+    const double s =
+        Eigen::Map<const Eigen::VectorXd>(r.data(), r.size()).squaredNorm();
+    if (!std::isfinite(s)) return false;
+    if (sf.loss != nullptr) {
+      double rho[3];
+      sf.loss->Evaluate(s, rho);
+      total += 0.5 * rho[0];
+    } else {
+      total += 0.5 * s;
+    }
+  }
+  *cost = total;
+  return std::isfinite(total);
+}
+
+bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
+  if (jacobians) {
+    for (const Var& v : vars_) {
+      if (v.manifold != nullptr &&
+          !v.manifold->PlusJacobian(v.data, &plus_jac_[v.plus_jac]))
+        return false;
+    }
+  }
+  double cost = 0.0;
+  // A cost-only evaluation (a candidate) keeps residuals_, the linearised
+  // iterate's, for the next step's model.
+  std::vector<double>& out = jacobians ? residuals_ : candidate_residuals_;
+  for (const Factor& f : factors_) {
+    double* r = &out[f.row];
+    double** jp = nullptr;
+    if (jacobians) {
+      int s = 0;
+      for (int k = f.first; k < f.first + f.count; ++k) {
+        const Param& p = params_[k];
+        if (p.var < 0) {
+          jac_ptrs_[k] = nullptr;
+        } else if (vars_[p.var].manifold != nullptr) {
+          jac_ptrs_[k] = &scratch_[s];
+          s += f.rows * vars_[p.var].size;
+        } else {
+          jac_ptrs_[k] = &jac_[p.jac];
+        }
+      }
+      jp = &jac_ptrs_[f.first];
+    }
+    if (!f.cost->Evaluate(&param_data_[f.first], r, jp)) return false;
+    if (jacobians) {
+      for (int k = f.first; k < f.first + f.count; ++k) {
+        const Param& p = params_[k];
+        if (p.var < 0 || vars_[p.var].manifold == nullptr) continue;
+        const Var& v = vars_[p.var];
+        AmbientToTangent(jac_ptrs_[k],
+                         f.rows,
+                         v.size,
+                         &plus_jac_[v.plus_jac],
+                         v.tangent,
+                         &jac_[p.jac]);
+      }
+    }
+    const double sq = ConstVecMap(r, f.rows).squaredNorm();
+    if (!std::isfinite(sq)) return false;
+    if (f.loss == nullptr) {
+      cost += 0.5 * sq;
+      continue;
+    }
+    double rho[3];
+    f.loss->Evaluate(sq, rho);
+    if (!std::isfinite(rho[0])) return false;
+    cost += 0.5 * rho[0];
+    if (!jacobians) continue;
+    // Ceres' Corrector (Triggs et al., "Bundle adjustment: a modern
+    // synthesis", section 4.3): J <- sqrt(rho') (I - alpha r r^T / |r|^2) J
+    // and r <- sqrt(rho') / (1 - alpha) r.
+    const double sqrt_rho1 = std::sqrt(rho[1]);
+    double scaling = sqrt_rho1;
+    double alpha_sq_norm = 0.0;
+    if (sq != 0.0 && rho[2] > 0.0) {
+      const double D = 1.0 + 2.0 * sq * rho[2] / rho[1];
+      const double alpha = 1.0 - std::sqrt(D);
+      scaling = sqrt_rho1 / (1.0 - alpha);
+      alpha_sq_norm = alpha / sq;
+    }
+    for (int c = f.cell; c < f.cell + f.cells; ++c) {
+      const Cell& cell = cells_[c];
+      double* J = &jac_[cell.jac];
+      const int n = cell.rows * cell.cols;
+      if (alpha_sq_norm == 0.0) {
+        for (int i = 0; i < n; ++i) J[i] *= sqrt_rho1;
+        continue;
+      }
+      for (int col = 0; col < cell.cols; ++col) {
+        double rtj = 0.0;
+        for (int row = 0; row < cell.rows; ++row)
+          rtj += r[row] * J[row * cell.cols + col];
+        for (int row = 0; row < cell.rows; ++row) {
+          double& j = J[row * cell.cols + col];
+          j = sqrt_rho1 * (j - alpha_sq_norm * r[row] * rtj);
+        }
+      }
+    }
+    VecMap(r, f.rows) *= scaling;
+  }
+  *cost_out = cost;
+  return std::isfinite(cost);
+}
+
+void SchurLm::Linearize() {
+  std::fill(gradient_.begin(), gradient_.end(), 0.0);
+  std::fill(block_diag_.begin(), block_diag_.end(), 0.0);
+  for (const Cell& c : cells_) {
+    const Var& v = vars_[c.var];
+    const double* J = &jac_[c.jac];
+    MulTAdd(
+        c.kind, J, c.rows, c.cols, &residuals_[c.row], &gradient_[v.offset]);
+    AddJtJ(c.kind, J, c.rows, c.cols, &block_diag_[v.block_diag]);
+  }
+  for (const Var& v : vars_) {
+    for (int i = 0; i < v.tangent; ++i)
+      diagonal_[v.offset + i] = block_diag_[v.block_diag + i * v.tangent + i];
+  }
+}
+
+void SchurLm::SchurProduct(const double* x, double* y) {
+  // z = F x over every factor with F blocks; on the E rows z -= E (E^T E +
+  // D_E)^-1 E^T z; y = F^T z + D_F x (x, y over the F blocks).
+  double* z = rows_a_.data();
+  std::fill(rows_a_.begin(), rows_a_.end(), 0.0);
+  for (const Cell& c : f_cells_)
+    MulAdd<1>(c.kind, &jac_[c.jac], c.rows, c.cols, x + c.x, z + c.row);
+  double u[kMaxTangent], w[kMaxTangent];
+  for (size_t i = 0; i < e_vars_.size(); ++i) {
+    const Var& v = vars_[e_vars_[i]];
+    std::fill(u, u + v.tangent, 0.0);
+    for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
+      const Cell& c = e_cells_[a];
+      MulTAdd(c.kind, &jac_[c.jac], c.rows, c.cols, z + c.row, u);
+    }
+    BlockApply<false>(&inverse_[v.block_diag], v.tangent, u, w);
+    for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
+      const Cell& c = e_cells_[a];
+      MulAdd<-1>(c.kind, &jac_[c.jac], c.rows, c.cols, w, z + c.row);
+    }
+  }
+  const int dim_f = dim_ - dim_e_;
+  for (int i = 0; i < dim_f; ++i) y[i] = damping_[dim_e_ + i] * x[i];
+  for (const Cell& c : f_cells_)
+    MulTAdd(c.kind, &jac_[c.jac], c.rows, c.cols, z + c.row, y + c.x);
+}
+
+bool SchurLm::ComputeStep(double radius, int* iterations) {
+  *iterations = 0;
+  const double lo = options_.min_lm_diagonal;
+  const double hi = options_.max_lm_diagonal;
+  for (int i = 0; i < dim_; ++i)
+    damping_[i] = std::min(std::max(diagonal_[i], lo), hi) / radius;
+  // (J^T J + D) blocks inverted: the E blocks' for the elimination, the F
+  // blocks' as the preconditioner (Ceres' JACOBI for ITERATIVE_SCHUR).
+  for (const Var& v : vars_) {
+    const int t = v.tangent;
+    double* m = &inverse_[v.block_diag];
+    std::copy(
+        &block_diag_[v.block_diag], &block_diag_[v.block_diag] + t * t, m);
+    for (int i = 0; i < t; ++i) m[i * t + i] += damping_[v.offset + i];
+    if (!InvertSpd(m, t)) return false;
+  }
+  // Solve (J^T J + D) y = J^T r = g, then step = -y. With w_E = (E^T E +
+  // D_E)^-1 g_E the reduced right-hand side is g_F - F^T E w_E.
+  const int dim_f = dim_ - dim_e_;
+  for (int i = 0; i < dim_f; ++i) reduced_rhs_[i] = gradient_[dim_e_ + i];
+  for (size_t i = 0; i < e_vars_.size(); ++i) {
+    const Var& v = vars_[e_vars_[i]];
+    BlockApply<false>(&inverse_[v.block_diag],
+                      v.tangent,
+                      &gradient_[v.offset],
+                      &step_[v.offset]);
+    for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
+      const Cell& e = e_cells_[a];
+      double* t = &rows_b_[e.row];
+      std::fill(t, t + e.rows, 0.0);
+      // t = -J_E w_E; reduced_rhs += J_F^T t.
+      MulAdd<-1>(e.kind, &jac_[e.jac], e.rows, e.cols, &step_[v.offset], t);
+      const Factor& f = factors_[e.factor];
+      for (int c = f.cell + 1; c < f.cell + f.cells; ++c) {
+        const Cell& fc = cells_[c];
+        MulTAdd(
+            fc.kind, &jac_[fc.jac], fc.rows, fc.cols, t, &reduced_rhs_[fc.x]);
+      }
+    }
+  }
+  // Preconditioned conjugate gradients on the Schur complement, ended as
+  // Ceres' ConjugateGradientsSolver ends it for LM (the Nash-Sofer test with
+  // q_tolerance eta, no residual test, the residual recomputed every 10
+  // iterations).
+  double* x = cg_x_.data();
+  std::fill(cg_x_.begin(), cg_x_.end(), 0.0);
+  if (dim_f > 0) {
+    const ConstVecMap b(reduced_rhs_.data(), dim_f);
+    VecMap r(cg_r_.data(), dim_f), z(cg_z_.data(), dim_f),
+        p(cg_p_.data(), dim_f), q(cg_q_.data(), dim_f);
+    VecMap xv(x, dim_f);
+    r = b;  // x0 = 0
+    if (b.norm() > 0.0) {
+      double rho = 1.0;
+      double Q0 = 0.0;
+      const int max_it = std::max(1, options_.max_linear_solver_iterations);
+      const int min_it = options_.min_linear_solver_iterations;
+      for (int it = 1;; ++it) {
+        *iterations = it;
+        for (int fv : f_vars_) {
+          const Var& v = vars_[fv];
+          const int o = v.offset - dim_e_;
+          BlockApply<false>(
+              &inverse_[v.block_diag], v.tangent, &cg_r_[o], &cg_z_[o]);
+        }
+        const double last_rho = rho;
+        rho = r.dot(z);
+        if (rho == 0.0 || !std::isfinite(rho)) {
+          if (it == 1) return false;
+          break;
+        }
+        if (it == 1) {
+          p = z;
+        } else {
+          const double beta = rho / last_rho;
+          if (beta == 0.0 || !std::isfinite(beta)) break;
+          p = z + beta * p;
+        }
+        SchurProduct(p.data(), q.data());
+        const double pq = p.dot(q);
+        if (!(pq > 0.0) || !std::isfinite(pq)) {
+          if (it == 1) return false;
+          break;  // indefinite: the iterate so far
+        }
+        const double alpha = rho / pq;
+        if (!std::isfinite(alpha)) break;
+        xv += alpha * p;
+        if (it % 10 == 0) {
+          SchurProduct(x, q.data());
+          r = b - q;
+        } else {
+          r -= alpha * q;
+        }
+        const double Q1 = -1.0 * xv.dot(b + r);
+        const double zeta = it * (Q1 - Q0) / Q1;
+        if (zeta < options_.eta && it >= min_it) break;
+        Q0 = Q1;
+        if (it >= max_it) break;
+      }
+    }
+  }
+  // Back substitution: y_E = w_E - (E^T E + D_E)^-1 E^T F y_F.
+  for (size_t i = 0; i < e_vars_.size(); ++i) {
+    const Var& v = vars_[e_vars_[i]];
+    double u[kMaxTangent], w[kMaxTangent];
+    std::fill(u, u + v.tangent, 0.0);
+    for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
+      const Cell& e = e_cells_[a];
+      double* t = &rows_b_[e.row];
+      std::fill(t, t + e.rows, 0.0);
+      const Factor& f = factors_[e.factor];
+      for (int c = f.cell + 1; c < f.cell + f.cells; ++c) {
+        const Cell& fc = cells_[c];
+        MulAdd<1>(fc.kind, &jac_[fc.jac], fc.rows, fc.cols, x + fc.x, t);
+      }
+      MulTAdd(e.kind, &jac_[e.jac], e.rows, e.cols, t, u);
+    }
+    BlockApply<false>(&inverse_[v.block_diag], v.tangent, u, w);
+    for (int j = 0; j < v.tangent; ++j) step_[v.offset + j] -= w[j];
+  }
+  for (int i = 0; i < dim_f; ++i) step_[dim_e_ + i] = x[i];
+  for (double& d : step_) d = -d;
+  for (double d : step_)
+    if (!std::isfinite(d)) return false;
+  return true;
+}
+
+void SchurLm::Plus(const double* x, const double* delta, double* out) const {
+  for (const Var& v : vars_) {
+    const double* xv = x + v.ambient;
+    double* ov = out + v.ambient;
+    const double* dv = delta + v.offset;
+    if (v.manifold != nullptr) {
+      v.manifold->Plus(xv, dv, ov);
+    } else {
+      for (int i = 0; i < v.size; ++i) ov[i] = xv[i] + dv[i];
+    }
+  }
+}
+
+void SchurLm::Store(const double* x) {
+  for (const Var& v : vars_)
+    std::copy(x + v.ambient, x + v.ambient + v.size, v.data);
+}
+
+void SchurLm::Load(double* x) const {
+  for (const Var& v : vars_) std::copy(v.data, v.data + v.size, x + v.ambient);
+}
+
+void SchurLm::Solve(const std::vector<Key>& variable,
+                    ceres::Solver::Summary* summary) {
+  ceres::Solver::Summary& s = *summary;
+  s = ceres::Solver::Summary();
+  const double start = Now();
+  s.minimizer_type = ceres::TRUST_REGION;
+  s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  s.linear_solver_type_given = options_.linear_solver_type;
+  s.linear_solver_type_used = ceres::ITERATIVE_SCHUR;
+  s.preconditioner_type_given = options_.preconditioner_type;
+  s.preconditioner_type_used = ceres::JACOBI;
+  s.num_successful_steps = 0;
+  s.num_unsuccessful_steps = 0;
+  s.num_residual_evaluations = 0;
+  s.num_jacobian_evaluations = 0;
+  s.num_linear_solves = 0;
+  s.preprocessor_time_in_seconds = 0.0;
+  s.minimizer_time_in_seconds = 0.0;
+  s.postprocessor_time_in_seconds = 0.0;
+  s.total_time_in_seconds = 0.0;
+  s.residual_evaluation_time_in_seconds = 0.0;
+  s.jacobian_evaluation_time_in_seconds = 0.0;
+  s.linear_solver_time_in_seconds = 0.0;
+  std::string error;
+  auto finish = [&](ceres::TerminationType type, const std::string& message) {
+    s.termination_type = type;
+    s.message = message;
+    s.total_time_in_seconds = Now() - start;
+  };
+  if (!SchurLmSupports(options_, &error)) {
+    finish(ceres::FAILURE, "SchurLm: " + error);
+    return;
+  }
+  if (!Build(variable, &error)) {
+    finish(ceres::FAILURE, "SchurLm: " + error);
+    return;
+  }
+  if (!EvaluateFixed(&fixed_cost_)) {
+    finish(ceres::FAILURE, "SchurLm: the fixed cost could not be evaluated");
+    return;
+  }
+  s.fixed_cost = fixed_cost_;
+  s.num_parameter_blocks = static_cast<int>(vars_.size());
+  s.num_parameters = ambient_dim_;
+  s.num_effective_parameters = dim_;
+  s.num_residual_blocks = static_cast<int>(factors_.size());
+  s.num_residuals = rows_;
+  s.num_parameter_blocks_reduced = s.num_parameter_blocks;
+  s.num_parameters_reduced = s.num_parameters;
+  s.num_effective_parameters_reduced = s.num_effective_parameters;
+  s.num_residual_blocks_reduced = s.num_residual_blocks;
+  s.num_residuals_reduced = s.num_residuals;
+  s.preprocessor_time_in_seconds = Now() - start;
+  if (vars_.empty()) {
+    s.initial_cost = s.final_cost = fixed_cost_;
+    s.num_successful_steps = s.num_unsuccessful_steps = -1;
+    finish(ceres::CONVERGENCE, "No variable blocks in the stage.");
+    return;
+  }
+  const double minimizer_start = Now();
+  std::vector<double> x(ambient_dim_), initial(ambient_dim_),
+      candidate(ambient_dim_);
+  Load(x.data());
+  initial = x;
+
+  double cost = 0.0;
+  double t0 = Now();
+  const bool ok0 = Evaluate(true, &cost);
+  s.jacobian_evaluation_time_in_seconds += Now() - t0;
+  ++s.num_jacobian_evaluations;
+  if (!ok0) {
+    finish(ceres::FAILURE, "Initial residual and Jacobian evaluation failed.");
+    return;
+  }
+  Linearize();
+  double gradient_max = 0.0;
+  for (double gi : gradient_)
+    gradient_max = std::max(gradient_max, std::abs(gi));
+  if (!std::isfinite(gradient_max)) {
+    finish(ceres::FAILURE, "Initial residual and Jacobian evaluation failed.");
+    return;
+  }
+  s.initial_cost = cost + fixed_cost_;
+  double radius = options_.initial_trust_region_radius;
+  double decrease_factor = 2.0;
+  double x_norm = ConstVecMap(x.data(), ambient_dim_).norm();
+  int consecutive_invalid = 0;
+
+  // Runs the callbacks on `it`; false (with the termination set) if one
+  // ends the solve.
+  auto callbacks = [&](const ceres::IterationSummary& it) {
+    s.iterations.push_back(it);
+    for (ceres::IterationCallback* cb : options_.callbacks) {
+      const ceres::CallbackReturnType r = (*cb)(it);
+      if (r == ceres::SOLVER_TERMINATE_SUCCESSFULLY) {
+        s.termination_type = ceres::USER_SUCCESS;
+        s.message = "User callback returned SOLVER_TERMINATE_SUCCESSFULLY.";
+        return false;
+      }
+      if (r == ceres::SOLVER_ABORT) {
+        s.termination_type = ceres::USER_FAILURE;
+        s.message = "User callback returned SOLVER_ABORT.";
+        return false;
+      }
+    }
+    return true;
+  };
+  auto end = [&]() {
+    s.final_cost = cost + fixed_cost_;
+    s.minimizer_time_in_seconds = Now() - minimizer_start;
+    s.total_time_in_seconds = Now() - start;
+    if (s.termination_type == ceres::FAILURE) Store(initial.data());
+  };
+
+  ceres::IterationSummary it0;
+  it0.iteration = 0;
+  it0.step_is_valid = true;
+  it0.step_is_successful = true;
+  it0.cost = cost + fixed_cost_;
+  it0.gradient_max_norm = gradient_max;
+  it0.trust_region_radius = radius;
+  it0.eta = options_.eta;
+  ++s.num_successful_steps;
+  if (!callbacks(it0)) {
+    end();
+    return;
+  }
+  if (gradient_max <= options_.gradient_tolerance) {
+    s.termination_type = ceres::CONVERGENCE;
+    s.message = "Gradient tolerance reached.";
+    end();
+    return;
+  }
+  if (options_.max_num_iterations <= 0) {
+    s.termination_type = ceres::NO_CONVERGENCE;
+    s.message = "Maximum number of iterations reached.";
+    end();
+    return;
+  }
+  for (int iteration = 1;; ++iteration) {
+    ceres::IterationSummary it;
+    it.iteration = iteration;
+    it.eta = options_.eta;
+    int cg = 0;
+    t0 = Now();
+    bool valid = ComputeStep(radius, &cg);
+    s.linear_solver_time_in_seconds += Now() - t0;
+    ++s.num_linear_solves;
+    it.linear_solver_iterations = cg;
+    // Model cost change -(r^T J d + |J d|^2 / 2).
+    double model_change = 0.0;
+    if (valid) {
+      for (const Factor& f : factors_) {
+        double* m = &rows_a_[f.row];
+        std::fill(m, m + f.rows, 0.0);
+        for (int c = f.cell; c < f.cell + f.cells; ++c) {
+          const Cell& cell = cells_[c];
+          MulAdd<1>(cell.kind,
+                    &jac_[cell.jac],
+                    cell.rows,
+                    cell.cols,
+                    &step_[vars_[cell.var].offset],
+                    m);
+        }
+        const ConstVecMap mv(m, f.rows), rv(&residuals_[f.row], f.rows);
+        model_change -= mv.dot(rv + 0.5 * mv);
+      }
+      valid = model_change > 0.0 && std::isfinite(model_change);
+    }
+    bool successful = false;
+    double candidate_cost = std::numeric_limits<double>::max();
+    if (!valid) {
+      if (++consecutive_invalid >= options_.max_num_consecutive_invalid_steps) {
+        s.termination_type = ceres::FAILURE;
+        s.message =
+            "Number of consecutive invalid steps more than "
+            "Solver::Options::max_num_consecutive_invalid_steps.";
+        end();
+        return;
+      }
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+      it.step_is_valid = false;
+      it.cost = cost + fixed_cost_;
+      it.cost_change = 0.0;
+    } else {
+      consecutive_invalid = 0;
+      it.step_is_valid = true;
+      Plus(x.data(), step_.data(), candidate.data());
+      Store(candidate.data());
+      t0 = Now();
+      double c = 0.0;
+      const bool ok = Evaluate(false, &c);
+      s.residual_evaluation_time_in_seconds += Now() - t0;
+      ++s.num_residual_evaluations;
+      if (ok) candidate_cost = c;
+      double step_norm = 0.0;
+      for (int i = 0; i < ambient_dim_; ++i)
+        step_norm += (candidate[i] - x[i]) * (candidate[i] - x[i]);
+      step_norm = std::sqrt(step_norm);
+      it.step_norm = step_norm;
+      it.cost_change = cost - candidate_cost;
+      if (step_norm <= options_.parameter_tolerance *
+                           (x_norm + options_.parameter_tolerance)) {
+        Store(x.data());
+        s.termination_type = ceres::CONVERGENCE;
+        s.message = "Parameter tolerance reached.";
+        end();
+        return;
+      }
+      if (std::abs(it.cost_change) <=
+          options_.function_tolerance * std::abs(cost)) {
+        Store(x.data());
+        s.termination_type = ceres::CONVERGENCE;
+        s.message = "Function tolerance reached.";
+        end();
+        return;
+      }
+      it.relative_decrease = (cost - candidate_cost) / model_change;
+      successful = it.relative_decrease > options_.min_relative_decrease;
+      if (successful) {
+        x = candidate;
+        x_norm = ConstVecMap(x.data(), ambient_dim_).norm();
+        cost = candidate_cost;
+        const double q = 2.0 * it.relative_decrease - 1.0;
+        radius = std::min(options_.max_trust_region_radius,
+                          radius / std::max(1.0 / 3.0, 1.0 - q * q * q));
+        decrease_factor = 2.0;
+        it.cost = cost + fixed_cost_;
+      } else {
+        Store(x.data());
+        radius /= decrease_factor;
+        decrease_factor *= 2.0;
+        it.cost = candidate_cost + fixed_cost_;
+      }
+    }
+    it.step_is_successful = successful;
+    it.trust_region_radius = radius;
+    successful ? ++s.num_successful_steps : ++s.num_unsuccessful_steps;
+    // The callbacks before the Jacobian at the new iterate, which a solve
+    // they end never uses.
+    if (!callbacks(it)) {
+      end();
+      return;
+    }
+    if (iteration >= options_.max_num_iterations) {
+      s.termination_type = ceres::NO_CONVERGENCE;
+      s.message = "Maximum number of iterations reached.";
+      end();
+      return;
+    }
+    if (successful) {
+      t0 = Now();
+      const bool ok = Evaluate(true, &cost);
+      s.jacobian_evaluation_time_in_seconds += Now() - t0;
+      ++s.num_jacobian_evaluations;
+      if (!ok) {
+        s.termination_type = ceres::FAILURE;
+        s.message = "Residual and Jacobian evaluation failed.";
+        end();
+        return;
+      }
+      Linearize();
+      gradient_max = 0.0;
+      for (double gi : gradient_)
+        gradient_max = std::max(gradient_max, std::abs(gi));
+      if (gradient_max <= options_.gradient_tolerance) {
+        s.termination_type = ceres::CONVERGENCE;
+        s.message = "Gradient tolerance reached.";
+        end();
+        return;
+      }
+    }
+    if (radius < options_.min_trust_region_radius) {
+      s.termination_type = ceres::CONVERGENCE;
+      s.message = "Minimum trust region radius reached.";
+      end();
+      return;
+    }
+  }
+}
+
+}  // namespace
+
+bool SchurLmSupports(const ceres::Solver::Options& options, std::string* why) {
+  std::string reason;
+  if (options.minimizer_type != ceres::TRUST_REGION) {
+    reason = "only the trust-region minimiser";
+  } else if (options.trust_region_strategy_type != ceres::LEVENBERG_MARQUARDT) {
+    reason = "only Levenberg-Marquardt";
+  } else if (options.use_nonmonotonic_steps) {
+    reason = "no non-monotonic steps";
+  } else if (options.use_inner_iterations) {
+    reason = "no inner iterations";
+  } else if (!(options.initial_trust_region_radius > 0.0)) {
+    reason = "a positive initial trust-region radius";
+  }
+  if (why != nullptr) *why = reason;
+  return reason.empty();
+}
+
+void SchurLmSolve(const ceres::Solver::Options& options,
+                  Window* window,
+                  const std::vector<Key>& variable,
+                  ceres::Solver::Summary* summary) {
+  SchurLm(options, window).Solve(variable, summary);
+}
+
+}  // namespace dynojepp

@@ -1,0 +1,77 @@
+// A Levenberg-Marquardt minimiser for one stage of a Window, in place of
+// ceres::Solve (issue #8, README "Performance", session 12).
+//
+// It solves the same problem as ceres::Solve on the window's ceres::Problem
+// with every block outside the stage held constant: the same cost
+// functions, losses (Ceres' corrector: the residuals and Jacobians rescaled
+// with Triggs' second-order correction) and manifolds, Ceres' trust-region
+// Levenberg-Marquardt (damping diag(J^T J) / radius, clamped to
+// [min_lm_diagonal, max_lm_diagonal]; the radius updated from the step
+// quality as Ceres does) and its ITERATIVE_SCHUR + JACOBI linear solver:
+// conjugate gradients on the Schur complement of the point blocks, with
+// the block diagonal of F^T F as the preconditioner and the Nash-Sofer
+// test (eta) ending CG. What it does not do is Ceres' generic work per
+// solve and per residual block: no program reduction and reordering, no
+// block-sparse matrix built per solve, no sentinel fill and check of every
+// output, no dynamic-size products for the manifolds' Jacobians and the
+// Schur complement (fixed-size kernels for the 3 x 3, 3 x 6 and 6 x 6 cells
+// of point and pose blocks), and no Jacobian evaluation at an iterate that a
+// callback ends the solve at (Ceres evaluates the Jacobian at every accepted
+// point before it runs the callbacks; the remaining-decrease criterion ends
+// most estimation stages there).
+//
+// The eliminated ("E") blocks are Ceres' (ComputeStableSchurOrdering): the
+// stage's variable blocks in Ceres' program order (Window::ProgramOrder),
+// stably sorted by their number of neighbours, taken greedily, each
+// blocking its neighbours (blocks of tangent size over 16 stay in F), and
+// the blocks' columns are in program order, E first. Not bit for bit Ceres
+// (other summation orders: Ceres also reorders the residual blocks), but
+// the same solver up to round-off: on the recorded exp03 run every
+// estimation stage took Ceres' LM and CG iteration counts and the
+// estimates stayed within 1e-9 of Ceres' (test/pipeline,
+// NativeEstimationSolvesAsCeres).
+//
+// Supported: options.minimizer_type TRUST_REGION with LEVENBERG_MARQUARDT,
+// monotonic steps, no inner iterations, no bounds and no evaluation
+// callback on the problem (the window's has none). SchurLmSupports() says
+// whether `options` are; the linear solver type and preconditioner are not
+// read (it is always the Schur complement with CG and JACOBI).
+//
+// The summary is filled as ceres::Solve fills it where DirectedSolver reads
+// it: costs (with the fixed cost of the factors touching no stage block),
+// termination type and message, step counts (iteration 0 counted as a
+// successful step), per-iteration summaries (trust-region radius and CG
+// iterations), evaluation counts and times. Callbacks are run after every
+// iteration with the fields Ceres' own callbacks here read (iteration,
+// step_is_successful, cost, cost_change); a callback that returns
+// SOLVER_TERMINATE_SUCCESSFULLY ends it with USER_SUCCESS, SOLVER_ABORT
+// with USER_FAILURE. The blocks hold the iterate at every callback
+// (update_state_every_iteration) and the last accepted iterate at the end;
+// on FAILURE they are restored to their values on entry, as Ceres leaves
+// them.
+#ifndef DYNOJEPP_GRAPH_SCHUR_LM_H_
+#define DYNOJEPP_GRAPH_SCHUR_LM_H_
+
+#include <string>
+#include <vector>
+
+#include "ceres/solver.h"
+#include "dynojepp/graph/window.h"
+
+namespace dynojepp {
+
+// Whether SchurLmSolve handles `options` (false: use ceres::Solve), with the
+// reason in `why` if not.
+bool SchurLmSupports(const ceres::Solver::Options& options,
+                     std::string* why = nullptr);
+
+// Minimises the stage of `window` whose variable blocks are `variable` (each
+// variable in window->problem(); every other block is held constant).
+void SchurLmSolve(const ceres::Solver::Options& options,
+                  Window* window,
+                  const std::vector<Key>& variable,
+                  ceres::Solver::Summary* summary);
+
+}  // namespace dynojepp
+
+#endif  // DYNOJEPP_GRAPH_SCHUR_LM_H_

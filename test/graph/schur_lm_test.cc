@@ -1,0 +1,244 @@
+#include "dynojepp/graph/schur_lm.h"
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "ceres/loss_function.h"
+#include "ceres/sized_cost_function.h"
+#include "ceres/solver.h"
+#include "dynojepp/factors/static_point_factor.h"
+#include "gtest/gtest.h"
+#include "pose_chain.h"
+
+namespace dynojepp {
+namespace {
+
+// A small bundle-adjustment window: a chain of 8 poses (odometry), 40
+// static points each seen from 3-8 poses (StaticPointFactor; Huber loss,
+// every third a TolerantLoss; a tenth of the observations are outliers in
+// the losses' robust region), the first
+// pose constant, and two held blocks (poses 'q' outside the stage: a factor
+// to the last pose, one between the two). Every block starts off its
+// truth.
+void BuildScene(Window* w, std::vector<Key>* variable) {
+  std::mt19937 rng(7);
+  testing_util::AddPoseChain(8, 0.5, &rng, w);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_int_distribution<int> first(0, 5), count(3, 8);
+  std::vector<SE3d> poses;
+  for (int k = 0; k < 8; ++k)
+    poses.push_back(SE3d::FromArray(w->Data({'x', k})));
+  int obs = 0;
+  for (int j = 0; j < 40; ++j) {
+    const Eigen::Vector3d truth(
+        2.0 + 4.0 * std::abs(n(rng)), 2.0 * n(rng), 0.5 * n(rng));
+    const Eigen::Vector3d init =
+        truth + 0.05 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    const Key l{'l', j};
+    w->AddBlock(l, Module::kEstimation, 0, 3, init.data());
+    const int k0 = first(rng);
+    const int k1 = std::min(8, k0 + count(rng));
+    for (int k = k0; k < k1; ++k) {
+      Eigen::Vector3d z = poses[k].inverse() * truth +
+                          0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      if (++obs % 10 == 0) z += Eigen::Vector3d(0.3, -0.2, 0.1);
+      // Every third observation with a TolerantLoss, whose rho'' > 0 takes
+      // the corrector's second-order term (Huber's rho'' <= 0 does not).
+      ceres::LossFunction* loss = obs % 3 == 0
+                                      ? static_cast<ceres::LossFunction*>(
+                                            new ceres::TolerantLoss(2.0, 1.0))
+                                      : new ceres::HuberLoss(1.0);
+      w->AddFactor(
+          Module::kEstimation,
+          StaticPointFactor::Create(z, 50.0 * Eigen::Matrix3d::Identity()),
+          loss,
+          std::vector<Key>{{'x', k}, l});
+    }
+  }
+  const double q[7] = {0, 0, 0, 1, 0, 0, 0};
+  w->AddBlock({'q', 0}, Module::kPlanning, 0, 7, q, SharedSE3Manifold());
+  w->AddFactor(Module::kPlanning,
+               OdometryFactor::Create(SE3d(), Matrix6d::Identity()),
+               nullptr,
+               std::vector<Key>{{'x', 7}, {'q', 0}});
+  // A factor on held blocks alone: the fixed cost.
+  const double q1[7] = {0.3, 0, 0, 1, 0, 0, 0};
+  w->AddBlock({'q', 1}, Module::kPlanning, 0, 7, q1, SharedSE3Manifold());
+  w->AddFactor(Module::kPlanning,
+               OdometryFactor::Create(SE3d(), Matrix6d::Identity()),
+               nullptr,
+               std::vector<Key>{{'q', 0}, {'q', 1}});
+  w->SetConstant({'x', 0});
+  variable->clear();
+  for (const Key& key : w->Keys())
+    if (key.symbol != 'q' && !w->IsConstant(key)) variable->push_back(key);
+}
+
+ceres::Solver::Options Options() {
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::ITERATIVE_SCHUR;
+  o.preconditioner_type = ceres::JACOBI;
+  o.jacobi_scaling = false;
+  o.max_num_iterations = 6;
+  o.function_tolerance = 0.0;
+  o.gradient_tolerance = 0.0;
+  o.parameter_tolerance = 0.0;
+  // CG to convergence: both solvers then take the exact LM step.
+  o.eta = 1e-14;
+  o.max_linear_solver_iterations = 500;
+  return o;
+}
+
+// The same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR: with CG
+// solved to convergence every iteration's cost and trust-region radius
+// agree with Ceres' to round-off, as do the final blocks; the held block and
+// the constant pose are not moved; the fixed cost is the held factor's.
+TEST(SchurLm, IteratesAsCeres) {
+  Window a, b;
+  std::vector<Key> variable, unused;
+  BuildScene(&a, &variable);
+  BuildScene(&b, &unused);
+  ceres::Solver::Options options = Options();
+  // Ceres solves the same stage: the held block constant.
+  b.SetConstant({'q', 0});
+  b.SetConstant({'q', 1});
+  ceres::Solver::Summary ours, ceres_summary;
+  SchurLmSolve(options, &a, variable, &ours);
+  ceres::Solve(options, &b.problem(), &ceres_summary);
+  ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
+  ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
+  EXPECT_NEAR(ours.fixed_cost,
+              ceres_summary.fixed_cost,
+              1e-12 * ceres_summary.fixed_cost);
+  EXPECT_GT(ours.fixed_cost, 0.0);
+  EXPECT_NEAR(ours.initial_cost,
+              ceres_summary.initial_cost,
+              1e-12 * ceres_summary.initial_cost);
+  ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
+  ASSERT_GE(ours.iterations.size(), 6u);
+  for (size_t i = 0; i < ours.iterations.size(); ++i) {
+    const ceres::IterationSummary& x = ours.iterations[i];
+    const ceres::IterationSummary& y = ceres_summary.iterations[i];
+    EXPECT_EQ(x.step_is_successful, y.step_is_successful) << i;
+    EXPECT_NEAR(x.cost, y.cost, 1e-9 * y.cost) << i;
+    EXPECT_NEAR(x.trust_region_radius,
+                y.trust_region_radius,
+                1e-6 * y.trust_region_radius)
+        << i;
+  }
+  EXPECT_LT(ours.final_cost, 0.5 * ours.initial_cost);
+  EXPECT_NEAR(ours.final_cost,
+              ceres_summary.final_cost,
+              1e-9 * ceres_summary.final_cost);
+  EXPECT_EQ(ours.num_successful_steps, ceres_summary.num_successful_steps);
+  EXPECT_EQ(ours.num_unsuccessful_steps, ceres_summary.num_unsuccessful_steps);
+  for (const Key& key : a.Keys()) {
+    const BlockInfo* info = a.Find(key);
+    for (int i = 0; i < info->size; ++i)
+      EXPECT_NEAR(a.Data(key)[i], b.Data(key)[i], 1e-8) << KeyToString(key);
+  }
+  const double identity[7] = {0, 0, 0, 1, 0, 0, 0};
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(a.Data({'q', 0})[i], identity[i]);
+}
+
+// With Ceres' default CG forcing (eta 0.1) the two inexact solvers need not
+// take the same steps, but they reach the same minimum.
+TEST(SchurLm, ConvergesToCeresMinimum) {
+  Window a, b;
+  std::vector<Key> variable, unused;
+  BuildScene(&a, &variable);
+  BuildScene(&b, &unused);
+  b.SetConstant({'q', 0});
+  b.SetConstant({'q', 1});
+  ceres::Solver::Options options = Options();
+  options.eta = 0.1;
+  options.max_num_iterations = 100;
+  options.function_tolerance = 1e-14;
+  ceres::Solver::Summary ours, ceres_summary;
+  SchurLmSolve(options, &a, variable, &ours);
+  ceres::Solve(options, &b.problem(), &ceres_summary);
+  ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
+  ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
+  EXPECT_NEAR(ours.final_cost,
+              ceres_summary.final_cost,
+              1e-10 * ceres_summary.final_cost);
+  for (const Key& key : a.Keys()) {
+    const BlockInfo* info = a.Find(key);
+    for (int i = 0; i < info->size; ++i)
+      EXPECT_NEAR(a.Data(key)[i], b.Data(key)[i], 1e-6) << KeyToString(key);
+  }
+}
+
+// A callback ends the solve at the accepted iterate (USER_SUCCESS), as with
+// Ceres; the iteration summaries carry the cost changes the callbacks read.
+TEST(SchurLm, CallbackEndsTheSolve) {
+  struct StopAfter : ceres::IterationCallback {
+    int n = 0;
+    std::vector<double> changes;
+    ceres::CallbackReturnType operator()(
+        const ceres::IterationSummary& s) override {
+      if (s.iteration > 0 && s.step_is_successful)
+        changes.push_back(s.cost_change);
+      return ++n > 2 ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                     : ceres::SOLVER_CONTINUE;
+    }
+  };
+  Window a, b;
+  std::vector<Key> variable, unused;
+  BuildScene(&a, &variable);
+  BuildScene(&b, &unused);
+  b.SetConstant({'q', 0});
+  b.SetConstant({'q', 1});
+  StopAfter ours_cb, ceres_cb;
+  ceres::Solver::Options options = Options();
+  options.callbacks = {&ours_cb};
+  ceres::Solver::Summary ours, ceres_summary;
+  SchurLmSolve(options, &a, variable, &ours);
+  options.callbacks = {&ceres_cb};
+  options.update_state_every_iteration = true;
+  ceres::Solve(options, &b.problem(), &ceres_summary);
+  EXPECT_EQ(ours.termination_type, ceres::USER_SUCCESS);
+  EXPECT_EQ(ceres_summary.termination_type, ceres::USER_SUCCESS);
+  EXPECT_EQ(ours.iterations.size(), 3u);
+  ASSERT_EQ(ours_cb.changes.size(), ceres_cb.changes.size());
+  for (size_t i = 0; i < ours_cb.changes.size(); ++i)
+    EXPECT_NEAR(ours_cb.changes[i],
+                ceres_cb.changes[i],
+                1e-9 * std::abs(ceres_cb.changes[i]));
+  // One Jacobian fewer than Ceres: none at the iterate the callback ended at.
+  EXPECT_EQ(ours.num_jacobian_evaluations + 1,
+            ceres_summary.num_jacobian_evaluations);
+  EXPECT_NEAR(ours.final_cost,
+              ceres_summary.final_cost,
+              1e-9 * ceres_summary.final_cost);
+}
+
+// A cost that cannot be evaluated at the start: FAILURE, the blocks as they
+// were.
+TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
+  struct Refuses : ceres::SizedCostFunction<1, 3> {
+    bool Evaluate(double const* const*, double*, double**) const override {
+      return false;
+    }
+  };
+  Window a;
+  std::vector<Key> variable;
+  BuildScene(&a, &variable);
+  a.AddFactor(
+      Module::kEstimation, new Refuses, nullptr, std::vector<Key>{{'l', 3}});
+  std::vector<double> before;
+  for (const Key& key : variable)
+    before.insert(before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+  ceres::Solver::Summary s;
+  SchurLmSolve(Options(), &a, variable, &s);
+  EXPECT_EQ(s.termination_type, ceres::FAILURE);
+  EXPECT_FALSE(s.message.empty());
+  std::vector<double> after;
+  for (const Key& key : variable)
+    after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+  EXPECT_EQ(before, after);
+}
+
+}  // namespace
+}  // namespace dynojepp
