@@ -86,10 +86,12 @@ DEFINE_string(
     "plantrrX / esttrrX (the planning / estimation stage's initial "
     "trust region radius; 0: the solver's), eigensparse "
     "(EIGEN_SPARSE), jacobi / nojacobi (Ceres' Jacobi scaling on / "
-    "off; off is the default since session 10), fullstages (the "
+    "off, with ceres; off is the default since session 10), fullstages "
+    "(the "
     "downstream stages solved on the whole window, as before session "
-    "11), native (DynoJeppConfig::native_estimation: the estimation "
-    "stage by SchurLmSolve), truecost "
+    "11), native / ceres (DynoJeppConfig::native_estimation on / off: "
+    "the estimation stage by SchurLmSolve or ceres::Solve; on is the "
+    "default since session 12), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -181,6 +183,7 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->estimator.object_priors = dynojepp::ObjectPriors::kJoint;
       c->solver.jacobi_scaling = true;
       c->downstream_subproblems = false;
+      c->native_estimation = false;
       c->estimation_stage = {};
       c->prediction_stage = {};
       c->planning_stage = {};
@@ -254,6 +257,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->downstream_subproblems = false;
     } else if (part == "native") {
       c->native_estimation = true;
+    } else if (part == "ceres") {
+      c->native_estimation = false;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

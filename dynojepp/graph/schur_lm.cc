@@ -51,14 +51,22 @@ template <int C>
 using TallCell =
     Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, C, Eigen::RowMajor>>;
 
+// The cell kernels are inlined into their loops (as calls they were 4 % of
+// the bench step's instructions).
+#if defined(__GNUC__)
+#define DYNOJEPP_INLINE inline __attribute__((always_inline))
+#else
+#define DYNOJEPP_INLINE inline
+#endif
+
 // z (rows) += J x, or -= with Sign -1.
 template <int Sign>
-inline void MulAdd(CellKind kind,
-                   const double* J,
-                   int rows,
-                   int cols,
-                   const double* x,
-                   double* z) {
+DYNOJEPP_INLINE void MulAdd(CellKind kind,
+                            const double* J,
+                            int rows,
+                            int cols,
+                            const double* x,
+                            double* z) {
   switch (kind) {
     case k3x6:
       FixedVec<3>(z).noalias() +=
@@ -88,12 +96,12 @@ inline void MulAdd(CellKind kind,
 }
 
 // y (cols) += J^T z.
-inline void MulTAdd(CellKind kind,
-                    const double* J,
-                    int rows,
-                    int cols,
-                    const double* z,
-                    double* y) {
+DYNOJEPP_INLINE void MulTAdd(CellKind kind,
+                             const double* J,
+                             int rows,
+                             int cols,
+                             const double* z,
+                             double* y) {
   switch (kind) {
     case k3x6:
       FixedVec<6>(y).noalias() +=
@@ -1127,6 +1135,10 @@ bool SchurLmSupports(const ceres::Solver::Options& options, std::string* why) {
     reason = "no non-monotonic steps";
   } else if (options.use_inner_iterations) {
     reason = "no inner iterations";
+  } else if (options.linear_solver_type != ceres::ITERATIVE_SCHUR ||
+             options.preconditioner_type != ceres::JACOBI ||
+             options.use_explicit_schur_complement) {
+    reason = "only ITERATIVE_SCHUR with JACOBI (implicit)";
   } else if (!(options.initial_trust_region_radius > 0.0)) {
     reason = "a positive initial trust-region radius";
   }

@@ -32,10 +32,12 @@
 // NativeEstimationSolvesAsCeres).
 //
 // Supported: options.minimizer_type TRUST_REGION with LEVENBERG_MARQUARDT,
-// monotonic steps, no inner iterations, no bounds and no evaluation
-// callback on the problem (the window's has none). SchurLmSupports() says
-// whether `options` are; the linear solver type and preconditioner are not
-// read (it is always the Schur complement with CG and JACOBI).
+// monotonic steps, no inner iterations, linear_solver_type ITERATIVE_SCHUR
+// with preconditioner_type JACOBI (implicit Schur complement), no bounds and
+// no evaluation callback on the problem (the window's has none).
+// SchurLmSupports() says whether `options` are. Jacobi scaling is not done
+// (it changes neither Ceres' LM step nor its CG iterates, README
+// "Performance", session 10), nor are the options' time limits and logging.
 //
 // The summary is filled as ceres::Solve fills it where DirectedSolver reads
 // it: costs (with the fixed cost of the factors touching no stage block),

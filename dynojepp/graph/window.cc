@@ -206,13 +206,19 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   bool ok =
       cost != nullptr && cost->parameter_block_sizes().size() == blocks.size();
   std::vector<Key> keys;
+  std::vector<const Block*> owned_blocks;
   keys.reserve(blocks.size());
+  owned_blocks.reserve(blocks.size());
   for (size_t i = 0; ok && i < blocks.size(); ++i) {
-    const BlockInfo* info = FindByData(blocks[i]);
-    if (info == nullptr || info->size != cost->parameter_block_sizes()[i]) {
+    auto k = key_of_data_.find(blocks[i]);
+    const auto b =
+        k == key_of_data_.end() ? blocks_.end() : blocks_.find(k->second);
+    if (b == blocks_.end() ||
+        b->second.info.size != cost->parameter_block_sizes()[i]) {
       ok = false;
     } else {
-      keys.push_back(info->key);
+      keys.push_back(b->first);
+      owned_blocks.push_back(&b->second);
     }
   }
   for (size_t a = 0; ok && a < blocks.size(); ++a) {
@@ -239,9 +245,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   owned.info = std::move(factor);
   owned.cost.reset(cost);
   owned.loss.reset(loss);
-  owned.blocks.reserve(owned.info.keys.size());
-  for (const Key& key : owned.info.keys)
-    owned.blocks.push_back(&blocks_.at(key));
+  owned.blocks = std::move(owned_blocks);
   owned.program_index = residual_order_.size();
   residual_order_.push_back(&owned);
   return id;

@@ -256,10 +256,14 @@ struct DynoJeppConfig {
   bool downstream_subproblems = true;
   // Minimise the estimation stage with SchurLmSolve (graph/schur_lm.h: the
   // same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR + JACOBI,
-  // without Ceres' generic per-solve and per-factor work) instead of
-  // ceres::Solve (README "Performance", session 12). Not bit for bit
-  // Ceres. Not with DirectedPolicy::kFrozenAtLinearisation (then Ceres).
-  bool native_estimation = false;
+  // the same eliminated blocks and column order, without Ceres' generic
+  // per-solve and per-factor work) instead of ceres::Solve (README
+  // "Performance", session 12): the same solver up to round-off, 0.42 of
+  // the estimation stage's instructions on the bench. Ceres is used when
+  // the stage's options are not SchurLm's (SchurLmSupports: e.g. another
+  // linear solver) and under DirectedPolicy::kFrozenAtLinearisation. False:
+  // always Ceres (bench ablation "ceres").
+  bool native_estimation = true;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").

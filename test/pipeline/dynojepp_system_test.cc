@@ -504,6 +504,8 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
           c->solver = defaults.solver;
           c->estimation_stage = defaults.estimation_stage;
           c->solver.jacobi_scaling = scaling;
+          // Ceres' own scaling is what is tested.
+          c->native_estimation = false;
           if (lm_diagonal > 0.0) {
             c->solver.min_lm_diagonal = lm_diagonal;
             c->solver.max_lm_diagonal = lm_diagonal;
@@ -564,7 +566,7 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
 TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
   const Recording& rec = DirectedRun();
   constexpr size_t kFrames = 60;
-  EXPECT_FALSE(DynoJeppConfig().native_estimation);
+  EXPECT_TRUE(DynoJeppConfig().native_estimation);
   const auto run = [&](bool native, double lm_diagonal) {
     return Replay(
         rec,
