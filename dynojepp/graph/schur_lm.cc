@@ -51,8 +51,8 @@ template <int C>
 using TallCell =
     Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, C, Eigen::RowMajor>>;
 
-// The cell kernels are inlined into their loops (as calls they were 4 % of
-// the bench step's instructions).
+// The cell kernels are inlined into their loops (as calls: 1.8 % more
+// instructions per bench step).
 #if defined(__GNUC__)
 #define DYNOJEPP_INLINE inline __attribute__((always_inline))
 #else
