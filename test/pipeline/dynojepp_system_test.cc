@@ -625,8 +625,8 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
             << same_iterations << ", CG within one: " << close_cg << " of "
             << kFrames << "; largest pose difference " << equivalent
             << " (identity damping: " << different << ")\n";
-  // Measured: the same LM and CG counts in all 60 stages, poses 3.8e-9
-  // apart; identity damping 9.3e-3.
+  // Measured: the same LM counts and CG counts within one in all 60
+  // stages, poses 3.8e-9 apart; identity damping 9.3e-3.
   EXPECT_EQ(same_iterations, static_cast<int>(kFrames));
   EXPECT_GE(close_cg, static_cast<int>(kFrames) - 2);
   EXPECT_LT(equivalent, 1e-7);
