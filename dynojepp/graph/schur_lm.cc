@@ -282,7 +282,10 @@ class SchurLm {
   bool Build(const std::vector<Key>& variable, std::string* error);
   bool Evaluate(bool jacobians, double* cost);
   bool EvaluateFixed(double* cost);
-  void Linearize();
+  // The gradient and block diagonal of J^T J at the evaluated iterate, and
+  // the gradient's max norm; false if either is not finite (a non-finite
+  // Jacobian entry makes its column's diagonal entry so).
+  bool Linearize(double* gradient_max);
   // The LM step for damping diag / radius into step_; false if the linear
   // solver failed. CG iterations in *iterations.
   bool ComputeStep(double radius, int* iterations);
@@ -649,7 +652,7 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
   return std::isfinite(cost);
 }
 
-void SchurLm::Linearize() {
+bool SchurLm::Linearize(double* gradient_max) {
   std::fill(gradient_.begin(), gradient_.end(), 0.0);
   std::fill(block_diag_.begin(), block_diag_.end(), 0.0);
   for (const Cell& c : cells_) {
@@ -659,10 +662,19 @@ void SchurLm::Linearize() {
         c.kind, J, c.rows, c.cols, &residuals_[c.row], &gradient_[v.offset]);
     AddJtJ(c.kind, J, c.rows, c.cols, &block_diag_[v.block_diag]);
   }
+  bool finite = true;
+  double g = 0.0;
   for (const Var& v : vars_) {
-    for (int i = 0; i < v.tangent; ++i)
-      diagonal_[v.offset + i] = block_diag_[v.block_diag + i * v.tangent + i];
+    for (int i = 0; i < v.tangent; ++i) {
+      const double d = block_diag_[v.block_diag + i * v.tangent + i];
+      diagonal_[v.offset + i] = d;
+      finite =
+          finite && std::isfinite(d) && std::isfinite(gradient_[v.offset + i]);
+      g = std::max(g, std::abs(gradient_[v.offset + i]));
+    }
   }
+  *gradient_max = g;
+  return finite;
 }
 
 void SchurLm::SchurProduct(const double* x, double* y) {
@@ -907,20 +919,19 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   initial = x;
 
   double cost = 0.0;
-  double t0 = Now();
-  const bool ok0 = Evaluate(true, &cost);
-  s.jacobian_evaluation_time_in_seconds += Now() - t0;
-  ++s.num_jacobian_evaluations;
-  if (!ok0) {
-    finish(ceres::FAILURE, "Initial residual and Jacobian evaluation failed.");
-    return;
-  }
-  Linearize();
   double gradient_max = 0.0;
-  for (double gi : gradient_)
-    gradient_max = std::max(gradient_max, std::abs(gi));
-  if (!std::isfinite(gradient_max)) {
+  // Residuals, Jacobian, gradient and J^T J blocks at the blocks' values.
+  auto linearize = [&]() {
+    const double t = Now();
+    const bool ok = Evaluate(true, &cost) && Linearize(&gradient_max);
+    s.jacobian_evaluation_time_in_seconds += Now() - t;
+    ++s.num_jacobian_evaluations;
+    return ok;
+  };
+  double t0 = 0.0;
+  if (!linearize()) {
     finish(ceres::FAILURE, "Initial residual and Jacobian evaluation failed.");
+    Store(initial.data());
     return;
   }
   s.initial_cost = cost + fixed_cost_;
@@ -1093,20 +1104,12 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       return;
     }
     if (successful) {
-      t0 = Now();
-      const bool ok = Evaluate(true, &cost);
-      s.jacobian_evaluation_time_in_seconds += Now() - t0;
-      ++s.num_jacobian_evaluations;
-      if (!ok) {
+      if (!linearize()) {
         s.termination_type = ceres::FAILURE;
         s.message = "Residual and Jacobian evaluation failed.";
         end();
         return;
       }
-      Linearize();
-      gradient_max = 0.0;
-      for (double gi : gradient_)
-        gradient_max = std::max(gradient_max, std::abs(gi));
       if (gradient_max <= options_.gradient_tolerance) {
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Gradient tolerance reached.";

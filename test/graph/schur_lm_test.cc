@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "ceres/loss_function.h"
@@ -80,6 +81,7 @@ ceres::Solver::Options Options() {
   o.linear_solver_type = ceres::ITERATIVE_SCHUR;
   o.preconditioner_type = ceres::JACOBI;
   o.jacobi_scaling = false;
+  o.logging_type = ceres::SILENT;
   o.max_num_iterations = 6;
   o.function_tolerance = 0.0;
   o.gradient_tolerance = 0.0;
@@ -214,30 +216,59 @@ TEST(SchurLm, CallbackEndsTheSolve) {
               1e-9 * ceres_summary.final_cost);
 }
 
-// A cost that cannot be evaluated at the start: FAILURE, the blocks as they
-// were.
+// A cost that cannot be evaluated at the start, or whose Jacobian is not
+// finite: FAILURE (as Ceres), the blocks as they were.
 TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
-  struct Refuses : ceres::SizedCostFunction<1, 3> {
-    bool Evaluate(double const* const*, double*, double**) const override {
-      return false;
+  // r = x[0] - 1; returns false, or a NaN Jacobian entry.
+  struct Bad : ceres::SizedCostFunction<1, 3> {
+    explicit Bad(bool nan_jacobian) : nan_jacobian(nan_jacobian) {}
+    bool Evaluate(double const* const* x,
+                  double* r,
+                  double** J) const override {
+      if (!nan_jacobian) return false;
+      r[0] = x[0][0] - 1.0;
+      if (J != nullptr && J[0] != nullptr) {
+        J[0][0] = 1.0;
+        J[0][1] = std::nan("");
+        J[0][2] = 0.0;
+      }
+      return true;
     }
+    bool nan_jacobian;
   };
-  Window a;
-  std::vector<Key> variable;
-  BuildScene(&a, &variable);
-  a.AddFactor(
-      Module::kEstimation, new Refuses, nullptr, std::vector<Key>{{'l', 3}});
-  std::vector<double> before;
-  for (const Key& key : variable)
-    before.insert(before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
-  ceres::Solver::Summary s;
-  SchurLmSolve(Options(), &a, variable, &s);
-  EXPECT_EQ(s.termination_type, ceres::FAILURE);
-  EXPECT_FALSE(s.message.empty());
-  std::vector<double> after;
-  for (const Key& key : variable)
-    after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
-  EXPECT_EQ(before, after);
+  for (const bool nan_jacobian : {false, true}) {
+    for (const bool use_ceres : {false, true}) {
+      Window a;
+      std::vector<Key> variable;
+      BuildScene(&a, &variable);
+      a.AddFactor(Module::kEstimation,
+                  new Bad(nan_jacobian),
+                  nullptr,
+                  std::vector<Key>{{'l', 3}});
+      a.SetConstant({'q', 0});
+      a.SetConstant({'q', 1});
+      std::vector<double> before;
+      for (const Key& key : variable)
+        before.insert(
+            before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+      ceres::Solver::Summary s;
+      if (use_ceres) {
+        ceres::Solve(Options(), &a.problem(), &s);
+      } else {
+        SchurLmSolve(Options(), &a, variable, &s);
+      }
+      EXPECT_EQ(s.termination_type, ceres::FAILURE)
+          << nan_jacobian << use_ceres;
+      // At once, as Ceres (not after five invalid steps).
+      EXPECT_NE(s.message.find("evaluation failed"), std::string::npos)
+          << s.message;
+      EXPECT_EQ(s.iterations.size(), 0u) << s.message;
+      std::vector<double> after;
+      for (const Key& key : variable)
+        after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+      EXPECT_EQ(before, after) << nan_jacobian << use_ceres;
+    }
+  }
 }
 
 }  // namespace
