@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <type_traits>
 #include <utility>
 
 #include "Eigen/Cholesky"
@@ -59,6 +60,40 @@ using TallCell =
 #define DYNOJEPP_INLINE inline
 #endif
 
+// Calls op(J) with the cell J (rows x cols, row-major) mapped at its
+// kind's compile-time size.
+template <typename Op>
+DYNOJEPP_INLINE void WithCell(
+    CellKind kind, const double* J, int rows, int cols, Op&& op) {
+  switch (kind) {
+    case k3x6:
+      op(FixedCell<3, 6>(J));
+      return;
+    case k3x3:
+      op(FixedCell<3, 3>(J));
+      return;
+    case k6x6:
+      op(FixedCell<6, 6>(J));
+      return;
+    case kNx6:
+      op(TallCell<6>(J, rows, 6));
+      return;
+    case kNx3:
+      op(TallCell<3>(J, rows, 3));
+      return;
+    case kNxN:
+      op(ConstRowMap(J, rows, cols));
+      return;
+  }
+}
+
+// A vector of M's rows (R) or columns (C), at compile-time size if M's is.
+template <typename M>
+using RowsVec = Eigen::Map<Eigen::Matrix<double, M::RowsAtCompileTime, 1>>;
+template <typename M>
+using ColsVec =
+    Eigen::Map<const Eigen::Matrix<double, M::ColsAtCompileTime, 1>>;
+
 // z (rows) += J x, or -= with Sign -1.
 template <int Sign>
 DYNOJEPP_INLINE void MulAdd(CellKind kind,
@@ -67,32 +102,10 @@ DYNOJEPP_INLINE void MulAdd(CellKind kind,
                             int cols,
                             const double* x,
                             double* z) {
-  switch (kind) {
-    case k3x6:
-      FixedVec<3>(z).noalias() +=
-          Sign * (FixedCell<3, 6>(J) * ConstFixedVec<6>(x));
-      return;
-    case k3x3:
-      FixedVec<3>(z).noalias() +=
-          Sign * (FixedCell<3, 3>(J) * ConstFixedVec<3>(x));
-      return;
-    case k6x6:
-      FixedVec<6>(z).noalias() +=
-          Sign * (FixedCell<6, 6>(J) * ConstFixedVec<6>(x));
-      return;
-    case kNx6:
-      VecMap(z, rows).noalias() +=
-          Sign * (TallCell<6>(J, rows, 6) * ConstFixedVec<6>(x));
-      return;
-    case kNx3:
-      VecMap(z, rows).noalias() +=
-          Sign * (TallCell<3>(J, rows, 3) * ConstFixedVec<3>(x));
-      return;
-    case kNxN:
-      VecMap(z, rows).noalias() +=
-          Sign * (ConstRowMap(J, rows, cols) * ConstVecMap(x, cols));
-      return;
-  }
+  WithCell(kind, J, rows, cols, [&](const auto& m) {
+    using M = std::decay_t<decltype(m)>;
+    RowsVec<M>(z, m.rows()).noalias() += Sign * (m * ColsVec<M>(x, m.cols()));
+  });
 }
 
 // y (cols) += J^T z.
@@ -102,69 +115,26 @@ DYNOJEPP_INLINE void MulTAdd(CellKind kind,
                              int cols,
                              const double* z,
                              double* y) {
-  switch (kind) {
-    case k3x6:
-      FixedVec<6>(y).noalias() +=
-          FixedCell<3, 6>(J).transpose() * ConstFixedVec<3>(z);
-      return;
-    case k3x3:
-      FixedVec<3>(y).noalias() +=
-          FixedCell<3, 3>(J).transpose() * ConstFixedVec<3>(z);
-      return;
-    case k6x6:
-      FixedVec<6>(y).noalias() +=
-          FixedCell<6, 6>(J).transpose() * ConstFixedVec<6>(z);
-      return;
-    case kNx6:
-      FixedVec<6>(y).noalias() +=
-          TallCell<6>(J, rows, 6).transpose() * ConstVecMap(z, rows);
-      return;
-    case kNx3:
-      FixedVec<3>(y).noalias() +=
-          TallCell<3>(J, rows, 3).transpose() * ConstVecMap(z, rows);
-      return;
-    case kNxN:
-      VecMap(y, cols).noalias() +=
-          ConstRowMap(J, rows, cols).transpose() * ConstVecMap(z, rows);
-      return;
-  }
+  WithCell(kind, J, rows, cols, [&](const auto& m) {
+    using M = std::decay_t<decltype(m)>;
+    Eigen::Map<Eigen::Matrix<double, M::ColsAtCompileTime, 1>>(y, m.cols())
+        .noalias() +=
+        m.transpose() *
+        Eigen::Map<const Eigen::Matrix<double, M::RowsAtCompileTime, 1>>(
+            z, m.rows());
+  });
 }
 
 // H (cols x cols, row-major) += J^T J.
-inline void AddJtJ(
+DYNOJEPP_INLINE void AddJtJ(
     CellKind kind, const double* J, int rows, int cols, double* H) {
-  switch (kind) {
-    case k3x6:
-      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
-          FixedCell<3, 6>(J).transpose() * FixedCell<3, 6>(J);
-      return;
-    case k3x3:
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(H).noalias() +=
-          FixedCell<3, 3>(J).transpose() * FixedCell<3, 3>(J);
-      return;
-    case k6x6:
-      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
-          FixedCell<6, 6>(J).transpose() * FixedCell<6, 6>(J);
-      return;
-    case kNx6:
-      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(H).noalias() +=
-          TallCell<6>(J, rows, 6)
-              .transpose()
-              .lazyProduct(TallCell<6>(J, rows, 6));
-      return;
-    case kNx3:
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(H).noalias() +=
-          TallCell<3>(J, rows, 3)
-              .transpose()
-              .lazyProduct(TallCell<3>(J, rows, 3));
-      return;
-    case kNxN: {
-      const ConstRowMap Jm(J, rows, cols);
-      Eigen::Map<RowMat>(H, cols, cols).noalias() +=
-          Jm.transpose().lazyProduct(Jm);
-      return;
-    }
-  }
+  WithCell(kind, J, rows, cols, [&](const auto& m) {
+    using M = std::decay_t<decltype(m)>;
+    constexpr int C = M::ColsAtCompileTime;
+    Eigen::Map<Eigen::Matrix<double, C, C, Eigen::RowMajor>>(
+        H, m.cols(), m.cols())
+        .noalias() += m.transpose().lazyProduct(m);
+  });
 }
 
 // out (rows x t) = A (rows x a) P (a x t), all row-major: an ambient

@@ -407,10 +407,14 @@ SolveReport DynoJeppSystem::SolveStage(
   // One map lookup per block (the block's data pointer is in its info),
   // then Ceres directly: this runs over every block of the window for each
   // stage.
-  const bool native = config_.native_estimation && !objects_only &&
-                      variable_modules.size() == 1 &&
-                      variable_modules[0] == Module::kEstimation &&
-                      config_.policy != DirectedPolicy::kFrozenAtLinearisation;
+  // SchurLm takes the stage's variable blocks as a list; whether it
+  // supports the stage's options is known below, so until then the held
+  // blocks are only collected (frozen only if Ceres solves after all).
+  bool native = config_.native_estimation && !objects_only &&
+                variable_modules.size() == 1 &&
+                variable_modules[0] == Module::kEstimation &&
+                config_.policy != DirectedPolicy::kFrozenAtLinearisation;
+  std::vector<double*> held_for_native;
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;
@@ -422,7 +426,11 @@ SolveReport DynoJeppSystem::SolveStage(
     if (held || std::find(variable_modules.begin(),
                           variable_modules.end(),
                           info->module) == variable_modules.end()) {
-      if (subproblem || native) continue;  // they list the variable blocks
+      if (subproblem) continue;  // it lists the variable blocks
+      if (native) {
+        held_for_native.push_back(info->data);
+        continue;
+      }
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
     } else {
@@ -499,8 +507,15 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   std::unique_ptr<ceres::Problem> stage_problem;
   if (subproblem) stage_problem = window.SubProblem(variable);
+  if (native && !SchurLmSupports(options)) {
+    native = false;
+    for (double* data : held_for_native) {
+      problem.SetParameterBlockConstant(data);
+      frozen.push_back(data);
+    }
+  }
   DirectedSolver::Minimizer minimizer;
-  if (native && SchurLmSupports(options)) {
+  if (native) {
     minimizer = [&window, &variable](const ceres::Solver::Options& o,
                                      ceres::Problem*,
                                      ceres::Solver::Summary* summary) {

@@ -258,7 +258,7 @@ struct DynoJeppConfig {
   // same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR + JACOBI,
   // the same eliminated blocks and column order, without Ceres' generic
   // per-solve and per-factor work) instead of ceres::Solve (README
-  // "Performance", session 12): the same solver up to round-off, 0.42 of
+  // "Performance", session 12): the same solver up to round-off, 0.39 of
   // the estimation stage's instructions on the bench. Ceres is used when
   // the stage's options are not SchurLm's (SchurLmSupports: e.g. another
   // linear solver) and under DirectedPolicy::kFrozenAtLinearisation. False:

@@ -92,22 +92,39 @@ ceres::Solver::Options Options() {
   return o;
 }
 
+// The scene twice: `ours` for SchurLmSolve over `variable`, `theirs` for
+// ceres::Solve with the held blocks constant (the same stage).
+struct Twin {
+  Twin() {
+    std::vector<Key> unused;
+    BuildScene(&ours, &variable);
+    BuildScene(&theirs, &unused);
+    theirs.SetConstant({'q', 0});
+    theirs.SetConstant({'q', 1});
+  }
+  // Every block of the two windows within `tolerance`.
+  void ExpectSameBlocks(double tolerance) const {
+    for (const Key& key : ours.Keys()) {
+      const BlockInfo* info = ours.Find(key);
+      for (int i = 0; i < info->size; ++i)
+        EXPECT_NEAR(ours.Data(key)[i], theirs.Data(key)[i], tolerance)
+            << KeyToString(key);
+    }
+  }
+  Window ours, theirs;
+  std::vector<Key> variable;
+};
+
 // The same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR: with CG
 // solved to convergence every iteration's cost and trust-region radius
 // agree with Ceres' to round-off, as do the final blocks; the held block and
 // the constant pose are not moved; the fixed cost is the held factor's.
 TEST(SchurLm, IteratesAsCeres) {
-  Window a, b;
-  std::vector<Key> variable, unused;
-  BuildScene(&a, &variable);
-  BuildScene(&b, &unused);
+  Twin t;
   ceres::Solver::Options options = Options();
-  // Ceres solves the same stage: the held block constant.
-  b.SetConstant({'q', 0});
-  b.SetConstant({'q', 1});
   ceres::Solver::Summary ours, ceres_summary;
-  SchurLmSolve(options, &a, variable, &ours);
-  ceres::Solve(options, &b.problem(), &ceres_summary);
+  SchurLmSolve(options, &t.ours, t.variable, &ours);
+  ceres::Solve(options, &t.theirs.problem(), &ceres_summary);
   ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
   ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
   EXPECT_NEAR(ours.fixed_cost,
@@ -135,41 +152,28 @@ TEST(SchurLm, IteratesAsCeres) {
               1e-9 * ceres_summary.final_cost);
   EXPECT_EQ(ours.num_successful_steps, ceres_summary.num_successful_steps);
   EXPECT_EQ(ours.num_unsuccessful_steps, ceres_summary.num_unsuccessful_steps);
-  for (const Key& key : a.Keys()) {
-    const BlockInfo* info = a.Find(key);
-    for (int i = 0; i < info->size; ++i)
-      EXPECT_NEAR(a.Data(key)[i], b.Data(key)[i], 1e-8) << KeyToString(key);
-  }
+  t.ExpectSameBlocks(1e-8);
   const double identity[7] = {0, 0, 0, 1, 0, 0, 0};
-  for (int i = 0; i < 7; ++i) EXPECT_EQ(a.Data({'q', 0})[i], identity[i]);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(t.ours.Data({'q', 0})[i], identity[i]);
 }
 
 // With Ceres' default CG forcing (eta 0.1) the two inexact solvers need not
 // take the same steps, but they reach the same minimum.
 TEST(SchurLm, ConvergesToCeresMinimum) {
-  Window a, b;
-  std::vector<Key> variable, unused;
-  BuildScene(&a, &variable);
-  BuildScene(&b, &unused);
-  b.SetConstant({'q', 0});
-  b.SetConstant({'q', 1});
+  Twin t;
   ceres::Solver::Options options = Options();
   options.eta = 0.1;
   options.max_num_iterations = 100;
   options.function_tolerance = 1e-14;
   ceres::Solver::Summary ours, ceres_summary;
-  SchurLmSolve(options, &a, variable, &ours);
-  ceres::Solve(options, &b.problem(), &ceres_summary);
+  SchurLmSolve(options, &t.ours, t.variable, &ours);
+  ceres::Solve(options, &t.theirs.problem(), &ceres_summary);
   ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
   ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
   EXPECT_NEAR(ours.final_cost,
               ceres_summary.final_cost,
               1e-10 * ceres_summary.final_cost);
-  for (const Key& key : a.Keys()) {
-    const BlockInfo* info = a.Find(key);
-    for (int i = 0; i < info->size; ++i)
-      EXPECT_NEAR(a.Data(key)[i], b.Data(key)[i], 1e-6) << KeyToString(key);
-  }
+  t.ExpectSameBlocks(1e-6);
 }
 
 // A callback ends the solve at the accepted iterate (USER_SUCCESS), as with
@@ -186,20 +190,15 @@ TEST(SchurLm, CallbackEndsTheSolve) {
                      : ceres::SOLVER_CONTINUE;
     }
   };
-  Window a, b;
-  std::vector<Key> variable, unused;
-  BuildScene(&a, &variable);
-  BuildScene(&b, &unused);
-  b.SetConstant({'q', 0});
-  b.SetConstant({'q', 1});
+  Twin t;
   StopAfter ours_cb, ceres_cb;
   ceres::Solver::Options options = Options();
   options.callbacks = {&ours_cb};
   ceres::Solver::Summary ours, ceres_summary;
-  SchurLmSolve(options, &a, variable, &ours);
+  SchurLmSolve(options, &t.ours, t.variable, &ours);
   options.callbacks = {&ceres_cb};
   options.update_state_every_iteration = true;
-  ceres::Solve(options, &b.problem(), &ceres_summary);
+  ceres::Solve(options, &t.theirs.problem(), &ceres_summary);
   EXPECT_EQ(ours.termination_type, ceres::USER_SUCCESS);
   EXPECT_EQ(ceres_summary.termination_type, ceres::USER_SUCCESS);
   EXPECT_EQ(ours.iterations.size(), 3u);

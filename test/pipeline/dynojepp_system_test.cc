@@ -156,6 +156,24 @@ double PoseDistance(const SE3d& a, const SE3d& b) {
                   a.rotation().angularDistance(b.rotation()));
 }
 
+// Largest difference between two runs' per-step estimates (ego and in-view
+// objects) over their first `frames` steps; the same objects in view.
+double MaxRunDifference(const std::vector<StepResult>& a,
+                        const std::vector<StepResult>& b,
+                        size_t frames) {
+  double worst = 0.0;
+  for (size_t k = 0; k < frames; ++k) {
+    worst = std::max(worst, PoseDistance(a[k].ego_pose, b[k].ego_pose));
+    EXPECT_EQ(a[k].objects.size(), b[k].objects.size()) << k;
+    for (size_t j = 0; j < a[k].objects.size() && j < b[k].objects.size();
+         ++j) {
+      worst =
+          std::max(worst, PoseDistance(a[k].objects[j].L, b[k].objects[j].L));
+    }
+  }
+  return worst;
+}
+
 // Largest difference between a run's per-step estimates (ego and in-view
 // objects) and the estimation-only reference, over the steps before `end`.
 double MaxEstimateDifference(const std::vector<StepResult>& results,
@@ -519,20 +537,6 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
   ASSERT_EQ(off.size(), kFrames);
   ASSERT_EQ(on.size(), kFrames);
   ASSERT_EQ(identity_damping.size(), kFrames);
-  const auto max_difference = [&](const std::vector<StepResult>& a,
-                                  const std::vector<StepResult>& b) {
-    double worst = 0.0;
-    for (size_t k = 0; k < kFrames; ++k) {
-      worst = std::max(worst, PoseDistance(a[k].ego_pose, b[k].ego_pose));
-      EXPECT_EQ(a[k].objects.size(), b[k].objects.size()) << k;
-      for (size_t j = 0; j < a[k].objects.size() && j < b[k].objects.size();
-           ++j) {
-        worst =
-            std::max(worst, PoseDistance(a[k].objects[j].L, b[k].objects[j].L));
-      }
-    }
-    return worst;
-  };
   int same_iterations = 0, same_cg = 0;
   for (size_t k = 0; k < kFrames; ++k) {
     ASSERT_FALSE(off[k].stages.empty()) << k << ": " << off[k].reason;
@@ -542,8 +546,8 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
     same_cg += off[k].stages[0].linear_solver_iterations ==
                on[k].stages[0].linear_solver_iterations;
   }
-  const double equivalent = max_difference(off, on);
-  const double different = max_difference(off, identity_damping);
+  const double equivalent = MaxRunDifference(off, on, kFrames);
+  const double different = MaxRunDifference(off, identity_damping, kFrames);
   std::cout << "estimation stages with the same LM / CG iteration counts: "
             << same_iterations << " / " << same_cg << " of " << kFrames
             << "; largest pose difference " << equivalent
@@ -590,20 +594,6 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
   ASSERT_EQ(ceres_run.size(), kFrames);
   ASSERT_EQ(native.size(), kFrames);
   ASSERT_EQ(identity_damping.size(), kFrames);
-  const auto max_difference = [&](const std::vector<StepResult>& a,
-                                  const std::vector<StepResult>& b) {
-    double worst = 0.0;
-    for (size_t k = 0; k < kFrames; ++k) {
-      worst = std::max(worst, PoseDistance(a[k].ego_pose, b[k].ego_pose));
-      EXPECT_EQ(a[k].objects.size(), b[k].objects.size()) << k;
-      for (size_t j = 0; j < a[k].objects.size() && j < b[k].objects.size();
-           ++j) {
-        worst =
-            std::max(worst, PoseDistance(a[k].objects[j].L, b[k].objects[j].L));
-      }
-    }
-    return worst;
-  };
   int same_iterations = 0, close_cg = 0;
   for (size_t k = 0; k < kFrames; ++k) {
     ASSERT_TRUE(native[k].ok) << k << ": " << native[k].reason;
@@ -619,8 +609,9 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
     EXPECT_NEAR(a.initial_cost, b.initial_cost, 1e-7 * b.initial_cost) << k;
     EXPECT_NEAR(a.final_cost, b.final_cost, 1e-7 * b.final_cost) << k;
   }
-  const double equivalent = max_difference(ceres_run, native);
-  const double different = max_difference(ceres_run, identity_damping);
+  const double equivalent = MaxRunDifference(ceres_run, native, kFrames);
+  const double different =
+      MaxRunDifference(ceres_run, identity_damping, kFrames);
   std::cout << "estimation stages with the same LM iteration count: "
             << same_iterations << ", CG within one: " << close_cg << " of "
             << kFrames << "; largest pose difference " << equivalent
@@ -631,6 +622,38 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
   EXPECT_GE(close_cg, static_cast<int>(kFrames) - 2);
   EXPECT_LT(equivalent, 1e-7);
   EXPECT_GT(different, 100.0 * equivalent);
+}
+
+// native_estimation with estimation-stage options SchurLm does not
+// implement (here SPARSE_SCHUR) is Ceres' solve, bit for bit: the stage's
+// held blocks are frozen for Ceres as without the option.
+TEST(DynoJeppSystemTest, NativeEstimationFallsBackToCeres) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 25;
+  const auto run = [&](bool native) {
+    return Replay(
+        rec,
+        FlowConfig::kDirected,
+        false,
+        [=](DynoJeppConfig* c) {
+          c->native_estimation = native;
+          c->estimation_stage.linear_solver = ceres::SPARSE_SCHUR;
+        },
+        kFrames);
+  };
+  const std::vector<StepResult> with = run(true);
+  const std::vector<StepResult> without = run(false);
+  ASSERT_EQ(with.size(), kFrames);
+  ASSERT_EQ(without.size(), kFrames);
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_FALSE(with[k].stages.empty()) << k << ": " << with[k].reason;
+    EXPECT_EQ(with[k].stages[0].iterations, without[k].stages[0].iterations)
+        << k;
+    EXPECT_EQ(with[k].stages[0].linear_solver_iterations,
+              without[k].stages[0].linear_solver_iterations)
+        << k;
+  }
+  EXPECT_EQ(MaxRunDifference(with, without, kFrames), 0.0);
 }
 
 // DynoJeppConfig::downstream_subproblems (Window::SubProblem): the stages
