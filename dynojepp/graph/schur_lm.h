@@ -8,9 +8,9 @@
 // Levenberg-Marquardt (damping diag(J^T J) / radius, clamped to
 // [min_lm_diagonal, max_lm_diagonal]; the radius updated from the step
 // quality as Ceres does) and its ITERATIVE_SCHUR + JACOBI linear solver:
-// conjugate gradients on the Schur complement of the point blocks, with
-// the block diagonal of F^T F as the preconditioner and the Nash-Sofer
-// test (eta) ending CG. What it does not do is Ceres' generic work per
+// conjugate gradients on the Schur complement of the eliminated blocks
+// (below), with the block diagonal of F^T F as the preconditioner and the
+// Nash-Sofer test (eta) ending CG. What it does not do is Ceres' generic work per
 // solve and per residual block: no program reduction and reordering, no
 // block-sparse matrix built per solve, no sentinel fill and check of every
 // output, no dynamic-size products for the manifolds' Jacobians and the
@@ -23,13 +23,14 @@
 // The eliminated ("E") blocks are Ceres' (ComputeStableSchurOrdering): the
 // stage's variable blocks in Ceres' program order (Window::ProgramOrder),
 // stably sorted by their number of neighbours, taken greedily, each
-// blocking its neighbours (blocks of tangent size over 16 stay in F), and
-// the blocks' columns are in program order, E first. Not bit for bit Ceres
-// (other summation orders: Ceres also reorders the residual blocks), but
-// the same solver up to round-off: on the recorded exp03 run every
-// estimation stage took Ceres' LM and CG iteration counts and the
-// estimates stayed within 1e-9 of Ceres' (test/pipeline,
-// NativeEstimationSolvesAsCeres).
+// blocking its neighbours (blocks of tangent size over 16 stay in F): the
+// points and, where the independent set takes them, some poses and
+// motions. The blocks' columns are in program order, E first. Not bit for
+// bit Ceres (other summation orders: Ceres also reorders the residual
+// blocks), but the same solver up to round-off: on 60 frames of the
+// recorded exp03 run every estimation stage took Ceres' LM iteration count
+// and its CG count within one, and the estimates stayed within 3.8e-9 of
+// Ceres' (test/pipeline, NativeEstimationSolvesAsCeres).
 //
 // Supported: options.minimizer_type TRUST_REGION with LEVENBERG_MARQUARDT,
 // monotonic steps, no inner iterations, linear_solver_type ITERATIVE_SCHUR
@@ -44,7 +45,7 @@
 // termination type and message, step counts (iteration 0 counted as a
 // successful step), per-iteration summaries (trust-region radius and CG
 // iterations), evaluation counts and times. Callbacks are run after every
-// iteration with the fields Ceres' own callbacks here read (iteration,
+// iteration with the fields this library's callbacks read (iteration,
 // step_is_successful, cost, cost_change); a callback that returns
 // SOLVER_TERMINATE_SUCCESSFULLY ends it with USER_SUCCESS, SOLVER_ABORT
 // with USER_FAILURE. The blocks hold the iterate at every callback
