@@ -23,6 +23,7 @@ using VecMap = Eigen::Map<Eigen::VectorXd>;
 template <int R, int C>
 using FixedCell =
     Eigen::Map<const Eigen::Matrix<double, R, C, Eigen::RowMajor>>;
+// (N may be Eigen::Dynamic: then the Map takes the size.)
 template <int N>
 using FixedVec = Eigen::Map<Eigen::Matrix<double, N, 1>>;
 template <int N>
@@ -87,13 +88,6 @@ DYNOJEPP_INLINE void WithCell(
   }
 }
 
-// A vector of M's rows (R) or columns (C), at compile-time size if M's is.
-template <typename M>
-using RowsVec = Eigen::Map<Eigen::Matrix<double, M::RowsAtCompileTime, 1>>;
-template <typename M>
-using ColsVec =
-    Eigen::Map<const Eigen::Matrix<double, M::ColsAtCompileTime, 1>>;
-
 // z (rows) += J x, or -= with Sign -1.
 template <int Sign>
 DYNOJEPP_INLINE void MulAdd(CellKind kind,
@@ -104,7 +98,8 @@ DYNOJEPP_INLINE void MulAdd(CellKind kind,
                             double* z) {
   WithCell(kind, J, rows, cols, [&](const auto& m) {
     using M = std::decay_t<decltype(m)>;
-    RowsVec<M>(z, m.rows()).noalias() += Sign * (m * ColsVec<M>(x, m.cols()));
+    FixedVec<M::RowsAtCompileTime>(z, m.rows()).noalias() +=
+        Sign * (m * ConstFixedVec<M::ColsAtCompileTime>(x, m.cols()));
   });
 }
 
@@ -117,11 +112,8 @@ DYNOJEPP_INLINE void MulTAdd(CellKind kind,
                              double* y) {
   WithCell(kind, J, rows, cols, [&](const auto& m) {
     using M = std::decay_t<decltype(m)>;
-    Eigen::Map<Eigen::Matrix<double, M::ColsAtCompileTime, 1>>(y, m.cols())
-        .noalias() +=
-        m.transpose() *
-        Eigen::Map<const Eigen::Matrix<double, M::RowsAtCompileTime, 1>>(
-            z, m.rows());
+    FixedVec<M::ColsAtCompileTime>(y, m.cols()).noalias() +=
+        m.transpose() * ConstFixedVec<M::RowsAtCompileTime>(z, m.rows());
   });
 }
 
@@ -268,8 +260,6 @@ class SchurLm {
   Window* window_;
   Window::Stage stage_;
   std::vector<Var> vars_;
-  std::vector<int> var_of_block_;
-  std::vector<size_t> var_program_;  // per var: its program index
   std::vector<Param> params_;
   std::vector<const double*> param_data_;
   std::vector<double*> jac_ptrs_;
@@ -296,9 +286,9 @@ class SchurLm {
 bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   window_->BuildStage(variable, &stage_);
   const size_t nblocks = stage_.blocks.size();
-  var_of_block_.assign(nblocks, -1);
+  std::vector<int> var_of_block(nblocks, -1);
+  std::vector<size_t> var_program;  // per var: its program index
   vars_.clear();
-  var_program_.clear();
   for (size_t b = 0; b < nblocks; ++b) {
     if (!stage_.variable[b]) continue;
     const BlockInfo* info = stage_.blocks[b];
@@ -307,9 +297,9 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     v.manifold = info->manifold;
     v.size = info->size;
     v.tangent = info->tangent_size;
-    var_of_block_[b] = static_cast<int>(vars_.size());
+    var_of_block[b] = static_cast<int>(vars_.size());
     vars_.push_back(v);
-    var_program_.push_back(stage_.program_index[b]);
+    var_program.push_back(stage_.program_index[b]);
   }
   // Factors and their parameters.
   factors_.clear();
@@ -330,7 +320,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     for (int i = sf.first; i < sf.first + sf.count; ++i) {
       const int b = stage_.block_indices[i];
       Param p;
-      p.var = var_of_block_[b];
+      p.var = var_of_block[b];
       params_.push_back(p);
       param_data_.push_back(stage_.blocks[b]->data);
       if (p.var >= 0 && vars_[p.var].manifold != nullptr)
@@ -374,7 +364,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   std::vector<int> order(vars_.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return var_program_[a] < var_program_[b];
+    return var_program[a] < var_program[b];
   });
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     return degree[a] < degree[b];
@@ -391,7 +381,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   }
   // The blocks in program order from here on (offsets, Ceres' column order).
   std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return var_program_[a] < var_program_[b];
+    return var_program[a] < var_program[b];
   });
   // Offsets: E blocks, then F blocks.
   e_vars_.clear();
@@ -506,16 +496,11 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
 
 bool SchurLm::EvaluateFixed(double* cost) {
   double total = 0.0;
-  std::vector<const double*> data;
   std::vector<double> r;
   for (const Window::Stage::Factor& sf : stage_.fixed) {
-    // The fixed factors' blocks are not in the stage: read them from the
-    // problem (a few hundred factors once per solve).
-    std::vector<double*> blocks;
-    window_->problem().GetParameterBlocksForResidualBlock(sf.id, &blocks);
-    data.assign(blocks.begin(), blocks.end());
     r.resize(sf.cost->num_residuals());
-    if (!sf.cost->Evaluate(data.data(), r.data(), nullptr)) return false;
+    if (!sf.cost->Evaluate(&stage_.fixed_data[sf.first], r.data(), nullptr))
+      return false;
     const double s =
         Eigen::Map<const Eigen::VectorXd>(r.data(), r.size()).squaredNorm();
     if (!std::isfinite(s)) return false;

@@ -146,9 +146,16 @@ const BlockInfo* Window::Find(const Key& key) const {
   return it == blocks_.end() ? nullptr : &it->second.info;
 }
 
-const BlockInfo* Window::FindByData(const double* data) const {
+const Window::Block* Window::BlockOfData(const double* data) const {
   auto it = key_of_data_.find(data);
-  return it == key_of_data_.end() ? nullptr : Find(it->second);
+  if (it == key_of_data_.end()) return nullptr;
+  auto b = blocks_.find(it->second);
+  return b == blocks_.end() ? nullptr : &b->second;
+}
+
+const BlockInfo* Window::FindByData(const double* data) const {
+  const Block* block = BlockOfData(data);
+  return block == nullptr ? nullptr : &block->info;
 }
 
 std::vector<Key> Window::Keys() const {
@@ -210,15 +217,12 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   keys.reserve(blocks.size());
   owned_blocks.reserve(blocks.size());
   for (size_t i = 0; ok && i < blocks.size(); ++i) {
-    auto k = key_of_data_.find(blocks[i]);
-    const auto b =
-        k == key_of_data_.end() ? blocks_.end() : blocks_.find(k->second);
-    if (b == blocks_.end() ||
-        b->second.info.size != cost->parameter_block_sizes()[i]) {
+    const Block* b = BlockOfData(blocks[i]);
+    if (b == nullptr || b->info.size != cost->parameter_block_sizes()[i]) {
       ok = false;
     } else {
-      keys.push_back(b->first);
-      owned_blocks.push_back(&b->second);
+      keys.push_back(b->info.key);
+      owned_blocks.push_back(b);
     }
   }
   for (size_t a = 0; ok && a < blocks.size(); ++a) {
@@ -354,6 +358,7 @@ void Window::BuildStage(const std::vector<Key>& variable, Stage* stage) const {
   stage->program_index.clear();
   stage->factors.clear();
   stage->fixed.clear();
+  stage->fixed_data.clear();
   const uint64_t mark = ++stage_count_;
   for (const Key& key : variable) {
     auto it = blocks_.find(key);
@@ -371,6 +376,10 @@ void Window::BuildStage(const std::vector<Key>& variable, Stage* stage) const {
     out.cost = f->cost.get();
     out.loss = f->loss.get();
     if (!touches) {
+      out.first = static_cast<int>(stage->fixed_data.size());
+      out.count = static_cast<int>(f->blocks.size());
+      for (const Block* b : f->blocks)
+        stage->fixed_data.push_back(b->info.data);
       stage->fixed.push_back(out);
       continue;
     }

@@ -180,7 +180,10 @@ class Window {
     std::vector<size_t> program_index;  // per block: its place in Ceres' order
     std::vector<int> block_indices;
     std::vector<Factor> factors;
-    std::vector<Factor> fixed;  // their blocks are not listed
+    // Their blocks are not listed: first and count index fixed_data, the
+    // blocks' storage.
+    std::vector<Factor> fixed;
+    std::vector<const double*> fixed_data;
   };
   void BuildStage(const std::vector<Key>& variable, Stage* stage) const;
 
@@ -241,6 +244,8 @@ class Window {
     mutable int stage_index = -1;
   };
   void AppendToProgramOrder(Block* block);
+  // The block whose storage is `data`; nullptr if none (FindByData).
+  const Block* BlockOfData(const double* data) const;
   // The factors touching any of `keys` (unknown keys skipped), with
   // repeats, in no particular order.
   std::vector<ceres::ResidualBlockId> Touching(

@@ -102,6 +102,16 @@ struct Twin {
     theirs.SetConstant({'q', 0});
     theirs.SetConstant({'q', 1});
   }
+  // SchurLmSolve on ours and ceres::Solve on theirs with `options`; both
+  // usable.
+  void Solve(const ceres::Solver::Options& options,
+             ceres::Solver::Summary* ours_summary,
+             ceres::Solver::Summary* theirs_summary) {
+    SchurLmSolve(options, &ours, variable, ours_summary);
+    ceres::Solve(options, &theirs.problem(), theirs_summary);
+    ASSERT_TRUE(ours_summary->IsSolutionUsable()) << ours_summary->message;
+    ASSERT_TRUE(theirs_summary->IsSolutionUsable()) << theirs_summary->message;
+  }
   // Every block of the two windows within `tolerance`.
   void ExpectSameBlocks(double tolerance) const {
     for (const Key& key : ours.Keys()) {
@@ -123,10 +133,7 @@ TEST(SchurLm, IteratesAsCeres) {
   Twin t;
   ceres::Solver::Options options = Options();
   ceres::Solver::Summary ours, ceres_summary;
-  SchurLmSolve(options, &t.ours, t.variable, &ours);
-  ceres::Solve(options, &t.theirs.problem(), &ceres_summary);
-  ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
-  ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
+  ASSERT_NO_FATAL_FAILURE(t.Solve(options, &ours, &ceres_summary));
   EXPECT_NEAR(ours.fixed_cost,
               ceres_summary.fixed_cost,
               1e-12 * ceres_summary.fixed_cost);
@@ -166,10 +173,7 @@ TEST(SchurLm, ConvergesToCeresMinimum) {
   options.max_num_iterations = 100;
   options.function_tolerance = 1e-14;
   ceres::Solver::Summary ours, ceres_summary;
-  SchurLmSolve(options, &t.ours, t.variable, &ours);
-  ceres::Solve(options, &t.theirs.problem(), &ceres_summary);
-  ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
-  ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
+  ASSERT_NO_FATAL_FAILURE(t.Solve(options, &ours, &ceres_summary));
   EXPECT_NEAR(ours.final_cost,
               ceres_summary.final_cost,
               1e-10 * ceres_summary.final_cost);

@@ -121,6 +121,32 @@ std::vector<StepResult> Replay(
   return out;
 }
 
+// Replay (directed, open loop, `frames` frames) with the library's default
+// solver and estimation stage (TestConfig converges every stage, where any
+// two solvers agree), then `tweak`; lm_diagonal > 0 damps with that
+// constant diagonal instead of diag(J^T J) (a solver that differs).
+std::vector<StepResult> ReplayDefaultSolver(
+    const Recording& rec,
+    size_t frames,
+    double lm_diagonal,
+    const std::function<void(DynoJeppConfig*)>& tweak) {
+  return Replay(
+      rec,
+      FlowConfig::kDirected,
+      false,
+      [&](DynoJeppConfig* c) {
+        const DynoJeppConfig defaults;
+        c->solver = defaults.solver;
+        c->estimation_stage = defaults.estimation_stage;
+        tweak(c);
+        if (lm_diagonal > 0.0) {
+          c->solver.min_lm_diagonal = lm_diagonal;
+          c->solver.max_lm_diagonal = lm_diagonal;
+        }
+      },
+      frames);
+}
+
 // Estimation alone on the same measurements: X_k and the object poses right
 // after frame k.
 struct Reference {
@@ -511,25 +537,12 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
   constexpr size_t kFrames = 60;
   EXPECT_FALSE(DynoJeppConfig().solver.jacobi_scaling);
   const auto run = [&](bool scaling, double lm_diagonal) {
-    return Replay(
-        rec,
-        FlowConfig::kDirected,
-        false,
-        [=](DynoJeppConfig* c) {
-          // The default solver and estimation stage (TestConfig converges
-          // every stage, where any two solvers agree).
-          const DynoJeppConfig defaults;
-          c->solver = defaults.solver;
-          c->estimation_stage = defaults.estimation_stage;
+    return ReplayDefaultSolver(
+        rec, kFrames, lm_diagonal, [=](DynoJeppConfig* c) {
           c->solver.jacobi_scaling = scaling;
           // Ceres' own scaling is what is tested.
           c->native_estimation = false;
-          if (lm_diagonal > 0.0) {
-            c->solver.min_lm_diagonal = lm_diagonal;
-            c->solver.max_lm_diagonal = lm_diagonal;
-          }
-        },
-        kFrames);
+        });
   };
   const std::vector<StepResult> off = run(false, 0.0);
   const std::vector<StepResult> on = run(true, 0.0);
@@ -572,21 +585,10 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
   constexpr size_t kFrames = 60;
   EXPECT_TRUE(DynoJeppConfig().native_estimation);
   const auto run = [&](bool native, double lm_diagonal) {
-    return Replay(
-        rec,
-        FlowConfig::kDirected,
-        false,
-        [=](DynoJeppConfig* c) {
-          const DynoJeppConfig defaults;
-          c->solver = defaults.solver;
-          c->estimation_stage = defaults.estimation_stage;
+    return ReplayDefaultSolver(
+        rec, kFrames, lm_diagonal, [=](DynoJeppConfig* c) {
           c->native_estimation = native;
-          if (lm_diagonal > 0.0) {
-            c->solver.min_lm_diagonal = lm_diagonal;
-            c->solver.max_lm_diagonal = lm_diagonal;
-          }
-        },
-        kFrames);
+        });
   };
   const std::vector<StepResult> ceres_run = run(false, 0.0);
   const std::vector<StepResult> native = run(true, 0.0);
