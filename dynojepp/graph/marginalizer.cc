@@ -245,8 +245,12 @@ void DenseSchurComplement(const Eigen::MatrixXd& H,
       llt.matrixL().solveInPlace(X);
       Eigen::VectorXd y = g.head(dim_m);
       llt.matrixL().solveInPlace(y);
+      // (X^T X from its lower triangle, mirrored.)
       Hs = H.bottomRightCorner(dim_k, dim_k);
-      Hs.noalias() -= X.transpose() * X;
+      Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(dim_k, dim_k);
+      XtX.selfadjointView<Eigen::Lower>().rankUpdate(X.transpose());
+      XtX.triangularView<Eigen::StrictlyUpper>() = XtX.transpose();
+      Hs -= XtX;
       gs = g.tail(dim_k);
       gs.noalias() -= X.transpose() * y;
     } else {
@@ -1472,7 +1476,10 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
       }
     }
     const int rows = static_cast<int>(Jo.rows());
-    const Eigen::MatrixXd YtY = Y.transpose() * Y;
+    // Y^T Y from its lower triangle (half the products), mirrored.
+    Eigen::MatrixXd YtY = Eigen::MatrixXd::Zero(np, np);
+    YtY.selfadjointView<Eigen::Lower>().rankUpdate(Y.transpose());
+    YtY.triangularView<Eigen::StrictlyUpper>() = YtY.transpose();
     const Eigen::VectorXd Ytr = Y.transpose() * ro;
     for (int a = 0; a < np; ++a) {
       s[to_s[a]] += gp[a] - Ytr[a];

@@ -271,6 +271,21 @@ class SchurLm {
   // (CSR): the factors the elimination couples to the reduced system.
   std::vector<int> e_first_;
   std::vector<Cell> e_cells_;
+  // The Schur product's fused path for the usual pattern, a point (3-D E
+  // block) whose every coupling factor has one 3 x 6 F cell (its static
+  // observations): per such E block its observations (PairObs, CSR
+  // pair_first_ over pair_e_), done in one pass without the rows of z.
+  // f_generic_ are the other F cells, generic_rows_ their factors' rows
+  // (row, rows), e_generic_ the other E blocks (indices into e_vars_).
+  struct PairObs {
+    int jac = 0;  // the factor's cells: E (3 x 3) at jac, F (3 x 6) after
+    int x = 0;    // the F block's offset in the reduced vector
+  };
+  std::vector<int> pair_e_, pair_first_, e_generic_;
+  std::vector<PairObs> pair_obs_;
+  std::vector<Cell> f_generic_;
+  std::vector<std::pair<int, int>> generic_rows_;
+  std::vector<double> pair_z_;
   int dim_ = 0, dim_e_ = 0, ambient_dim_ = 0, rows_ = 0;
   int scratch_size_ = 0;
   std::vector<double> residuals_, candidate_residuals_, jac_, plus_jac_,
@@ -470,6 +485,48 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
       }
     }
   }
+  // The fused path's E blocks: 3-D, every coupling factor a pair of a
+  // 3 x 3 E cell and one 3 x 6 F cell, stored E first.
+  pair_e_.clear();
+  pair_first_.assign(1, 0);
+  pair_obs_.clear();
+  e_generic_.clear();
+  std::vector<char> paired(factors_.size(), 0);
+  size_t max_obs = 0;
+  for (size_t i = 0; i < e_vars_.size(); ++i) {
+    bool pair = vars_[e_vars_[i]].tangent == 3;
+    for (int a = e_first_[i]; pair && a < e_first_[i + 1]; ++a) {
+      const Cell& e = e_cells_[a];
+      const Factor& f = factors_[e.factor];
+      pair = f.cells == 2 && e.kind == k3x3 &&
+             cells_[f.cell + 1].kind == k3x6 &&
+             cells_[f.cell + 1].jac == e.jac + 9;
+    }
+    if (!pair || e_first_[i] == e_first_[i + 1]) {
+      e_generic_.push_back(static_cast<int>(i));
+      continue;
+    }
+    pair_e_.push_back(static_cast<int>(i));
+    for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
+      const Cell& e = e_cells_[a];
+      paired[e.factor] = 1;
+      pair_obs_.push_back(
+          PairObs{e.jac, cells_[factors_[e.factor].cell + 1].x});
+    }
+    pair_first_.push_back(static_cast<int>(pair_obs_.size()));
+    max_obs =
+        std::max(max_obs, static_cast<size_t>(e_first_[i + 1] - e_first_[i]));
+  }
+  pair_z_.assign(3 * max_obs, 0.0);
+  f_generic_.clear();
+  generic_rows_.clear();
+  for (size_t fi = 0; fi < factors_.size(); ++fi) {
+    const Factor& f = factors_[fi];
+    if (!f.has_f || paired[fi]) continue;
+    generic_rows_.emplace_back(f.row, f.rows);
+    for (int c = f.cell; c < f.cell + f.cells; ++c)
+      if (cells_[c].x >= 0) f_generic_.push_back(cells_[c]);
+  }
   residuals_.assign(rows_, 0.0);
   candidate_residuals_.assign(rows_, 0.0);
   jac_.assign(njac, 0.0);
@@ -634,13 +691,18 @@ bool SchurLm::Linearize(double* gradient_max) {
 
 void SchurLm::SchurProduct(const double* x, double* y) {
   // z = F x over every factor with F blocks; on the E rows z -= E (E^T E +
-  // D_E)^-1 E^T z; y = F^T z + D_F x (x, y over the F blocks).
+  // D_E)^-1 E^T z; y = F^T z + D_F x (x, y over the F blocks). The
+  // generic factors through the rows of z, the paired points' observations
+  // fused per point (their z in pair_z_).
+  const int dim_f = dim_ - dim_e_;
+  for (int i = 0; i < dim_f; ++i) y[i] = damping_[dim_e_ + i] * x[i];
   double* z = rows_a_.data();
-  std::fill(rows_a_.begin(), rows_a_.end(), 0.0);
-  for (const Cell& c : f_cells_)
+  for (const auto& [row, rows] : generic_rows_)
+    std::fill(z + row, z + row + rows, 0.0);
+  for (const Cell& c : f_generic_)
     MulAdd<1>(c.kind, &jac_[c.jac], c.rows, c.cols, x + c.x, z + c.row);
   double u[kMaxTangent], w[kMaxTangent];
-  for (size_t i = 0; i < e_vars_.size(); ++i) {
+  for (int i : e_generic_) {
     const Var& v = vars_[e_vars_[i]];
     std::fill(u, u + v.tangent, 0.0);
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
@@ -653,10 +715,29 @@ void SchurLm::SchurProduct(const double* x, double* y) {
       MulAdd<-1>(c.kind, &jac_[c.jac], c.rows, c.cols, w, z + c.row);
     }
   }
-  const int dim_f = dim_ - dim_e_;
-  for (int i = 0; i < dim_f; ++i) y[i] = damping_[dim_e_ + i] * x[i];
-  for (const Cell& c : f_cells_)
+  for (const Cell& c : f_generic_)
     MulTAdd(c.kind, &jac_[c.jac], c.rows, c.cols, z + c.row, y + c.x);
+  double* zp = pair_z_.data();
+  for (size_t k = 0; k < pair_e_.size(); ++k) {
+    const Var& v = vars_[e_vars_[pair_e_[k]]];
+    Eigen::Vector3d ue = Eigen::Vector3d::Zero();
+    const int begin = pair_first_[k], end = pair_first_[k + 1];
+    for (int a = begin; a < end; ++a) {
+      const PairObs& o = pair_obs_[a];
+      const double* J = &jac_[o.jac];
+      FixedVec<3> za(zp + 3 * (a - begin));
+      za.noalias() = FixedCell<3, 6>(J + 9) * ConstFixedVec<6>(x + o.x);
+      ue.noalias() += FixedCell<3, 3>(J).transpose() * za;
+    }
+    const Eigen::Vector3d we = FixedCell<3, 3>(&inverse_[v.block_diag]) * ue;
+    for (int a = begin; a < end; ++a) {
+      const PairObs& o = pair_obs_[a];
+      const double* J = &jac_[o.jac];
+      FixedVec<3> za(zp + 3 * (a - begin));
+      za.noalias() -= FixedCell<3, 3>(J) * we;
+      FixedVec<6>(y + o.x).noalias() += FixedCell<3, 6>(J + 9).transpose() * za;
+    }
+  }
 }
 
 bool SchurLm::ComputeStep(double radius, int* iterations) {

@@ -10,12 +10,14 @@
 // quality as Ceres does) and its ITERATIVE_SCHUR + JACOBI linear solver:
 // conjugate gradients on the Schur complement of the eliminated blocks
 // (below), with the block diagonal of F^T F as the preconditioner and the
-// Nash-Sofer test (eta) ending CG. What it does not do is Ceres' generic work per
-// solve and per residual block: no program reduction and reordering, no
+// Nash-Sofer test (eta) ending CG. What it does not do is Ceres' generic work
+// per solve and per residual block: no program reduction and reordering, no
 // block-sparse matrix built per solve, no sentinel fill and check of every
 // output, no dynamic-size products for the manifolds' Jacobians and the
 // Schur complement (fixed-size kernels for the 3 x 3, 3 x 6 and 6 x 6 cells
-// of point and pose blocks), and no Jacobian evaluation at an iterate that a
+// of point and pose blocks; a point whose observations each have one pose
+// block is eliminated in one fused pass over them, without the rows of the
+// intermediate F x), and no Jacobian evaluation at an iterate that a
 // callback ends the solve at (Ceres evaluates the Jacobian at every accepted
 // point before it runs the callbacks; the remaining-decrease criterion ends
 // most estimation stages there).
@@ -29,7 +31,7 @@
 // bit Ceres (other summation orders: Ceres also reorders the residual
 // blocks), but the same solver up to round-off: on 60 frames of the
 // recorded exp03 run every estimation stage took Ceres' LM iteration count
-// and its CG count within one, and the estimates stayed within 3.8e-9 of
+// and its CG count within one, and the estimates stayed within 1.5e-9 of
 // Ceres' (test/pipeline, NativeEstimationSolvesAsCeres).
 //
 // Supported: options.minimizer_type TRUST_REGION with LEVENBERG_MARQUARDT,

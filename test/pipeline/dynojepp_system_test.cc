@@ -565,8 +565,9 @@ TEST(DynoJeppSystemTest, JacobiScalingOffIsTheSameSolver) {
             << same_iterations << " / " << same_cg << " of " << kFrames
             << "; largest pose difference " << equivalent
             << " (identity damping: " << different << ")\n";
-  // Measured: the same LM and CG counts in all 60 stages, poses 2.5e-9
-  // apart; identity damping 9.3e-3.
+  // Measured: the same LM and CG counts in all 60 stages, poses 0.9e-9
+  // apart (2.5e-9 in session 10: the distance moves with round-off
+  // elsewhere, e.g. the marginaliser's); identity damping 9.3e-3.
   EXPECT_EQ(same_iterations, static_cast<int>(kFrames));
   EXPECT_GE(same_cg, static_cast<int>(kFrames) - 2);
   EXPECT_LT(equivalent, 1e-7);
@@ -619,7 +620,8 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
             << kFrames << "; largest pose difference " << equivalent
             << " (identity damping: " << different << ")\n";
   // Measured: the same LM counts and CG counts within one in all 60
-  // stages, poses 3.8e-9 apart; identity damping 9.3e-3.
+  // stages, poses 1.4e-9 apart (3.8e-9 before the fused Schur product of
+  // session 13); identity damping 9.3e-3.
   EXPECT_EQ(same_iterations, static_cast<int>(kFrames));
   EXPECT_GE(close_cg, static_cast<int>(kFrames) - 2);
   EXPECT_LT(equivalent, 1e-7);
