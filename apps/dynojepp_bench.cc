@@ -91,7 +91,9 @@ DEFINE_string(
     "downstream stages solved on the whole window, as before session "
     "11), native / ceres (DynoJeppConfig::native_estimation on / off: "
     "the estimation stage by SchurLmSolve or ceres::Solve; on is the "
-    "default since session 12), truecost "
+    "default since session 12), ceresdown (native_downstream off: the "
+    "downstream stages by ceres::Solve; SchurLm is the default since "
+    "session 13), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -184,6 +186,7 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->solver.jacobi_scaling = true;
       c->downstream_subproblems = false;
       c->native_estimation = false;
+      c->native_downstream = false;
       c->estimation_stage = {};
       c->prediction_stage = {};
       c->planning_stage = {};
@@ -259,6 +262,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->native_estimation = true;
     } else if (part == "ceres") {
       c->native_estimation = false;
+    } else if (part == "ceresdown") {
+      c->native_downstream = false;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

@@ -215,9 +215,10 @@ Status Estimator::Validate(const FrameInput& in) const {
   std::set<int64_t> tracks;
   for (size_t i = 0; i < in.points.size(); ++i) {
     const PointObservation& p = in.points[i];
-    const std::string field = Str("points[", i, "]");
+    // The field name only when there is an error (365 points per frame).
+    const auto field = [i]() { return Str("points[", i, "]"); };
     if (p.object_id < 0 && p.object_id != kStaticObject) {
-      return Status::Error(Str(field,
+      return Status::Error(Str(field(),
                                ".object_id: ",
                                p.object_id,
                                " is not an object id (objects are >= 0, static "
@@ -225,21 +226,21 @@ Status Estimator::Validate(const FrameInput& in) const {
     }
     if (!p.p_camera.allFinite()) {
       return Status::Error(
-          Str(field, ".p_camera: not finite (track ", p.track_id, ")"));
+          Str(field(), ".p_camera: not finite (track ", p.track_id, ")"));
     }
     if (!WithinBound(p.p_camera)) {
-      return Status::Error(
-          Str(field, ".p_camera", kBeyondBound, " m (track ", p.track_id, ")"));
+      return Status::Error(Str(
+          field(), ".p_camera", kBeyondBound, " m (track ", p.track_id, ")"));
     }
     if (!IsCovariance<3>(p.covariance)) {
       return Status::Error(
-          Str(field,
+          Str(field(),
               ".covariance: not symmetric positive definite (track ",
               p.track_id,
               ")"));
     }
     if (!tracks.insert(p.track_id).second) {
-      return Status::Error(Str(field,
+      return Status::Error(Str(field(),
                                ".track_id: ",
                                p.track_id,
                                " appears twice in frame ",
@@ -248,7 +249,7 @@ Status Estimator::Validate(const FrameInput& in) const {
     auto it = track_object_.find(p.track_id);
     if (it != track_object_.end() && it->second != p.object_id) {
       return Status::Error(
-          Str(field,
+          Str(field(),
               ".object_id: track ",
               p.track_id,
               " belonged to ",

@@ -194,10 +194,22 @@ inline void BlockApply(const double* M, int t, const double* in, double* out) {
 // Eliminated blocks up to this tangent size (larger ones stay in F).
 constexpr int kMaxTangent = 16;
 
+// The linear solvers that solve the LM system exactly (up to round-off).
+bool IsExact(ceres::LinearSolverType type) {
+  return type == ceres::DENSE_NORMAL_CHOLESKY || type == ceres::DENSE_QR ||
+         type == ceres::SPARSE_NORMAL_CHOLESKY || type == ceres::DENSE_SCHUR ||
+         type == ceres::SPARSE_SCHUR;
+}
+
 class SchurLm {
  public:
-  SchurLm(const ceres::Solver::Options& options, Window* window)
-      : options_(options), window_(window) {}
+  SchurLm(const ceres::Solver::Options& options,
+          Window* window,
+          bool fixed_factors)
+      : options_(options),
+        window_(window),
+        fixed_factors_(fixed_factors),
+        exact_(IsExact(options.linear_solver_type)) {}
 
   void Solve(const std::vector<Key>& variable, ceres::Solver::Summary* s);
 
@@ -252,12 +264,26 @@ class SchurLm {
   // solver failed. CG iterations in *iterations.
   bool ComputeStep(double radius, int* iterations);
   void SchurProduct(const double* x, double* y);
+  // The exact solvers' path: J^T J over the envelope (Linearize), the
+  // damped system factored and solved (ComputeStep).
+  void AssembleEnvelope();
+  bool ExactStep();
   void Plus(const double* x, const double* delta, double* out) const;
   void Store(const double* x);
   void Load(double* x) const;
 
   const ceres::Solver::Options& options_;
   Window* window_;
+  const bool fixed_factors_;
+  // An exact linear solver (SPARSE_SCHUR, DENSE_QR, ...): no eliminated
+  // blocks; the step solves (J^T J + D) step = -g with a Cholesky
+  // factorisation over the envelope of J^T J in the blocks' program order
+  // (row i holds columns env_first_[i]..i at env_off_[i]; Cholesky keeps
+  // the envelope). Mathematically Ceres' step, whatever its factorisation.
+  const bool exact_;
+  std::vector<int> env_first_;
+  std::vector<size_t> env_off_;
+  std::vector<double> env_jtj_, env_l_;
   Window::Stage stage_;
   std::vector<Var> vars_;
   std::vector<Param> params_;
@@ -386,7 +412,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   });
   std::vector<char> blocked(vars_.size(), 0);
   for (int v : order) {
-    if (blocked[v]) continue;
+    if (blocked[v] || exact_) continue;
     vars_[v].e = vars_[v].tangent <= kMaxTangent;
     for (int i = first[v]; i < first[v + 1]; ++i) {
       const Factor& f = factors_[of_var[i]];
@@ -548,6 +574,28 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   cg_p_.assign(dim_f, 0.0);
   cg_q_.assign(dim_f, 0.0);
   cg_x_.assign(dim_f, 0.0);
+  if (exact_) {
+    // Per block the first column its rows reach: the smallest offset among
+    // the blocks it shares a factor with (itself included).
+    std::vector<int> first_col(vars_.size());
+    for (size_t v = 0; v < vars_.size(); ++v) first_col[v] = vars_[v].offset;
+    for (const Factor& f : factors_) {
+      int lowest = dim_;
+      for (int c = f.cell; c < f.cell + f.cells; ++c)
+        lowest = std::min(lowest, vars_[cells_[c].var].offset);
+      for (int c = f.cell; c < f.cell + f.cells; ++c)
+        first_col[cells_[c].var] = std::min(first_col[cells_[c].var], lowest);
+    }
+    env_first_.assign(dim_, 0);
+    env_off_.assign(dim_ + 1, 0);
+    for (const Var& v : vars_)
+      for (int i = 0; i < v.tangent; ++i)
+        env_first_[v.offset + i] = first_col[&v - vars_.data()];
+    for (int i = 0; i < dim_; ++i)
+      env_off_[i + 1] = env_off_[i] + (i - env_first_[i] + 1);
+    env_jtj_.assign(env_off_[dim_], 0.0);
+    env_l_.assign(env_off_[dim_], 0.0);
+  }
   return true;
 }
 
@@ -686,7 +734,80 @@ bool SchurLm::Linearize(double* gradient_max) {
     }
   }
   *gradient_max = g;
+  if (exact_) AssembleEnvelope();
   return finite;
+}
+
+void SchurLm::AssembleEnvelope() {
+  std::fill(env_jtj_.begin(), env_jtj_.end(), 0.0);
+  // L(i, j), j in [env_first_[i], i].
+  auto at = [&](int i, int j) -> double& {
+    return env_jtj_[env_off_[i] + (j - env_first_[i])];
+  };
+  for (const Factor& f : factors_) {
+    for (int a = f.cell; a < f.cell + f.cells; ++a) {
+      const Cell& ca = cells_[a];
+      const int oa = vars_[ca.var].offset;
+      const ConstRowMap Ja(&jac_[ca.jac], ca.rows, ca.cols);
+      for (int b = f.cell; b < f.cell + f.cells; ++b) {
+        const Cell& cb = cells_[b];
+        const int ob = vars_[cb.var].offset;
+        if (ob > oa) continue;  // the lower triangle only
+        const ConstRowMap Jb(&jac_[cb.jac], cb.rows, cb.cols);
+        for (int i = 0; i < ca.cols; ++i) {
+          for (int j = 0; j < cb.cols; ++j) {
+            if (ob + j > oa + i) break;
+            at(oa + i, ob + j) += Ja.col(i).dot(Jb.col(j));
+          }
+        }
+      }
+    }
+  }
+}
+
+bool SchurLm::ExactStep() {
+  // The damped system's Cholesky factor over the envelope, row by row:
+  // L(i, j) = (A(i, j) - sum_k L(i, k) L(j, k)) / L(j, j), k from the later
+  // of the two rows' first columns.
+  std::copy(env_jtj_.begin(), env_jtj_.end(), env_l_.begin());
+  double* L = env_l_.data();
+  for (int i = 0; i < dim_; ++i) L[env_off_[i + 1] - 1] += damping_[i];
+  for (int i = 0; i < dim_; ++i) {
+    const int fi = env_first_[i];
+    double* Li = L + env_off_[i] - fi;  // Li[j] = L(i, j)
+    for (int j = fi; j < i; ++j) {
+      const int fj = env_first_[j];
+      const double* Lj = L + env_off_[j] - fj;
+      double sum = Li[j];
+      for (int k = std::max(fi, fj); k < j; ++k) sum -= Li[k] * Lj[k];
+      Li[j] = sum / Lj[j];
+    }
+    double d = Li[i];
+    for (int k = fi; k < i; ++k) d -= Li[k] * Li[k];
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    Li[i] = std::sqrt(d);
+  }
+  // L L^T y = g, step = -y.
+  std::copy(gradient_.begin(), gradient_.end(), step_.begin());
+  double* y = step_.data();
+  for (int i = 0; i < dim_; ++i) {
+    const int fi = env_first_[i];
+    const double* Li = L + env_off_[i] - fi;
+    double sum = y[i];
+    for (int k = fi; k < i; ++k) sum -= Li[k] * y[k];
+    y[i] = sum / Li[i];
+  }
+  for (int i = dim_ - 1; i >= 0; --i) {
+    const int fi = env_first_[i];
+    const double* Li = L + env_off_[i] - fi;
+    y[i] /= Li[i];
+    for (int k = fi; k < i; ++k) y[k] -= Li[k] * y[i];
+  }
+  for (double& d : step_) {
+    d = -d;
+    if (!std::isfinite(d)) return false;
+  }
+  return true;
 }
 
 void SchurLm::SchurProduct(const double* x, double* y) {
@@ -746,6 +867,10 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
   const double hi = options_.max_lm_diagonal;
   for (int i = 0; i < dim_; ++i)
     damping_[i] = std::min(std::max(diagonal_[i], lo), hi) / radius;
+  if (exact_) {
+    *iterations = 1;
+    return ExactStep();
+  }
   // (J^T J + D) blocks inverted: the E blocks' for the elimination, the F
   // blocks' as the preconditioner (Ceres' JACOBI for ITERATIVE_SCHUR).
   for (const Var& v : vars_) {
@@ -897,9 +1022,10 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   s.minimizer_type = ceres::TRUST_REGION;
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   s.linear_solver_type_given = options_.linear_solver_type;
-  s.linear_solver_type_used = ceres::ITERATIVE_SCHUR;
+  s.linear_solver_type_used = options_.linear_solver_type;
   s.preconditioner_type_given = options_.preconditioner_type;
-  s.preconditioner_type_used = ceres::JACOBI;
+  s.preconditioner_type_used =
+      exact_ ? ceres::IDENTITY : options_.preconditioner_type;
   s.num_successful_steps = 0;
   s.num_unsuccessful_steps = 0;
   s.num_residual_evaluations = 0;
@@ -926,7 +1052,8 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     finish(ceres::FAILURE, "SchurLm: " + error);
     return;
   }
-  if (!EvaluateFixed(&fixed_cost_)) {
+  fixed_cost_ = 0.0;
+  if (fixed_factors_ && !EvaluateFixed(&fixed_cost_)) {
     finish(ceres::FAILURE, "SchurLm: the fixed cost could not be evaluated");
     return;
   }
@@ -1174,10 +1301,13 @@ bool SchurLmSupports(const ceres::Solver::Options& options, std::string* why) {
     reason = "no non-monotonic steps";
   } else if (options.use_inner_iterations) {
     reason = "no inner iterations";
-  } else if (options.linear_solver_type != ceres::ITERATIVE_SCHUR ||
-             options.preconditioner_type != ceres::JACOBI ||
-             options.use_explicit_schur_complement) {
-    reason = "only ITERATIVE_SCHUR with JACOBI (implicit)";
+  } else if (!IsExact(options.linear_solver_type) &&
+             (options.linear_solver_type != ceres::ITERATIVE_SCHUR ||
+              options.preconditioner_type != ceres::JACOBI ||
+              options.use_explicit_schur_complement)) {
+    reason =
+        "only ITERATIVE_SCHUR with JACOBI (implicit) or an exact linear "
+        "solver";
   } else if (!(options.initial_trust_region_radius > 0.0)) {
     reason = "a positive initial trust-region radius";
   }
@@ -1188,8 +1318,9 @@ bool SchurLmSupports(const ceres::Solver::Options& options, std::string* why) {
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
-                  ceres::Solver::Summary* summary) {
-  SchurLm(options, window).Solve(variable, summary);
+                  ceres::Solver::Summary* summary,
+                  bool fixed_factors) {
+  SchurLm(options, window, fixed_factors).Solve(variable, summary);
 }
 
 }  // namespace dynojepp

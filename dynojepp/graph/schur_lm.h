@@ -36,8 +36,17 @@
 //
 // Supported: options.minimizer_type TRUST_REGION with LEVENBERG_MARQUARDT,
 // monotonic steps, no inner iterations, linear_solver_type ITERATIVE_SCHUR
-// with preconditioner_type JACOBI (implicit Schur complement), no bounds and
-// no evaluation callback on the problem (the window's has none).
+// with preconditioner_type JACOBI (implicit Schur complement) or an exact
+// linear solver (DENSE_NORMAL_CHOLESKY, DENSE_QR, SPARSE_NORMAL_CHOLESKY,
+// DENSE_SCHUR, SPARSE_SCHUR), no bounds and no evaluation callback on the
+// problem (the window's has none). For the exact solvers the step is the
+// exact solution of the damped normal equations whatever the
+// factorisation, so SchurLm solves them all one way: no eliminated blocks,
+// J^T J + D assembled over its envelope in the blocks' program order and
+// factored by Cholesky there (the planning and prediction stages are
+// chains: the envelope is a band; a stage with a wide envelope costs up to
+// a dense factorisation). The linear solver reports one iteration per
+// step.
 // SchurLmSupports() says whether `options` are. Jacobi scaling is not done
 // (it changes neither Ceres' LM step nor its CG iterates, README
 // "Performance", session 10), nor are the options' time limits and logging.
@@ -71,11 +80,16 @@ bool SchurLmSupports(const ceres::Solver::Options& options,
                      std::string* why = nullptr);
 
 // Minimises the stage of `window` whose variable blocks are `variable` (each
-// variable in window->problem(); every other block is held constant).
+// variable in window->problem(); every other block is held constant). With
+// fixed_factors, the factors touching no stage block count as in
+// ceres::Solve on the whole window (their cost is summary.fixed_cost);
+// without, the problem is the stage's own factors, as ceres::Solve on
+// Window::SubProblem(variable) (fixed cost 0).
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
-                  ceres::Solver::Summary* summary);
+                  ceres::Solver::Summary* summary,
+                  bool fixed_factors = true);
 
 }  // namespace dynojepp
 

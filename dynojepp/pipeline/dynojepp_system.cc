@@ -507,7 +507,10 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   std::unique_ptr<ceres::Problem> stage_problem;
   if (subproblem) stage_problem = window.SubProblem(variable);
-  if (native && !SchurLmSupports(options)) {
+  // (SchurLm's exact solvers are for the banded downstream stages: the
+  // estimation stage takes it with CG only.)
+  if (native && (!SchurLmSupports(options) ||
+                 options.linear_solver_type != ceres::ITERATIVE_SCHUR)) {
     native = false;
     for (double* data : held_for_native) {
       problem.SetParameterBlockConstant(data);
@@ -520,6 +523,16 @@ SolveReport DynoJeppSystem::SolveStage(
                                      ceres::Problem*,
                                      ceres::Solver::Summary* summary) {
       SchurLmSolve(o, &window, variable, summary);
+    };
+  } else if (subproblem && config_.native_downstream &&
+             config_.policy != DirectedPolicy::kFrozenAtLinearisation &&
+             SchurLmSupports(options)) {
+    // The stage's own factors, as Ceres on the sub-problem (which
+    // DirectedSolver still reads: sources, true costs).
+    minimizer = [&window, &variable](const ceres::Solver::Options& o,
+                                     ceres::Problem*,
+                                     ceres::Solver::Summary* summary) {
+      SchurLmSolve(o, &window, variable, summary, /*fixed_factors=*/false);
     };
   }
   SolveReport report =

@@ -264,6 +264,14 @@ struct DynoJeppConfig {
   // linear solver) and under DirectedPolicy::kFrozenAtLinearisation. False:
   // always Ceres (bench ablation "ceres").
   bool native_estimation = true;
+  // Minimise the downstream stages solved on their own factors (see
+  // downstream_subproblems: prediction, planning, the plan check's and the
+  // reverse escape's re-solves) with SchurLmSolve too, when their options
+  // are SchurLm's: with the exact linear solvers they use (SPARSE_SCHUR by
+  // default) SchurLm takes the exact LM step over the envelope of J^T J, so
+  // the steps are Ceres' up to round-off (README "Performance", session
+  // 13). False: Ceres (bench ablation "ceresdown").
+  bool native_downstream = true;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").

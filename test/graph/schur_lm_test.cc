@@ -1,6 +1,7 @@
 #include "dynojepp/graph/schur_lm.h"
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -125,13 +126,11 @@ struct Twin {
   std::vector<Key> variable;
 };
 
-// The same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR: with CG
-// solved to convergence every iteration's cost and trust-region radius
-// agree with Ceres' to round-off, as do the final blocks; the held block and
-// the constant pose are not moved; the fixed cost is the held factor's.
-TEST(SchurLm, IteratesAsCeres) {
+// Every iteration's cost and trust-region radius agree with Ceres' to
+// round-off, as do the final blocks; the held block and the constant pose
+// are not moved; the fixed cost is the held factor's.
+void ExpectIteratesAsCeres(const ceres::Solver::Options& options) {
   Twin t;
-  ceres::Solver::Options options = Options();
   ceres::Solver::Summary ours, ceres_summary;
   ASSERT_NO_FATAL_FAILURE(t.Solve(options, &ours, &ceres_summary));
   EXPECT_NEAR(ours.fixed_cost,
@@ -162,6 +161,54 @@ TEST(SchurLm, IteratesAsCeres) {
   t.ExpectSameBlocks(1e-8);
   const double identity[7] = {0, 0, 0, 1, 0, 0, 0};
   for (int i = 0; i < 7; ++i) EXPECT_EQ(t.ours.Data({'q', 0})[i], identity[i]);
+}
+
+// The same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR, with CG
+// solved to convergence.
+TEST(SchurLm, IteratesAsCeres) { ExpectIteratesAsCeres(Options()); }
+
+// With an exact linear solver SchurLm factors J^T J + D over its envelope
+// (no eliminated blocks); the steps are Ceres' for each of them. The
+// scene's program order (poses, then points with their observations) is
+// not a band, so the envelope reaches far.
+TEST(SchurLm, ExactSolversIterateAsCeres) {
+  for (ceres::LinearSolverType type : {ceres::SPARSE_SCHUR,
+                                       ceres::DENSE_SCHUR,
+                                       ceres::DENSE_QR,
+                                       ceres::SPARSE_NORMAL_CHOLESKY}) {
+    SCOPED_TRACE(ceres::LinearSolverTypeToString(type));
+    ceres::Solver::Options options = Options();
+    options.linear_solver_type = type;
+    ASSERT_TRUE(SchurLmSupports(options));
+    ExpectIteratesAsCeres(options);
+  }
+  ceres::Solver::Options cgnr = Options();
+  cgnr.linear_solver_type = ceres::CGNR;
+  EXPECT_FALSE(SchurLmSupports(cgnr));
+}
+
+// Without the fixed factors SchurLm solves the stage's own factors, as
+// ceres::Solve on Window::SubProblem: fixed cost 0, the same costs.
+TEST(SchurLm, WithoutFixedFactorsSolvesAsTheSubProblem) {
+  Twin t;
+  ceres::Solver::Options options = Options();
+  options.linear_solver_type = ceres::SPARSE_SCHUR;
+  ceres::Solver::Summary ours, ceres_summary;
+  SchurLmSolve(options, &t.ours, t.variable, &ours, /*fixed_factors=*/false);
+  const std::unique_ptr<ceres::Problem> sub = t.theirs.SubProblem(t.variable);
+  ceres::Solve(options, sub.get(), &ceres_summary);
+  ASSERT_TRUE(ours.IsSolutionUsable()) << ours.message;
+  ASSERT_TRUE(ceres_summary.IsSolutionUsable()) << ceres_summary.message;
+  EXPECT_EQ(ours.fixed_cost, 0.0);
+  EXPECT_EQ(ceres_summary.fixed_cost, 0.0);
+  EXPECT_NEAR(ours.initial_cost,
+              ceres_summary.initial_cost,
+              1e-12 * ceres_summary.initial_cost);
+  EXPECT_NEAR(ours.final_cost,
+              ceres_summary.final_cost,
+              1e-9 * ceres_summary.final_cost);
+  ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
+  t.ExpectSameBlocks(1e-8);
 }
 
 // With Ceres' default CG forcing (eta 0.1) the two inexact solvers need not

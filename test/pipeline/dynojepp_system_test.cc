@@ -679,7 +679,11 @@ TEST(DynoJeppSystemTest, DownstreamSubproblemsSolveTheSame) {
           rec,
           flow,
           false,
-          [=](DynoJeppConfig* c) { c->downstream_subproblems = sub; },
+          [=](DynoJeppConfig* c) {
+            c->downstream_subproblems = sub;
+            // Ceres on both sides: the sub-problem is what is tested.
+            c->native_downstream = false;
+          },
           kFrames);
     };
     const std::vector<StepResult> own = run(true);
@@ -729,6 +733,94 @@ TEST(DynoJeppSystemTest, DownstreamSubproblemsSolveTheSame) {
     EXPECT_GE(downstream, static_cast<int>(kFrames));
     // The held estimation factors' cost is no longer in a downstream stage's.
     EXPECT_EQ(cheaper, downstream);
+  }
+}
+
+// DynoJeppConfig::native_downstream: the downstream stages minimised by
+// SchurLmSolve (exact LM steps over the envelope of J^T J) instead of
+// ceres::Solve with SPARSE_SCHUR on the sub-problem are the same solves up to
+// round-off. Open loop on the recorded frames for the three staged configs:
+// the plans, commands and predictions stay at round-off distance, the cost
+// decreases agree, the successful steps agree in sum within 5 %, and the
+// estimates are not touched (directed: bit for bit).
+TEST(DynoJeppSystemTest, NativeDownstreamSolvesAsCeres) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 60;
+  EXPECT_TRUE(DynoJeppConfig().native_downstream);
+  for (FlowConfig flow : {FlowConfig::kDirected,
+                          FlowConfig::kDecoupled,
+                          FlowConfig::kCooperative}) {
+    SCOPED_TRACE(static_cast<int>(flow));
+    const auto run = [&](bool native) {
+      return Replay(
+          rec,
+          flow,
+          false,
+          [=](DynoJeppConfig* c) { c->native_downstream = native; },
+          kFrames);
+    };
+    const std::vector<StepResult> ours = run(true);
+    const std::vector<StepResult> ceres_run = run(false);
+    ASSERT_EQ(ours.size(), kFrames);
+    ASSERT_EQ(ceres_run.size(), kFrames);
+    int downstream = 0, same_iterations = 0;
+    double plan = 0.0, prediction = 0.0, command = 0.0, decrease = 0.0;
+    int steps_ours = 0, steps_ceres = 0;
+    for (size_t k = 0; k < kFrames; ++k) {
+      const StepResult& a = ours[k];
+      const StepResult& b = ceres_run[k];
+      ASSERT_EQ(a.ok, b.ok) << k;
+      if (flow == FlowConfig::kDirected) {
+        EXPECT_EQ(a.ego_pose.translation(), b.ego_pose.translation()) << k;
+      }
+      ASSERT_EQ(a.plan_poses.size(), b.plan_poses.size()) << k;
+      for (size_t i = 0; i < a.plan_poses.size(); ++i)
+        plan = std::max(plan, (a.plan_poses[i] - b.plan_poses[i]).norm());
+      command = std::max(command, (a.acceleration - b.acceleration).norm());
+      ASSERT_EQ(a.predictions.size(), b.predictions.size()) << k;
+      for (size_t j = 0; j < a.predictions.size(); ++j) {
+        ASSERT_EQ(a.predictions[j].poses.size(), b.predictions[j].poses.size());
+        for (size_t i = 0; i < a.predictions[j].poses.size(); ++i) {
+          prediction = std::max(prediction,
+                                (a.predictions[j].poses[i].translation() -
+                                 b.predictions[j].poses[i].translation())
+                                    .norm());
+        }
+      }
+      ASSERT_EQ(a.stages.size(), b.stages.size()) << k;
+      for (size_t s = 1; s < a.stages.size(); ++s) {
+        ++downstream;
+        same_iterations +=
+            a.stages[s].successful_steps == b.stages[s].successful_steps;
+        steps_ours += a.stages[s].successful_steps;
+        steps_ceres += b.stages[s].successful_steps;
+        const double decrease_a =
+            a.stages[s].initial_cost - a.stages[s].final_cost;
+        const double decrease_b =
+            b.stages[s].initial_cost - b.stages[s].final_cost;
+        decrease = std::max(decrease,
+                            std::abs(decrease_a - decrease_b) /
+                                (1.0 + b.stages[s].initial_cost));
+      }
+    }
+    std::cout << "downstream stages: " << downstream
+              << ", with Ceres' successful steps " << same_iterations
+              << "; successful steps " << steps_ours << " (Ceres "
+              << steps_ceres << "); largest differences: plan " << plan
+              << " m, command " << command << ", prediction " << prediction
+              << " m, relative cost decrease " << decrease << "\n";
+    // Measured: plans 2.7e-9 m, commands 1.3e-9, predictions 5e-14 m,
+    // cost decreases 8.4e-9 apart. The stages are solved to round-off
+    // (function tolerance 1e-15), so their last steps are accepted or
+    // rejected on round-off: half the stages end a step or two apart
+    // (successful steps 632 / 615 / 710 against Ceres' 650 / 618 / 732);
+    // the per-iteration agreement is SchurLm.ExactSolversIterateAsCeres'.
+    EXPECT_GE(downstream, static_cast<int>(kFrames));
+    EXPECT_NEAR(steps_ours, steps_ceres, 0.05 * steps_ceres);
+    EXPECT_LT(plan, 1e-6);
+    EXPECT_LT(command, 1e-6);
+    EXPECT_LT(prediction, 1e-6);
+    EXPECT_LT(decrease, 1e-7);
   }
 }
 
