@@ -325,7 +325,7 @@ class SchurLm {
 };
 
 bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
-  window_->BuildStage(variable, &stage_);
+  window_->BuildStage(variable, &stage_, fixed_factors_);
   const size_t nblocks = stage_.blocks.size();
   std::vector<int> var_of_block(nblocks, -1);
   std::vector<size_t> var_program;  // per var: its program index
@@ -424,6 +424,56 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   std::sort(order.begin(), order.end(), [&](int a, int b) {
     return var_program[a] < var_program[b];
   });
+  if (exact_) {
+    // The exact path's envelope is that of J^T J in the column order: the
+    // reverse Cuthill-McKee order of the blocks (breadth first from a block
+    // of least degree, neighbours by increasing degree, ties in program
+    // order; reversed) keeps it narrow also when the program order is not
+    // a band (e.g. a joint prediction + planning stage: the planning blocks
+    // couple back to every predicted pose).
+    std::vector<int> rank(vars_.size());
+    for (size_t i = 0; i < order.size(); ++i)
+      rank[order[i]] = static_cast<int>(i);
+    std::vector<std::vector<int>> adjacent(vars_.size());
+    for (size_t v = 0; v < vars_.size(); ++v) {
+      for (int i = first[v]; i < first[v + 1]; ++i) {
+        const Factor& f = factors_[of_var[i]];
+        for (int k = f.first; k < f.first + f.count; ++k) {
+          const int u = params_[k].var;
+          if (u >= 0 && u != static_cast<int>(v)) adjacent[v].push_back(u);
+        }
+      }
+      std::vector<int>& a = adjacent[v];
+      std::sort(a.begin(), a.end());
+      a.erase(std::unique(a.begin(), a.end()), a.end());
+      std::sort(a.begin(), a.end(), [&](int x, int y) {
+        return degree[x] != degree[y] ? degree[x] < degree[y]
+                                      : rank[x] < rank[y];
+      });
+    }
+    std::vector<int> by_degree = order;
+    std::stable_sort(by_degree.begin(), by_degree.end(), [&](int x, int y) {
+      return degree[x] < degree[y];
+    });
+    std::vector<char> seen_rcm(vars_.size(), 0);
+    std::vector<int> rcm;
+    rcm.reserve(vars_.size());
+    for (int start : by_degree) {
+      if (seen_rcm[start]) continue;
+      seen_rcm[start] = 1;
+      size_t head = rcm.size();
+      rcm.push_back(start);
+      while (head < rcm.size()) {
+        const int v = rcm[head++];
+        for (int u : adjacent[v]) {
+          if (seen_rcm[u]) continue;
+          seen_rcm[u] = 1;
+          rcm.push_back(u);
+        }
+      }
+    }
+    order.assign(rcm.rbegin(), rcm.rend());
+  }
   // Offsets: E blocks, then F blocks.
   e_vars_.clear();
   f_vars_.clear();
@@ -740,24 +790,30 @@ bool SchurLm::Linearize(double* gradient_max) {
 
 void SchurLm::AssembleEnvelope() {
   std::fill(env_jtj_.begin(), env_jtj_.end(), 0.0);
-  // L(i, j), j in [env_first_[i], i].
-  auto at = [&](int i, int j) -> double& {
-    return env_jtj_[env_off_[i] + (j - env_first_[i])];
-  };
   for (const Factor& f : factors_) {
+    const int rows = f.rows;
     for (int a = f.cell; a < f.cell + f.cells; ++a) {
       const Cell& ca = cells_[a];
       const int oa = vars_[ca.var].offset;
-      const ConstRowMap Ja(&jac_[ca.jac], ca.rows, ca.cols);
+      const int ta = ca.cols;
+      const double* Ja = &jac_[ca.jac];
       for (int b = f.cell; b < f.cell + f.cells; ++b) {
         const Cell& cb = cells_[b];
         const int ob = vars_[cb.var].offset;
         if (ob > oa) continue;  // the lower triangle only
-        const ConstRowMap Jb(&jac_[cb.jac], cb.rows, cb.cols);
-        for (int i = 0; i < ca.cols; ++i) {
-          for (int j = 0; j < cb.cols; ++j) {
-            if (ob + j > oa + i) break;
-            at(oa + i, ob + j) += Ja.col(i).dot(Jb.col(j));
+        const int tb = cb.cols;
+        const double* Jb = &jac_[cb.jac];
+        // (J_a^T J_b)(i, j) added to row oa + i, whose envelope columns are
+        // contiguous.
+        for (int i = 0; i < ta; ++i) {
+          const int row = oa + i;
+          double* dst = &env_jtj_[env_off_[row] + (ob - env_first_[row])];
+          const int n = ob == oa ? i + 1 : tb;
+          for (int j = 0; j < n; ++j) {
+            double sum = 0.0;
+            for (int r = 0; r < rows; ++r)
+              sum += Ja[r * ta + i] * Jb[r * tb + j];
+            dst[j] += sum;
           }
         }
       }

@@ -351,7 +351,9 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   return sub;
 }
 
-void Window::BuildStage(const std::vector<Key>& variable, Stage* stage) const {
+void Window::BuildStage(const std::vector<Key>& variable,
+                        Stage* stage,
+                        bool fixed) const {
   stage->blocks.clear();
   stage->variable.clear();
   stage->block_indices.clear();
@@ -376,6 +378,7 @@ void Window::BuildStage(const std::vector<Key>& variable, Stage* stage) const {
     out.cost = f->cost.get();
     out.loss = f->loss.get();
     if (!touches) {
+      if (!fixed) continue;
       out.first = static_cast<int>(stage->fixed_data.size());
       out.count = static_cast<int>(f->blocks.size());
       for (const Block* b : f->blocks)

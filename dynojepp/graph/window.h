@@ -185,7 +185,11 @@ class Window {
     std::vector<Factor> fixed;
     std::vector<const double*> fixed_data;
   };
-  void BuildStage(const std::vector<Key>& variable, Stage* stage) const;
+  // (Without `fixed`, the factors touching no variable block are not
+  // listed.)
+  void BuildStage(const std::vector<Key>& variable,
+                  Stage* stage,
+                  bool fixed = true) const;
 
   void SetConstant(const Key& key);
   void SetVariable(const Key& key);
