@@ -809,12 +809,14 @@ TEST(DynoJeppSystemTest, NativeDownstreamSolvesAsCeres) {
               << steps_ceres << "); largest differences: plan " << plan
               << " m, command " << command << ", prediction " << prediction
               << " m, relative cost decrease " << decrease << "\n";
-    // Measured: plans 2.7e-9 m, commands 1.3e-9, predictions 5e-14 m,
-    // cost decreases 8.4e-9 apart. The stages are solved to round-off
+    // Measured: plans 2.8e-9 m, commands 7.8e-10, predictions 2e-14 m,
+    // cost decreases 3.8e-9 apart. The stages are solved to round-off
     // (function tolerance 1e-15), so their last steps are accepted or
     // rejected on round-off: half the stages end a step or two apart
-    // (successful steps 632 / 615 / 710 against Ceres' 650 / 618 / 732);
-    // the per-iteration agreement is SchurLm.ExactSolversIterateAsCeres'.
+    // (successful steps 629 / 622 / 712 against Ceres' 653 / 625 / 736;
+    // Ceres' own counts vary by a few from build to build, probably its
+    // address-ordered elimination groups); the per-iteration agreement is
+    // SchurLm.ExactSolversIterateAsCeres'.
     EXPECT_GE(downstream, static_cast<int>(kFrames));
     EXPECT_NEAR(steps_ours, steps_ceres, 0.05 * steps_ceres);
     EXPECT_LT(plan, 1e-6);
