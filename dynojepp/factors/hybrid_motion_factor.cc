@@ -3,12 +3,14 @@
 #include "ceres/autodiff_cost_function.h"
 #include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3> {
+class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3>,
+                               public TangentJacobians {
  public:
   HybridMotionCost(const Eigen::Vector3d& z_body,
                    const Eigen::Matrix3d& sqrt_info,
@@ -61,6 +63,48 @@ class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3> {
     }
     return true;
   }
+
+  // The tangent Jacobians: pose [-S, S [m_body]x], motion
+  // [S R_X^T R_H, -S R_X^T R_H [p]x] (the ambient ones above are these
+  // times SE3Manifold::MinusJacobian).
+  bool EvaluateTangent(double const* const* parameters,
+                       double* residuals,
+                       double** jacobians) const override {
+    const double* pose = parameters[0];
+    const double* motion = parameters[1];
+    const Eigen::Map<const Eigen::Vector3d> t_X(pose);
+    const Eigen::Map<const Eigen::Vector3d> t_H(motion);
+    const Eigen::Matrix3d R_X =
+        Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5])
+            .toRotationMatrix();
+    const Eigen::Matrix3d R_H =
+        Eigen::Quaterniond(motion[6], motion[3], motion[4], motion[5])
+            .toRotationMatrix();
+    const Eigen::Map<const Eigen::Vector3d> m_object(parameters[2]);
+    const Eigen::Vector3d p = R_world_e_ * m_object + t_world_e_;
+    const Eigen::Vector3d m_world = R_H * p + t_H;
+    const Eigen::Vector3d m_body = R_X.transpose() * (m_world - t_X);
+    Eigen::Map<Eigen::Vector3d> r(residuals);
+    r = sqrt_info_ * (m_body - z_body_);
+    if (jacobians == nullptr) return true;
+    const Eigen::Matrix3d S_RXt_RH = sqrt_info_ * R_X.transpose() * R_H;
+    if (jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>> J(jacobians[0]);
+      J.leftCols<3>() = -sqrt_info_;
+      J.rightCols<3>() = sqrt_info_ * internal::Hat(m_body);
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>> J(jacobians[1]);
+      J.leftCols<3>() = S_RXt_RH;
+      J.rightCols<3>() = -S_RXt_RH * internal::Hat(p);
+    }
+    if (jacobians[2] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jacobians[2]);
+      J = S_RXt_RH * R_world_e_;
+    }
+    return true;
+  }
+  int TangentSize(int i) const override { return i == 2 ? 3 : 6; }
 
  private:
   Eigen::Vector3d z_body_;

@@ -10,6 +10,8 @@
 
 #include "Eigen/Cholesky"
 #include "Eigen/Core"
+#include "dynojepp/geometry/se3_manifold.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 
 namespace dynojepp {
 
@@ -217,6 +219,7 @@ class SchurLm {
   struct Var {
     double* data = nullptr;
     const ceres::Manifold* manifold = nullptr;
+    bool se3 = false;  // manifold is an SE3Manifold
     int size = 0;
     int tangent = 0;
     int offset = 0;      // in the tangent vector (E blocks first)
@@ -232,6 +235,10 @@ class SchurLm {
   struct Factor {
     const ceres::CostFunction* cost = nullptr;
     const ceres::LossFunction* loss = nullptr;
+    // Its tangent-space Jacobians where every variable block's tangent is
+    // the one TangentJacobians writes (a pose on SE3Manifold), else
+    // nullptr (ambient Jacobians times the PlusJacobians).
+    const TangentJacobians* tangent = nullptr;
     int rows = 0;
     int row = 0;    // in residuals_
     int first = 0;  // its parameters: params_[first, first + count)
@@ -277,9 +284,10 @@ class SchurLm {
   const bool fixed_factors_;
   // An exact linear solver (SPARSE_SCHUR, DENSE_QR, ...): no eliminated
   // blocks; the step solves (J^T J + D) step = -g with a Cholesky
-  // factorisation over the envelope of J^T J in the blocks' program order
-  // (row i holds columns env_first_[i]..i at env_off_[i]; Cholesky keeps
-  // the envelope). Mathematically Ceres' step, whatever its factorisation.
+  // factorisation over the envelope of J^T J, the blocks in reverse
+  // Cuthill-McKee order (row i holds columns env_first_[i]..i at
+  // env_off_[i]; Cholesky keeps the envelope). Mathematically Ceres' step,
+  // whatever its factorisation.
   const bool exact_;
   std::vector<int> env_first_;
   std::vector<size_t> env_off_;
@@ -336,6 +344,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     Var v;
     v.data = info->data;
     v.manifold = info->manifold;
+    v.se3 = dynamic_cast<const SE3Manifold*>(info->manifold) != nullptr;
     v.size = info->size;
     v.tangent = info->tangent_size;
     var_of_block[b] = static_cast<int>(vars_.size());
@@ -368,6 +377,15 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
         scratch += f.rows * vars_[p.var].size;
     }
     scratch_size_ = std::max(scratch_size_, scratch);
+    f.tangent = sf.tangent;
+    for (int i = 0; f.tangent != nullptr && i < sf.count; ++i) {
+      const Param& p = params_[f.first + i];
+      if (p.var < 0) continue;
+      const Var& v = vars_[p.var];
+      if (f.tangent->TangentSize(i) != v.tangent ||
+          (v.manifold != nullptr && !v.se3))
+        f.tangent = nullptr;
+    }
     factors_.push_back(f);
   }
   // E blocks: Ceres' independent set (ComputeStableSchurOrdering): the
@@ -692,7 +710,7 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
         const Param& p = params_[k];
         if (p.var < 0) {
           jac_ptrs_[k] = nullptr;
-        } else if (vars_[p.var].manifold != nullptr) {
+        } else if (vars_[p.var].manifold != nullptr && f.tangent == nullptr) {
           jac_ptrs_[k] = &scratch_[s];
           s += f.rows * vars_[p.var].size;
         } else {
@@ -701,8 +719,12 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
       }
       jp = &jac_ptrs_[f.first];
     }
-    if (!f.cost->Evaluate(&param_data_[f.first], r, jp)) return false;
-    if (jacobians) {
+    const bool evaluated =
+        jacobians && f.tangent != nullptr
+            ? f.tangent->EvaluateTangent(&param_data_[f.first], r, jp)
+            : f.cost->Evaluate(&param_data_[f.first], r, jp);
+    if (!evaluated) return false;
+    if (jacobians && f.tangent == nullptr) {
       for (int k = f.first; k < f.first + f.count; ++k) {
         const Param& p = params_[k];
         if (p.var < 0 || vars_[p.var].manifold == nullptr) continue;

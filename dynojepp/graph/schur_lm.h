@@ -42,11 +42,13 @@
 // problem (the window's has none). For the exact solvers the step is the
 // exact solution of the damped normal equations whatever the
 // factorisation, so SchurLm solves them all one way: no eliminated blocks,
-// J^T J + D assembled over its envelope in the blocks' program order and
-// factored by Cholesky there (the planning and prediction stages are
-// chains: the envelope is a band; a stage with a wide envelope costs up to
-// a dense factorisation). The linear solver reports one iteration per
-// step.
+// the blocks in reverse Cuthill-McKee order, J^T J + D assembled over its
+// envelope in that order and factored by Cholesky there (the planning and
+// prediction stages are chains, and a joint stage nearly so: the envelope
+// is a band; a problem whose envelope stays wide, such as a whole
+// bundle-adjustment window, costs up to a dense factorisation, which is why
+// DynoJeppSystem keeps CG for the estimation stage). The linear solver
+// reports one iteration per step.
 // SchurLmSupports() says whether `options` are. Jacobi scaling is not done
 // (it changes neither Ceres' LM step nor its CG iterates, README
 // "Performance", session 10), nor are the options' time limits and logging.

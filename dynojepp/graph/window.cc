@@ -249,6 +249,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   owned.info = std::move(factor);
   owned.cost.reset(cost);
   owned.loss.reset(loss);
+  owned.tangent = dynamic_cast<const TangentJacobians*>(cost);
   owned.blocks = std::move(owned_blocks);
   owned.program_index = residual_order_.size();
   residual_order_.push_back(&owned);
@@ -377,6 +378,7 @@ void Window::BuildStage(const std::vector<Key>& variable,
     out.id = f->info.id;
     out.cost = f->cost.get();
     out.loss = f->loss.get();
+    out.tangent = f->tangent;
     if (!touches) {
       if (!fixed) continue;
       out.first = static_cast<int>(stage->fixed_data.size());

@@ -36,6 +36,7 @@
 #include "ceres/loss_function.h"
 #include "ceres/manifold.h"
 #include "ceres/problem.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 #include "dynojepp/graph/module.h"
 
 namespace dynojepp {
@@ -172,6 +173,9 @@ class Window {
       ceres::ResidualBlockId id = nullptr;
       const ceres::CostFunction* cost = nullptr;
       const ceres::LossFunction* loss = nullptr;  // nullptr: none
+      // The cost's TangentJacobians interface (geometry/tangent_jacobians.h)
+      // or nullptr.
+      const TangentJacobians* tangent = nullptr;
       int first = 0;  // its blocks: block_indices[first, first + count)
       int count = 0;
     };
@@ -269,6 +273,8 @@ class Window {
     FactorInfo info;
     std::unique_ptr<ceres::CostFunction> cost;
     std::unique_ptr<ceres::LossFunction> loss;
+    // The cost's tangent-space Jacobians, if it has them (looked up once).
+    const TangentJacobians* tangent = nullptr;
     size_t program_index = 0;  // in residual_order_
     std::vector<const Block*> blocks;  // in the order of info.keys
   };

@@ -12,6 +12,7 @@
 #include "dynojepp/factors/jacobian_mode.h"
 #include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 #include "estimation_jacobian_check.h"
 #include "gtest/gtest.h"
 
@@ -65,6 +66,51 @@ double CompareCosts(const ceres::CostFunction& a,
   return worst;
 }
 
+// The same for the tangent-space Jacobians of `a` (TangentJacobians)
+// against b's ambient ones times the PlusJacobian.
+double CompareTangent(const TangentJacobians& a,
+                      const ceres::CostFunction& b,
+                      std::vector<std::vector<double>> blocks,
+                      const std::vector<bool>& is_pose) {
+  const int n_res = b.num_residuals();
+  std::vector<const double*> params;
+  for (auto& blk : blocks) params.push_back(blk.data());
+  std::vector<double> ra(n_res), rb(n_res);
+  std::vector<MatrixRM> Ja(blocks.size()), Jb(blocks.size());
+  std::vector<double*> pa, pb;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const int ambient = static_cast<int>(blocks[i].size());
+    const int tangent = is_pose[i] ? 6 : ambient;
+    EXPECT_EQ(a.TangentSize(static_cast<int>(i)), tangent) << i;
+    Ja[i].resize(n_res, tangent);
+    Jb[i].resize(n_res, ambient);
+    pa.push_back(Ja[i].data());
+    pb.push_back(Jb[i].data());
+  }
+  EXPECT_TRUE(a.EvaluateTangent(params.data(), ra.data(), pa.data()));
+  EXPECT_TRUE(b.Evaluate(params.data(), rb.data(), pb.data()));
+  double worst = 0.0;
+  double rscale = 1.0;
+  for (int r = 0; r < n_res; ++r) rscale = std::max(rscale, std::abs(rb[r]));
+  for (int r = 0; r < n_res; ++r)
+    worst = std::max(worst, std::abs(ra[r] - rb[r]) / rscale);
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const int ambient = static_cast<int>(blocks[i].size());
+    const int tangent = is_pose[i] ? 6 : ambient;
+    MatrixRM P = MatrixRM::Identity(ambient, tangent);
+    if (is_pose[i])
+      SharedSE3Manifold()->PlusJacobian(blocks[i].data(), P.data());
+    const MatrixRM B = Jb[i] * P;
+    const double err =
+        (Ja[i] - B).cwiseAbs().maxCoeff() / (1.0 + B.cwiseAbs().maxCoeff());
+    EXPECT_LT(err, 1e-12) << "block " << i << "\ntangent\n"
+                          << Ja[i] << "\nautodiff\n"
+                          << B;
+    worst = std::max(worst, err);
+  }
+  return worst;
+}
+
 class AnalyticJacobianTest : public ::testing::TestWithParam<StateKind> {};
 
 TEST_P(AnalyticJacobianTest, StaticPointMatchesAutoDiff) {
@@ -84,6 +130,14 @@ TEST_P(AnalyticJacobianTest, StaticPointMatchesAutoDiff) {
                            {testing_util::PoseArray(X), {m.x(), m.y(), m.z()}},
                            {true, false}),
               1e-12);
+    const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
+    ASSERT_NE(tangent, nullptr);
+    EXPECT_LT(
+        CompareTangent(*tangent,
+                       *autodiff,
+                       {testing_util::PoseArray(X), {m.x(), m.y(), m.z()}},
+                       {true, false}),
+        1e-12);
   }
 }
 
@@ -107,6 +161,15 @@ TEST_P(AnalyticJacobianTest, HybridMotionMatchesAutoDiff) {
                             testing_util::PoseArray(H),
                             {m.x(), m.y(), m.z()}},
                            {true, true, false}),
+              1e-12);
+    const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
+    ASSERT_NE(tangent, nullptr);
+    EXPECT_LT(CompareTangent(*tangent,
+                             *autodiff,
+                             {testing_util::PoseArray(X),
+                              testing_util::PoseArray(H),
+                              {m.x(), m.y(), m.z()}},
+                             {true, true, false}),
               1e-12);
   }
 }
