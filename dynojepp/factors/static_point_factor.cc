@@ -19,6 +19,23 @@ class StaticPointCost final : public ceres::SizedCostFunction<3, 7, 3>,
   bool Evaluate(double const* const* parameters,
                 double* residuals,
                 double** jacobians) const override {
+    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
+  }
+  bool EvaluateTangent(double const* const* parameters,
+                       double* residuals,
+                       double** jacobians) const override {
+    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
+  }
+  int TangentSize(int i) const override { return i == 0 ? 6 : 3; }
+
+ private:
+  // The residual and Jacobians; the pose's in its tangent space
+  // [J_rho J_phi] = [-S, S [m_body]x] (tangent) or that times
+  // SE3Manifold::MinusJacobian (ambient, for Ceres).
+  bool Compute(double const* const* parameters,
+               double* residuals,
+               double** jacobians,
+               bool tangent) const {
     const double* pose = parameters[0];
     const Eigen::Map<const Eigen::Vector3d> t_world_body(pose);
     const Eigen::Quaterniond q_world_body(pose[6], pose[3], pose[4], pose[5]);
@@ -31,11 +48,16 @@ class StaticPointCost final : public ceres::SizedCostFunction<3, 7, 3>,
     if (jacobians == nullptr) return true;
     const Eigen::Matrix3d S_Rt = sqrt_info_ * R_body_world;
     if (jacobians[0] != nullptr) {
-      internal::PoseTangentToAmbient<3>(
-          pose,
-          Eigen::Matrix3d(-S_Rt),
-          Eigen::Matrix3d(sqrt_info_ * internal::Hat(m_body)),
-          jacobians[0]);
+      const Eigen::Matrix3d J_phi = sqrt_info_ * internal::Hat(m_body);
+      if (tangent) {
+        Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>> J(
+            jacobians[0]);
+        J.leftCols<3>() = -sqrt_info_;
+        J.rightCols<3>() = J_phi;
+      } else {
+        internal::PoseTangentToAmbient<3>(
+            pose, Eigen::Matrix3d(-S_Rt), J_phi, jacobians[0]);
+      }
     }
     if (jacobians[1] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jacobians[1]);
@@ -43,34 +65,6 @@ class StaticPointCost final : public ceres::SizedCostFunction<3, 7, 3>,
     }
     return true;
   }
-
-  // The pose's tangent Jacobian [J_rho J_phi] = [-S, S [m_body]x] (the
-  // ambient one above is it times SE3Manifold::MinusJacobian).
-  bool EvaluateTangent(double const* const* parameters,
-                       double* residuals,
-                       double** jacobians) const override {
-    const double* pose = parameters[0];
-    const Eigen::Map<const Eigen::Vector3d> t_world_body(pose);
-    const Eigen::Quaterniond q_world_body(pose[6], pose[3], pose[4], pose[5]);
-    const Eigen::Map<const Eigen::Vector3d> m_world(parameters[1]);
-    const Eigen::Matrix3d R_body_world =
-        q_world_body.toRotationMatrix().transpose();
-    const Eigen::Vector3d m_body = R_body_world * (m_world - t_world_body);
-    Eigen::Map<Eigen::Vector3d> r(residuals);
-    r = sqrt_info_ * (m_body - z_body_);
-    if (jacobians == nullptr) return true;
-    if (jacobians[0] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>> J(jacobians[0]);
-      J.leftCols<3>() = -sqrt_info_;
-      J.rightCols<3>() = sqrt_info_ * internal::Hat(m_body);
-    }
-    if (jacobians[1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jacobians[1]);
-      J = sqrt_info_ * R_body_world;
-    }
-    return true;
-  }
-  int TangentSize(int i) const override { return i == 0 ? 6 : 3; }
 
  private:
   Eigen::Vector3d z_body_;

@@ -22,11 +22,14 @@ namespace {
 using testing_util::MatrixRM;
 using testing_util::StateKind;
 
-// Max |a - b| / (1 + max|b|) over residuals and tangent Jacobians.
+// Max |a - b| / (1 + max|b|) over residuals and tangent Jacobians (J *
+// PlusJacobian). With `tangent` (a's TangentJacobians), a's Jacobians are
+// its tangent-space ones instead, compared as they are.
 double CompareCosts(const ceres::CostFunction& a,
                     const ceres::CostFunction& b,
                     std::vector<std::vector<double>> blocks,
-                    const std::vector<bool>& is_pose) {
+                    const std::vector<bool>& is_pose,
+                    const TangentJacobians* tangent = nullptr) {
   const int n_res = b.num_residuals();
   EXPECT_EQ(a.num_residuals(), n_res);
   EXPECT_EQ(a.parameter_block_sizes(), b.parameter_block_sizes());
@@ -36,12 +39,20 @@ double CompareCosts(const ceres::CostFunction& a,
   std::vector<MatrixRM> Ja(blocks.size()), Jb(blocks.size());
   std::vector<double*> pa, pb;
   for (size_t i = 0; i < blocks.size(); ++i) {
-    Ja[i].resize(n_res, blocks[i].size());
-    Jb[i].resize(n_res, blocks[i].size());
+    const int ambient = static_cast<int>(blocks[i].size());
+    const int tangent_size = is_pose[i] ? 6 : ambient;
+    if (tangent != nullptr) {
+      EXPECT_EQ(tangent->TangentSize(static_cast<int>(i)), tangent_size) << i;
+    }
+    Ja[i].resize(n_res, tangent != nullptr ? tangent_size : ambient);
+    Jb[i].resize(n_res, ambient);
     pa.push_back(Ja[i].data());
     pb.push_back(Jb[i].data());
   }
-  EXPECT_TRUE(a.Evaluate(params.data(), ra.data(), pa.data()));
+  EXPECT_TRUE(
+      tangent != nullptr
+          ? tangent->EvaluateTangent(params.data(), ra.data(), pa.data())
+          : a.Evaluate(params.data(), ra.data(), pa.data()));
   EXPECT_TRUE(b.Evaluate(params.data(), rb.data(), pb.data()));
   double worst = 0.0;
   double rscale = 1.0;
@@ -50,61 +61,17 @@ double CompareCosts(const ceres::CostFunction& a,
     worst = std::max(worst, std::abs(ra[r] - rb[r]) / rscale);
   for (size_t i = 0; i < blocks.size(); ++i) {
     const int ambient = static_cast<int>(blocks[i].size());
-    const int tangent = is_pose[i] ? 6 : ambient;
-    MatrixRM P = MatrixRM::Identity(ambient, tangent);
+    const int tangent_size = is_pose[i] ? 6 : ambient;
+    MatrixRM P = MatrixRM::Identity(ambient, tangent_size);
     if (is_pose[i])
       SharedSE3Manifold()->PlusJacobian(blocks[i].data(), P.data());
-    const MatrixRM A = Ja[i] * P, B = Jb[i] * P;
+    const MatrixRM A = tangent != nullptr ? Ja[i] : MatrixRM(Ja[i] * P);
+    const MatrixRM B = Jb[i] * P;
     EXPECT_TRUE(A.allFinite());
     const double err =
         (A - B).cwiseAbs().maxCoeff() / (1.0 + B.cwiseAbs().maxCoeff());
     EXPECT_LT(err, 1e-12) << "block " << i << "\nanalytic\n"
                           << A << "\nautodiff\n"
-                          << B;
-    worst = std::max(worst, err);
-  }
-  return worst;
-}
-
-// The same for the tangent-space Jacobians of `a` (TangentJacobians)
-// against b's ambient ones times the PlusJacobian.
-double CompareTangent(const TangentJacobians& a,
-                      const ceres::CostFunction& b,
-                      std::vector<std::vector<double>> blocks,
-                      const std::vector<bool>& is_pose) {
-  const int n_res = b.num_residuals();
-  std::vector<const double*> params;
-  for (auto& blk : blocks) params.push_back(blk.data());
-  std::vector<double> ra(n_res), rb(n_res);
-  std::vector<MatrixRM> Ja(blocks.size()), Jb(blocks.size());
-  std::vector<double*> pa, pb;
-  for (size_t i = 0; i < blocks.size(); ++i) {
-    const int ambient = static_cast<int>(blocks[i].size());
-    const int tangent = is_pose[i] ? 6 : ambient;
-    EXPECT_EQ(a.TangentSize(static_cast<int>(i)), tangent) << i;
-    Ja[i].resize(n_res, tangent);
-    Jb[i].resize(n_res, ambient);
-    pa.push_back(Ja[i].data());
-    pb.push_back(Jb[i].data());
-  }
-  EXPECT_TRUE(a.EvaluateTangent(params.data(), ra.data(), pa.data()));
-  EXPECT_TRUE(b.Evaluate(params.data(), rb.data(), pb.data()));
-  double worst = 0.0;
-  double rscale = 1.0;
-  for (int r = 0; r < n_res; ++r) rscale = std::max(rscale, std::abs(rb[r]));
-  for (int r = 0; r < n_res; ++r)
-    worst = std::max(worst, std::abs(ra[r] - rb[r]) / rscale);
-  for (size_t i = 0; i < blocks.size(); ++i) {
-    const int ambient = static_cast<int>(blocks[i].size());
-    const int tangent = is_pose[i] ? 6 : ambient;
-    MatrixRM P = MatrixRM::Identity(ambient, tangent);
-    if (is_pose[i])
-      SharedSE3Manifold()->PlusJacobian(blocks[i].data(), P.data());
-    const MatrixRM B = Jb[i] * P;
-    const double err =
-        (Ja[i] - B).cwiseAbs().maxCoeff() / (1.0 + B.cwiseAbs().maxCoeff());
-    EXPECT_LT(err, 1e-12) << "block " << i << "\ntangent\n"
-                          << Ja[i] << "\nautodiff\n"
                           << B;
     worst = std::max(worst, err);
   }
@@ -132,12 +99,12 @@ TEST_P(AnalyticJacobianTest, StaticPointMatchesAutoDiff) {
               1e-12);
     const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
     ASSERT_NE(tangent, nullptr);
-    EXPECT_LT(
-        CompareTangent(*tangent,
-                       *autodiff,
-                       {testing_util::PoseArray(X), {m.x(), m.y(), m.z()}},
-                       {true, false}),
-        1e-12);
+    EXPECT_LT(CompareCosts(*analytic,
+                           *autodiff,
+                           {testing_util::PoseArray(X), {m.x(), m.y(), m.z()}},
+                           {true, false},
+                           tangent),
+              1e-12);
   }
 }
 
@@ -164,12 +131,13 @@ TEST_P(AnalyticJacobianTest, HybridMotionMatchesAutoDiff) {
               1e-12);
     const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
     ASSERT_NE(tangent, nullptr);
-    EXPECT_LT(CompareTangent(*tangent,
-                             *autodiff,
-                             {testing_util::PoseArray(X),
-                              testing_util::PoseArray(H),
-                              {m.x(), m.y(), m.z()}},
-                             {true, true, false}),
+    EXPECT_LT(CompareCosts(*analytic,
+                           *autodiff,
+                           {testing_util::PoseArray(X),
+                            testing_util::PoseArray(H),
+                            {m.x(), m.y(), m.z()}},
+                           {true, true, false},
+                           tangent),
               1e-12);
   }
 }
