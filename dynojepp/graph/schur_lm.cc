@@ -785,20 +785,28 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
 }
 
 bool SchurLm::Linearize(double* gradient_max) {
+  // The exact path's envelope holds the diagonal blocks of J^T J too; the
+  // CG path keeps them per block (the elimination and the preconditioner).
   std::fill(gradient_.begin(), gradient_.end(), 0.0);
-  std::fill(block_diag_.begin(), block_diag_.end(), 0.0);
+  if (exact_) {
+    AssembleEnvelope();
+  } else {
+    std::fill(block_diag_.begin(), block_diag_.end(), 0.0);
+  }
   for (const Cell& c : cells_) {
     const Var& v = vars_[c.var];
     const double* J = &jac_[c.jac];
     MulTAdd(
         c.kind, J, c.rows, c.cols, &residuals_[c.row], &gradient_[v.offset]);
-    AddJtJ(c.kind, J, c.rows, c.cols, &block_diag_[v.block_diag]);
+    if (!exact_) AddJtJ(c.kind, J, c.rows, c.cols, &block_diag_[v.block_diag]);
   }
   bool finite = true;
   double g = 0.0;
   for (const Var& v : vars_) {
     for (int i = 0; i < v.tangent; ++i) {
-      const double d = block_diag_[v.block_diag + i * v.tangent + i];
+      const int k = v.offset + i;
+      const double d = exact_ ? env_jtj_[env_off_[k + 1] - 1]
+                              : block_diag_[v.block_diag + i * v.tangent + i];
       diagonal_[v.offset + i] = d;
       finite =
           finite && std::isfinite(d) && std::isfinite(gradient_[v.offset + i]);
@@ -806,7 +814,6 @@ bool SchurLm::Linearize(double* gradient_max) {
     }
   }
   *gradient_max = g;
-  if (exact_) AssembleEnvelope();
   return finite;
 }
 
