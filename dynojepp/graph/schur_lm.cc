@@ -760,6 +760,9 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
       scaling = sqrt_rho1 / (1.0 - alpha);
       alpha_sq_norm = alpha / sq;
     }
+    // An inlier of a loss with rho' = 1 there (Huber, the common case):
+    // nothing to scale (multiplying by 1 would change no bit).
+    if (alpha_sq_norm == 0.0 && sqrt_rho1 == 1.0) continue;
     for (int c = f.cell; c < f.cell + f.cells; ++c) {
       const Cell& cell = cells_[c];
       double* J = &jac_[cell.jac];
