@@ -420,6 +420,61 @@ void SquareRoot(const Eigen::MatrixXd& Hs,
   }
 }
 
+// ||r0||^2 of SquareRoot(Hs, gs, eps), i.e. gs^T Hs^+ gs with the
+// thresholded pseudo-inverse, without forming a root (issue #8: a merged
+// group's cost constant, MergeSharedBlocks). When Hs is certified above the
+// threshold (H - sigma I = L_s L_s^T, CertifiedCholesky's first
+// factorisation) the root's ||L^{-1} gs||^2 = gs^T Hs^{-1} gs, computed
+// here by iterative refinement of Hs x = gs with L_s: x <- x + (L_s
+// L_s^T)^{-1} (gs - Hs x) contracts by sigma / (lambda_min - sigma) per
+// sweep, and the sweeps stop once the residual is at round-off. One
+// factorisation instead of CertifiedCholesky's two and no copy of the root;
+// otherwise (not certified, or the refinement does not settle in a few
+// sweeps) SquareRoot itself.
+double SquareRootConstant(const Eigen::MatrixXd& Hs,
+                          const Eigen::VectorXd& gs,
+                          double eps) {
+  const Eigen::Index n = Hs.rows();
+  const double norm = Hs.norm();
+  if (n > 0 && norm > 0.0 && std::isfinite(norm)) {
+    const double sigma = (eps + 8.0 * static_cast<double>(n) *
+                                    std::numeric_limits<double>::epsilon()) *
+                         norm;
+    Eigen::MatrixXd shifted = Hs;
+    shifted.diagonal().array() -= sigma;
+    const Eigen::LLT<Eigen::MatrixXd> llt(shifted);
+    if (llt.info() == Eigen::Success) {
+      Eigen::VectorXd x = llt.solve(gs);
+      const double tolerance = 64.0 * static_cast<double>(n) *
+                               std::numeric_limits<double>::epsilon() *
+                               (norm * x.norm() + gs.norm());
+      for (int sweep = 0; sweep < 8; ++sweep) {
+        const Eigen::VectorXd residual = gs - Hs * x;
+        if (!residual.allFinite()) break;
+        if (residual.norm() <= tolerance) return gs.dot(x);
+        x += llt.solve(residual);
+      }
+    }
+  }
+  Eigen::MatrixXd J, JtJ;
+  Eigen::VectorXd r0, Jtr0;
+  double unused_min, unused_max;
+  const char* unused_path;
+  SquareRoot(Hs,
+             gs,
+             eps,
+             /*reference=*/false,
+             /*report_eigenvalues=*/false,
+             &J,
+             &r0,
+             &JtJ,
+             &Jtr0,
+             &unused_min,
+             &unused_max,
+             &unused_path);
+  return r0.squaredNorm();
+}
+
 }  // namespace
 
 MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
@@ -1491,23 +1546,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     {
       Eigen::MatrixXd Sg = Hpp - YtY;
       Sg = (0.5 * (Sg + Sg.transpose())).eval();
-      Eigen::MatrixXd Jg, JtJg;
-      Eigen::VectorXd rg, Jtrg;
-      double unused_min, unused_max;
-      const char* unused_path;
-      SquareRoot(Sg,
-                 gp - Ytr,
-                 eps,
-                 /*reference=*/false,
-                 /*report_eigenvalues=*/false,
-                 &Jg,
-                 &rg,
-                 &JtJg,
-                 &Jtrg,
-                 &unused_min,
-                 &unused_max,
-                 &unused_path);
-      constant += rg.squaredNorm();
+      constant += SquareRootConstant(Sg, gp - Ytr, eps);
     }
     // The rows over [O, P] (blocks reordered so: upper trapezoidal on the
     // Cholesky path).

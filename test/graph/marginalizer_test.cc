@@ -674,7 +674,11 @@ struct MergeScene {
   std::vector<std::pair<Linear2, std::vector<Key>>> factors;
 };
 
-MergeScene MakeMergeScene(bool ego_only_groups = false) {
+// ego_only_groups: two more groups whose priors are over x alone.
+// shared_factors: per object group that many more factors over h(g, 0) and
+// all of x1..x3, so that a group's part over x alone has full rank.
+MergeScene MakeMergeScene(bool ego_only_groups = false,
+                          int shared_factors = 0) {
   std::mt19937 rng(21);
   MergeScene s;
   const Key x1{'x', 1}, x2{'x', 2}, x3{'x', 3};
@@ -693,6 +697,13 @@ MergeScene MakeMergeScene(bool ego_only_groups = false) {
     add({h0, x1}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
     add({h0, h1, x2}, {RandomMat(&rng, 1.0), A1, RandomMat(&rng, 1.0)});
     add({h0, x3}, {RandomMat(&rng, 1.0), RandomMat(&rng, 1.0)});
+    for (int k = 0; k < shared_factors; ++k) {
+      add({h0, x1, x2, x3},
+          {RandomMat(&rng, 1.0),
+           RandomMat(&rng, 1.0),
+           RandomMat(&rng, 1.0),
+           RandomMat(&rng, 1.0)});
+    }
   }
   if (ego_only_groups) {
     for (int64_t g = 3; g < 5; ++g) {
@@ -857,6 +868,33 @@ TEST(MarginalizeGroups, MergingTheSharedBlocksKeepsTheFunction) {
   const Eigen::MatrixXd Hs = shared->Hessian();
   EXPECT_EQ(Eigen::FullPivLU<Eigen::MatrixXd>(Hs).setThreshold(1e-9).rank(), 4);
 
+  ExpectSameFunction(s, run);
+}
+
+// As above with groups whose parts over x alone have full rank (two more
+// factors over h(g, 0) and x1..x3 each: 10 rows over 8 dimensions beyond
+// h(g, 0)), so that the moved constants take the certified path
+// (SquareRootConstant's refinement instead of a square root). The merged
+// prior is then below the moved constants (its rank 6 is less than the
+// groups' 2 x 6): a row of zeros keeps the rest.
+TEST(MarginalizeGroups, FullRankSharedPartsKeepTheFunction) {
+  const MergeScene s = MakeMergeScene(false, /*shared_factors=*/2);
+  MergeRun run;
+  RunMerge(s, &run);
+  if (HasFatalFailure()) return;
+  const Window& merged = run.merged;
+  const auto& merged_reports = run.merged_reports;
+  ASSERT_EQ(merged_reports.size(), 4u);
+  // Group 2's own block has no information (as above): it stays whole.
+  for (int g = 0; g < 2; ++g) {
+    EXPECT_STREQ(merged_reports[g].square_root, "split cholesky") << g;
+  }
+  ASSERT_NE(merged_reports[3].prior, nullptr);
+  EXPECT_STREQ(merged_reports[3].square_root, "cholesky");
+  const MarginalPriorFactor* shared = PriorOf(merged, merged_reports[3].prior);
+  ASSERT_EQ(shared->num_residuals(), 7);  // rank 6 and the constant's row
+  EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
+  EXPECT_GT(shared->r0()[6], 0.0);
   ExpectSameFunction(s, run);
 }
 
