@@ -525,6 +525,46 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
   if (reference_jacobians_) {
     return EvaluateReference(parameters, residuals, jacobians);
   }
+  return Compute(parameters, residuals, jacobians, /*tangent=*/false);
+}
+
+bool MarginalPriorFactor::EvaluateTangent(double const* const* parameters,
+                                          double* residuals,
+                                          double** jacobians) const {
+  if (!reference_jacobians_ || jacobians == nullptr) {
+    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
+  }
+  // The reference mode: its ambient Jacobians times each manifold's
+  // PlusJacobian (what Ceres does with them).
+  const int n = static_cast<int>(blocks_.size());
+  const int rows = num_residuals();
+  std::vector<MatrixRM> ambient(n);
+  std::vector<double*> ptrs(n, nullptr);
+  for (int i = 0; i < n; ++i) {
+    if (jacobians[i] == nullptr) continue;
+    ambient[i].resize(rows, blocks_[i].size);
+    ptrs[i] = ambient[i].data();
+  }
+  if (!EvaluateReference(parameters, residuals, ptrs.data())) return false;
+  for (int i = 0; i < n; ++i) {
+    if (jacobians[i] == nullptr) continue;
+    const BlockSpec& b = blocks_[i];
+    Eigen::Map<MatrixRM> out(jacobians[i], rows, b.tangent_size);
+    if (b.manifold == nullptr) {
+      out = ambient[i];
+      continue;
+    }
+    MatrixRM plus(b.size, b.tangent_size);
+    if (!b.manifold->PlusJacobian(parameters[i], plus.data())) return false;
+    out.noalias() = ambient[i] * plus;
+  }
+  return true;
+}
+
+bool MarginalPriorFactor::Compute(double const* const* parameters,
+                                  double* residuals,
+                                  double** jacobians,
+                                  bool tangent) const {
   const int n = static_cast<int>(blocks_.size());
   const Eigen::Index dim = J_.cols();
   // The stacked tangent error, on the stack for the usual sizes.
@@ -572,7 +612,7 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
     const int t = b.tangent_size;
     const Eigen::Index nz =
         upper_triangular_ ? std::min<Eigen::Index>(rows, c0 + t) : rows;
-    Eigen::Map<MatrixRM> out(jacobians[i], rows, b.size);
+    Eigen::Map<MatrixRM> out(jacobians[i], rows, tangent ? t : b.size);
     if (nz < rows) out.bottomRows(rows - nz).setZero();
     const auto Ji = J_.block(0, c0, nz, t);
     switch (kinds_[i]) {
@@ -581,6 +621,12 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
         break;
       case Kind::kSE3: {
         // d Minus(x [+] d, x0) / d d = Jr^{-1}(Minus(x, x0)), in closed form.
+        if (tangent) {
+          out.topRows(nz).noalias() =
+              Ji *
+              SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx_data + c0));
+          break;
+        }
         Eigen::Matrix<double, 6, 7, Eigen::RowMajor> minus_jac;
         if (!b.manifold->MinusJacobian(parameters[i], minus_jac.data())) {
           return false;
@@ -592,6 +638,11 @@ bool MarginalPriorFactor::Evaluate(double const* const* parameters,
         break;
       }
       case Kind::kGeneric: {
+        if (tangent) {
+          out.topRows(nz).noalias() =
+              Ji * MinusOfPlusJacobian(b, parameters[i]);
+          break;
+        }
         MatrixRM minus_jac(t, b.size);
         if (!b.manifold->MinusJacobian(parameters[i], minus_jac.data())) {
           return false;
@@ -625,18 +676,41 @@ bool MarginalPriorFactor::TangentNormalEquations(
     }
   }
   // J^T r(x) = J^T r0 + J^T J dx; the tangent Jacobian is J D with
-  // D = blockdiag(Jr^{-1}(dx_i)) (I for Euclidean blocks).
+  // D = blockdiag(Jr^{-1}(dx_i)) (I for Euclidean blocks). H = D^T J^T J D
+  // block by block, A_a^T (J^T J)_ab A_b for b <= a, mirrored (J^T J is
+  // symmetric): half the products of scaling all of its rows and columns.
   g->noalias() = JtJ_ * dx;
   *g += Jtr0_;
-  *H = JtJ_;
+  std::vector<Matrix6d> A(n);
   for (int i = 0; i < n; ++i) {
     if (kinds_[i] != Kind::kSE3) continue;
     const int c = tangent_offsets_[i];
-    const Matrix6d A =
-        SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx.data() + c));
-    H->middleCols<6>(c) = (H->middleCols<6>(c) * A).eval();
-    H->middleRows<6>(c) = (A.transpose() * H->middleRows<6>(c)).eval();
-    g->segment<6>(c) = (A.transpose() * g->segment<6>(c)).eval();
+    A[i] = SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx.data() + c));
+    g->segment<6>(c) = (A[i].transpose() * g->segment<6>(c)).eval();
+  }
+  const Eigen::Index dim = JtJ_.rows();
+  H->resize(dim, dim);
+  for (int a = 0; a < n; ++a) {
+    const int ca = tangent_offsets_[a];
+    const int ta = blocks_[a].tangent_size;
+    const bool sa = kinds_[a] == Kind::kSE3;
+    for (int b = 0; b <= a; ++b) {
+      const int cb = tangent_offsets_[b];
+      const int tb = blocks_[b].tangent_size;
+      const bool sb = kinds_[b] == Kind::kSE3;
+      auto out = H->block(ca, cb, ta, tb);
+      const auto in = JtJ_.block(ca, cb, ta, tb);
+      if (sa && sb) {
+        out.noalias() = A[a].transpose() * (in.topLeftCorner<6, 6>() * A[b]);
+      } else if (sa) {
+        out.noalias() = A[a].transpose() * in;
+      } else if (sb) {
+        out.noalias() = in * A[b];
+      } else {
+        out = in;
+      }
+      if (b != a) H->block(cb, ca, tb, ta) = out.transpose();
+    }
   }
   return true;
 }

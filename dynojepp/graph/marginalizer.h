@@ -35,6 +35,7 @@
 #include "Eigen/Core"
 #include "ceres/cost_function.h"
 #include "ceres/manifold.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 #include "dynojepp/graph/window.h"
 
 namespace dynojepp {
@@ -49,7 +50,8 @@ namespace dynojepp {
 // central differences). Evaluate allocates nothing for Euclidean and SE(3)
 // blocks of a prior of up to 512 tangent dimensions, and skips the zero rows
 // of an upper-triangular J.
-class MarginalPriorFactor final : public ceres::CostFunction {
+class MarginalPriorFactor final : public ceres::CostFunction,
+                                  public TangentJacobians {
  public:
   struct BlockSpec {
     int size = 0;
@@ -68,6 +70,14 @@ class MarginalPriorFactor final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters,
                 double* residuals,
                 double** jacobians) const override;
+  // TangentJacobians: J_i d Minus(x_i [+] d, x0_i) / d d directly (for an
+  // SE3Manifold block J_i Jr^{-1}(Minus(x_i, x0_i)), without the ambient
+  // round trip through MinusJacobian and PlusJacobian); the reference mode
+  // (`reference_jacobians`) only changes Evaluate.
+  bool EvaluateTangent(double const* const* parameters,
+                       double* residuals,
+                       double** jacobians) const override;
+  int TangentSize(int i) const override { return blocks_[i].tangent_size; }
 
   const std::vector<BlockSpec>& blocks() const { return blocks_; }
   const Eigen::MatrixXd& jacobian() const { return J_; }
@@ -93,6 +103,11 @@ class MarginalPriorFactor final : public ceres::CostFunction {
 
  private:
   enum class Kind { kEuclidean, kSE3, kGeneric };
+  // Evaluate (ambient Jacobians) and EvaluateTangent (tangent = true).
+  bool Compute(double const* const* parameters,
+               double* residuals,
+               double** jacobians,
+               bool tangent) const;
   // The implementation before issue #8 (dynamic-size products, automatic
   // differentiation of the SE(3) Minus-of-Plus Jacobian).
   bool EvaluateReference(double const* const* parameters,

@@ -322,6 +322,65 @@ TEST(MarginalPriorFactor, JacobiansMatchNumericAwayFromX0) {
   }
 }
 
+// The tangent-space Jacobians (TangentJacobians, what SchurLm takes) are the
+// ambient ones times each block's PlusJacobian, as Ceres forms them, in the
+// fast and the reference mode and with a dense or an upper-triangular J;
+// the residuals are the same.
+TEST(MarginalPriorFactor, TangentJacobiansAreAmbientTimesPlusJacobian) {
+  std::mt19937 rng(13);
+  using testing_util::StateKind;
+  for (const bool reference : {false, true}) {
+    for (const bool triangular : {false, true}) {
+      std::vector<MarginalPriorFactor::BlockSpec> specs(3);
+      const SE3d x0 = testing_util::RandomPose(&rng, StateKind::kRandom);
+      const SE3d y0 = testing_util::RandomPose(&rng, StateKind::kRandom);
+      for (int b : {0, 2}) {
+        specs[b].size = 7;
+        specs[b].tangent_size = 6;
+        specs[b].manifold = SharedSE3Manifold();
+      }
+      specs[0].x0 = testing_util::PoseArray(x0);
+      specs[2].x0 = testing_util::PoseArray(y0);
+      specs[1].size = 3;
+      specs[1].tangent_size = 3;
+      specs[1].x0 = {1.0, 2.0, 3.0};
+      Eigen::MatrixXd J = Eigen::MatrixXd::Random(16, 15);
+      if (triangular) J.triangularView<Eigen::StrictlyLower>().setZero();
+      const Eigen::VectorXd r0 = Eigen::VectorXd::Random(16);
+      const MarginalPriorFactor prior(specs, J, r0, reference);
+      const auto x = testing_util::PoseArray(
+          x0 * SE3d::Exp(0.5 * testing_util::RandomTangent(&rng, 1.0)));
+      const auto y = testing_util::PoseArray(
+          y0 * SE3d::Exp(0.5 * testing_util::RandomTangent(&rng, 1.0)));
+      const std::vector<double> p = {1.5, 2.0, 2.5};
+      const double* params[3] = {x.data(), p.data(), y.data()};
+      using RowMat = Eigen::Matrix<double, -1, -1, Eigen::RowMajor>;
+      std::vector<RowMat> ambient = {
+          RowMat(16, 7), RowMat(16, 3), RowMat(16, 7)};
+      std::vector<RowMat> tangent = {
+          RowMat(16, 6), RowMat(16, 3), RowMat(16, 6)};
+      double* ap[3] = {ambient[0].data(), ambient[1].data(), ambient[2].data()};
+      double* tp[3] = {tangent[0].data(), tangent[1].data(), tangent[2].data()};
+      Eigen::VectorXd ra(16), rt(16);
+      ASSERT_TRUE(prior.Evaluate(params, ra.data(), ap));
+      ASSERT_TRUE(prior.EvaluateTangent(params, rt.data(), tp));
+      EXPECT_LT((rt - ra).norm(), 1e-14 * ra.norm());
+      for (int b = 0; b < 3; ++b) {
+        EXPECT_EQ(prior.TangentSize(b), specs[b].tangent_size);
+        RowMat expected = ambient[b];
+        if (specs[b].manifold != nullptr) {
+          RowMat plus(7, 6);
+          ASSERT_TRUE(specs[b].manifold->PlusJacobian(params[b], plus.data()));
+          expected = ambient[b] * plus;
+        }
+        EXPECT_LT((tangent[b] - expected).norm(), 1e-12 * expected.norm())
+            << "reference " << reference << " triangular " << triangular
+            << " block " << b;
+      }
+    }
+  }
+}
+
 // The SE(3) marginal prior stays symmetric positive semi-definite over 1000
 // marginalisations of a pose chain with loop-free odometry and absolute fixes.
 TEST(Marginalizer, PriorStaysPositiveSemiDefiniteOver1000Marginalizations) {
