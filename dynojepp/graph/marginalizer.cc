@@ -233,6 +233,16 @@ void DenseSchurComplement(const Eigen::MatrixXd& H,
   const int dim_k = static_cast<int>(H.rows()) - dim_m;
   Eigen::MatrixXd& Hs = *Hs_out;
   Eigen::VectorXd& gs = *gs_out;
+  // H_KK symmetrised, 0.5 (H_KK + H_KK^T), in one pass.
+  auto symmetrised_kk = [&]() {
+    Hs.resize(dim_k, dim_k);
+    const auto Hkk = H.bottomRightCorner(dim_k, dim_k);
+    for (int j = 0; j < dim_k; ++j) {
+      Hs(j, j) = Hkk(j, j);
+      for (int i = j + 1; i < dim_k; ++i)
+        Hs(i, j) = Hs(j, i) = 0.5 * (Hkk(i, j) + Hkk(j, i));
+    }
+  };
   if (dim_m > 0) {
     const Eigen::MatrixXd Hmm =
         0.5 * (H.topLeftCorner(dim_m, dim_m) +
@@ -245,24 +255,23 @@ void DenseSchurComplement(const Eigen::MatrixXd& H,
       llt.matrixL().solveInPlace(X);
       Eigen::VectorXd y = g.head(dim_m);
       llt.matrixL().solveInPlace(y);
-      // (X^T X from its lower triangle, mirrored.)
-      Hs = H.bottomRightCorner(dim_k, dim_k);
-      Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(dim_k, dim_k);
-      XtX.selfadjointView<Eigen::Lower>().rankUpdate(X.transpose());
-      XtX.triangularView<Eigen::StrictlyUpper>() = XtX.transpose();
-      Hs -= XtX;
+      // The symmetrised H_KK less X^T X, on its lower triangle (a rank
+      // update), mirrored.
+      symmetrised_kk();
+      Hs.selfadjointView<Eigen::Lower>().rankUpdate(X.transpose(), -1.0);
+      Hs.triangularView<Eigen::StrictlyUpper>() = Hs.transpose();
       gs = g.tail(dim_k);
       gs.noalias() -= X.transpose() * y;
-    } else {
-      const Eigen::MatrixXd Hmm_inv = PseudoInverse(Hmm, eps);
-      Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
-      gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+      return;
     }
-  } else {
-    Hs = H.bottomRightCorner(dim_k, dim_k);
-    gs = g.tail(dim_k);
+    const Eigen::MatrixXd Hmm_inv = PseudoInverse(Hmm, eps);
+    Hs = H.bottomRightCorner(dim_k, dim_k) - Hkm * Hmm_inv * Hkm.transpose();
+    gs = g.tail(dim_k) - Hkm * (Hmm_inv * g.head(dim_m));
+    Hs = (0.5 * (Hs + Hs.transpose())).eval();
+    return;
   }
-  Hs = (0.5 * (Hs + Hs.transpose())).eval();
+  symmetrised_kk();
+  gs = g.tail(dim_k);
 }
 
 }  // namespace
