@@ -517,6 +517,7 @@ MarginalPriorFactor::MarginalPriorFactor(std::vector<BlockSpec> blocks,
   // merge keeps, MergeSharedBlocks, are upper trapezoidal, and its constant
   // row is zero): block i's columns are zero below row offset_i + tangent_i,
   // so those Jacobian rows are written as zeros instead of multiplied.
+  J_rows_ = J_;
   upper_triangular_ = J_.rows() > 0 && J_.cols() > 0;
   for (Eigen::Index c = 0; c < J_.cols() && upper_triangular_; ++c) {
     for (Eigen::Index r = c + 1; r < J_.rows(); ++r) {
@@ -630,20 +631,29 @@ bool MarginalPriorFactor::Compute(double const* const* parameters,
         break;
       case Kind::kSE3: {
         // d Minus(x [+] d, x0) / d d = Jr^{-1}(Minus(x, x0)), in closed form.
+        // (Coefficient-based products over J's rows with the 6 columns
+        // fixed: Eigen's general product, which it picks for dynamic
+        // blocks, spent more on blocking and packing than on the nz x 6 x 6
+        // products.)
+        const Eigen::Map<
+            const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>,
+            0,
+            Eigen::OuterStride<>>
+            Ji6(J_rows_.data() + c0, nz, 6, Eigen::OuterStride<>(dim));
         if (tangent) {
-          out.topRows(nz).noalias() =
-              Ji *
+          const Eigen::Matrix<double, 6, 6, Eigen::RowMajor> A =
               SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx_data + c0));
+          out.topRows(nz).noalias() = Ji6.lazyProduct(A);
           break;
         }
         Eigen::Matrix<double, 6, 7, Eigen::RowMajor> minus_jac;
         if (!b.manifold->MinusJacobian(parameters[i], minus_jac.data())) {
           return false;
         }
-        const Eigen::Matrix<double, 6, 7> AM =
+        const Eigen::Matrix<double, 6, 7, Eigen::RowMajor> AM =
             SE3RightJacobianInverse(Eigen::Map<const Vector6d>(dx_data + c0)) *
             minus_jac;
-        out.topRows(nz).noalias() = Ji * AM;
+        out.topRows(nz).noalias() = Ji6.lazyProduct(AM);
         break;
       }
       case Kind::kGeneric: {

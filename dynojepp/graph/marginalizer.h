@@ -118,6 +118,9 @@ class MarginalPriorFactor final : public ceres::CostFunction,
   std::vector<Kind> kinds_;
   std::vector<int> tangent_offsets_;
   Eigen::MatrixXd J_;
+  // J_ row-major, for the Jacobians' row-by-row products (Compute).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+      J_rows_;
   Eigen::VectorXd r0_;
   Eigen::MatrixXd JtJ_;
   Eigen::VectorXd Jtr0_;
