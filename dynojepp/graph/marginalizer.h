@@ -72,8 +72,9 @@ class MarginalPriorFactor final : public ceres::CostFunction,
                 double** jacobians) const override;
   // TangentJacobians: J_i d Minus(x_i [+] d, x0_i) / d d directly (for an
   // SE3Manifold block J_i Jr^{-1}(Minus(x_i, x0_i)), without the ambient
-  // round trip through MinusJacobian and PlusJacobian); the reference mode
-  // (`reference_jacobians`) only changes Evaluate.
+  // round trip through MinusJacobian and PlusJacobian). In the reference
+  // mode (`reference_jacobians`): the reference ambient Jacobians times
+  // each block's PlusJacobian, as Ceres forms them.
   bool EvaluateTangent(double const* const* parameters,
                        double* residuals,
                        double** jacobians) const override;
