@@ -71,6 +71,15 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& H, double eps) {
   return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
 }
 
+// The eigenvalue threshold eps * norm with a round-off margin for an n x n
+// factorisation: the shift of the certificates (CertifiedCholesky,
+// SquareRootConstant) and the pivot bound of TruncatedRoot.
+double ThresholdWithMargin(double eps, Eigen::Index n, double norm) {
+  return (eps + 8.0 * static_cast<double>(n) *
+                    std::numeric_limits<double>::epsilon()) *
+         norm;
+}
+
 // True, with `llt` the Cholesky factorisation of the symmetric H, if every
 // eigenvalue of H is provably above eps * lambda_max (up to round-off): then
 // nothing is truncated by the eigenvalue threshold, the pseudo-inverse is
@@ -87,9 +96,7 @@ bool CertifiedCholesky(const Matrix& H,
   if (n == 0) return false;
   if (norm < 0.0) norm = H.norm();
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
-  const double sigma = (eps + 8.0 * static_cast<double>(n) *
-                                  std::numeric_limits<double>::epsilon()) *
-                       norm;
+  const double sigma = ThresholdWithMargin(eps, n, norm);
   Matrix shifted = H;
   shifted.diagonal().array() -= sigma;
   llt->compute(shifted);
@@ -290,9 +297,7 @@ bool TruncatedRoot(const Eigen::MatrixXd& A,
   const Eigen::Index n = A.rows();
   if (norm < 0.0) norm = A.norm();
   if (n == 0 || !(norm > 0.0) || !std::isfinite(norm)) return false;
-  const double tol = (eps + 8.0 * static_cast<double>(n) *
-                                std::numeric_limits<double>::epsilon()) *
-                     norm;
+  const double tol = ThresholdWithMargin(eps, n, norm);
   Eigen::MatrixXd W = A;  // upper triangle: R rows, then the Schur rest
   std::vector<Eigen::Index> perm(n);
   for (Eigen::Index i = 0; i < n; ++i) perm[i] = i;
@@ -446,9 +451,7 @@ double SquareRootConstant(const Eigen::MatrixXd& Hs,
   const Eigen::Index n = Hs.rows();
   const double norm = Hs.norm();
   if (n > 0 && norm > 0.0 && std::isfinite(norm)) {
-    const double sigma = (eps + 8.0 * static_cast<double>(n) *
-                                    std::numeric_limits<double>::epsilon()) *
-                         norm;
+    const double sigma = ThresholdWithMargin(eps, n, norm);
     Eigen::MatrixXd shifted = Hs;
     shifted.diagonal().array() -= sigma;
     const Eigen::LLT<Eigen::MatrixXd> llt(shifted);
