@@ -4,6 +4,7 @@
 #include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
 #include "dynojepp/geometry/se3_jacobians.h"
+#include "dynojepp/geometry/tangent_jacobians.h"
 
 namespace dynojepp {
 namespace {
@@ -21,7 +22,8 @@ Matrix6d Adjoint(const SE3d& T) {
 }
 
 // The factor with the analytic Jacobians of the header comment.
-class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7> {
+class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7>,
+                                  public TangentJacobians {
  public:
   ObjectSmoothingCost(const SE3d& L_e, const Matrix6d& sqrt_info)
       : L_e_(L_e), sqrt_info_(sqrt_info), Ad_Le_inv_(Adjoint(L_e.inverse())) {}
@@ -29,6 +31,23 @@ class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7> {
   bool Evaluate(double const* const* parameters,
                 double* residuals,
                 double** jacobians) const override {
+    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
+  }
+  bool EvaluateTangent(double const* const* parameters,
+                       double* residuals,
+                       double** jacobians) const override {
+    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
+  }
+  int TangentSize(int) const override { return 6; }
+
+ private:
+  // The residual and the Jacobians of the header comment, in the motions'
+  // tangent spaces (tangent) or those times SE3Manifold::MinusJacobian
+  // (ambient, for Ceres).
+  bool Compute(double const* const* parameters,
+               double* residuals,
+               double** jacobians,
+               bool tangent) const {
     SE3d D_k1, D_k;
     ObjectIncrements(
         parameters[0], parameters[1], parameters[2], L_e_, &D_k1, &D_k);
@@ -46,6 +65,12 @@ class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7> {
     if (jacobians[2] != nullptr) J[2] = J0 * Ad_Le_inv_;
     for (int i = 0; i < 3; ++i) {
       if (jacobians[i] == nullptr) continue;
+      if (tangent) {
+        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> Jt(
+            jacobians[i]);
+        Jt = J[i];
+        continue;
+      }
       const double* h = parameters[i];
       const Eigen::Matrix3d R_H =
           Eigen::Quaterniond(h[6], h[3], h[4], h[5]).toRotationMatrix();

@@ -12,6 +12,8 @@
 //   dr/dH_k     = S J_r^{-1}(xi) Ad(L_e^{-1}),
 //   dr/dH_{k-2} = S J_r^{-1}(xi) Ad(D_k^{-1}) Ad(L_e^{-1}),
 //   dr/dH_{k-1} = -S J_r^{-1}(xi) (Ad(E^{-1}) + Ad(D_k^{-1})) Ad(L_e^{-1});
+// The analytic cost also writes these directly in the motions' tangent
+// spaces (TangentJacobians, geometry/tangent_jacobians.h, for SchurLm).
 // CreateAutoDiff() the autodiff reference of the functor below (compared in
 // test/factors/analytic_jacobian_test.cc).
 #ifndef DYNOJEPP_FACTORS_OBJECT_SMOOTHING_FACTOR_H_

@@ -175,6 +175,17 @@ TEST_P(AnalyticJacobianTest, ObjectSmoothingMatchesAutoDiff) {
                            {true, true, true}),
               1e-12)
         << "trial " << trial;
+    const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
+    ASSERT_NE(tangent, nullptr);
+    EXPECT_LT(CompareCosts(*analytic,
+                           *autodiff,
+                           {testing_util::PoseArray(H0),
+                            testing_util::PoseArray(H1),
+                            testing_util::PoseArray(H2)},
+                           {true, true, true},
+                           tangent),
+              1e-12)
+        << "trial " << trial;
   }
 }
 
