@@ -14,6 +14,14 @@
 //
 // Blocks: x [3], H [7]. Under `directed` the flow policy makes H a source;
 // C-DynoJEPP adds the same factor owned by prediction with x as a source.
+//
+// Create() returns analytic Jacobians (issue #8): with g = weight (dx, dy,
+// 0) / range where eps > 0 (else 0), dr/dx = -(g_x, g_y, 0) and, as
+// p_obj = q * t_e + t with Eigen's q * v = v + 2 w (u x v) + 2 u x (u x v)
+// (u = (q_x, q_y, q_z)), dr/dt = g^T, dr/du = g^T 2 (-w [t_e]x + (u.t_e) I
+// + u t_e^T - 2 t_e u^T), dr/dw = g^T 2 (u x t_e): the exact derivative of
+// the functor, also off the unit sphere. CreateAutoDiff() is the autodiff
+// reference (test/factors/dynamic_obstacle_factor_test.cc).
 #ifndef DYNOJEPP_FACTORS_DYNAMIC_OBSTACLE_FACTOR_H_
 #define DYNOJEPP_FACTORS_DYNAMIC_OBSTACLE_FACTOR_H_
 
@@ -39,10 +47,15 @@ struct DynamicObstacleFactor {
     return true;
   }
 
-  // Autodiff cost with blocks [3, 7] and 1 residual.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h), blocks [3, 7], 1 residual.
   static ceres::CostFunction* Create(const SE3d& L_e,
                                      double d_ros,
                                      double weight);
+  // An AutoDiffCostFunction<DynamicObstacleFactor, 1, 3, 7>.
+  static ceres::CostFunction* CreateAutoDiff(const SE3d& L_e,
+                                             double d_ros,
+                                             double weight);
 
   Eigen::Vector3d t_e;
   double d_ros;
