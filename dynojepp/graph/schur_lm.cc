@@ -205,13 +205,16 @@ bool IsExact(ceres::LinearSolverType type) {
 
 class SchurLm {
  public:
-  SchurLm(const ceres::Solver::Options& options,
-          Window* window,
-          bool fixed_factors)
-      : options_(options),
-        window_(window),
-        fixed_factors_(fixed_factors),
-        exact_(IsExact(options.linear_solver_type)) {}
+  // The solve's options, window and fixed factors (SchurLmSolve); the
+  // buffers below keep their capacity from one solve to the next.
+  void Reset(const ceres::Solver::Options& options,
+             Window* window,
+             bool fixed_factors) {
+    options_ = &options;
+    window_ = window;
+    fixed_factors_ = fixed_factors;
+    exact_ = IsExact(options.linear_solver_type);
+  }
 
   void Solve(const std::vector<Key>& variable, ceres::Solver::Summary* s);
 
@@ -279,16 +282,16 @@ class SchurLm {
   void Store(const double* x);
   void Load(double* x) const;
 
-  const ceres::Solver::Options& options_;
-  Window* window_;
-  const bool fixed_factors_;
+  const ceres::Solver::Options* options_ = nullptr;
+  Window* window_ = nullptr;
+  bool fixed_factors_ = true;
   // An exact linear solver (SPARSE_SCHUR, DENSE_QR, ...): no eliminated
   // blocks; the step solves (J^T J + D) step = -g with a Cholesky
   // factorisation over the envelope of J^T J, the blocks in reverse
   // Cuthill-McKee order (row i holds columns env_first_[i]..i at
   // env_off_[i]; Cholesky keeps the envelope). Mathematically Ceres' step,
   // whatever its factorisation.
-  const bool exact_;
+  bool exact_ = false;
   std::vector<int> env_first_;
   std::vector<size_t> env_off_;
   std::vector<double> env_jtj_, env_l_;
@@ -329,6 +332,7 @@ class SchurLm {
   std::vector<double> rows_a_, rows_b_;
   std::vector<double> step_, reduced_rhs_;
   std::vector<double> cg_r_, cg_z_, cg_p_, cg_q_, cg_x_;
+  std::vector<double> x_, initial_, candidate_;  // Solve's iterates
   double fixed_cost_ = 0.0;
 };
 
@@ -951,8 +955,8 @@ void SchurLm::SchurProduct(const double* x, double* y) {
 
 bool SchurLm::ComputeStep(double radius, int* iterations) {
   *iterations = 0;
-  const double lo = options_.min_lm_diagonal;
-  const double hi = options_.max_lm_diagonal;
+  const double lo = options_->min_lm_diagonal;
+  const double hi = options_->max_lm_diagonal;
   for (int i = 0; i < dim_; ++i)
     damping_[i] = std::min(std::max(diagonal_[i], lo), hi) / radius;
   if (exact_) {
@@ -1008,8 +1012,8 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
     if (b.norm() > 0.0) {
       double rho = 1.0;
       double Q0 = 0.0;
-      const int max_it = std::max(1, options_.max_linear_solver_iterations);
-      const int min_it = options_.min_linear_solver_iterations;
+      const int max_it = std::max(1, options_->max_linear_solver_iterations);
+      const int min_it = options_->min_linear_solver_iterations;
       for (int it = 1;; ++it) {
         *iterations = it;
         for (int fv : f_vars_) {
@@ -1048,7 +1052,7 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
         }
         const double Q1 = -1.0 * xv.dot(b + r);
         const double zeta = it * (Q1 - Q0) / Q1;
-        if (zeta < options_.eta && it >= min_it) break;
+        if (zeta < options_->eta && it >= min_it) break;
         Q0 = Q1;
         if (it >= max_it) break;
       }
@@ -1109,11 +1113,11 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   const double start = Now();
   s.minimizer_type = ceres::TRUST_REGION;
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  s.linear_solver_type_given = options_.linear_solver_type;
-  s.linear_solver_type_used = options_.linear_solver_type;
-  s.preconditioner_type_given = options_.preconditioner_type;
+  s.linear_solver_type_given = options_->linear_solver_type;
+  s.linear_solver_type_used = options_->linear_solver_type;
+  s.preconditioner_type_given = options_->preconditioner_type;
   s.preconditioner_type_used =
-      exact_ ? ceres::IDENTITY : options_.preconditioner_type;
+      exact_ ? ceres::IDENTITY : options_->preconditioner_type;
   s.num_successful_steps = 0;
   s.num_unsuccessful_steps = 0;
   s.num_residual_evaluations = 0;
@@ -1132,7 +1136,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     s.message = message;
     s.total_time_in_seconds = Now() - start;
   };
-  if (!SchurLmSupports(options_, &error)) {
+  if (!SchurLmSupports(*options_, &error)) {
     finish(ceres::FAILURE, "SchurLm: " + error);
     return;
   }
@@ -1164,8 +1168,11 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     return;
   }
   const double minimizer_start = Now();
-  std::vector<double> x(ambient_dim_), initial(ambient_dim_),
-      candidate(ambient_dim_);
+  std::vector<double>& x = x_;
+  std::vector<double>& initial = initial_;
+  std::vector<double>& candidate = candidate_;
+  x.resize(ambient_dim_);
+  candidate.resize(ambient_dim_);
   Load(x.data());
   initial = x;
 
@@ -1186,7 +1193,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     return;
   }
   s.initial_cost = cost + fixed_cost_;
-  double radius = options_.initial_trust_region_radius;
+  double radius = options_->initial_trust_region_radius;
   double decrease_factor = 2.0;
   double x_norm = ConstVecMap(x.data(), ambient_dim_).norm();
   int consecutive_invalid = 0;
@@ -1195,7 +1202,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   // ends the solve.
   auto callbacks = [&](const ceres::IterationSummary& it) {
     s.iterations.push_back(it);
-    for (ceres::IterationCallback* cb : options_.callbacks) {
+    for (ceres::IterationCallback* cb : options_->callbacks) {
       const ceres::CallbackReturnType r = (*cb)(it);
       if (r == ceres::SOLVER_TERMINATE_SUCCESSFULLY) {
         s.termination_type = ceres::USER_SUCCESS;
@@ -1224,19 +1231,19 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   it0.cost = cost + fixed_cost_;
   it0.gradient_max_norm = gradient_max;
   it0.trust_region_radius = radius;
-  it0.eta = options_.eta;
+  it0.eta = options_->eta;
   ++s.num_successful_steps;
   if (!callbacks(it0)) {
     end();
     return;
   }
-  if (gradient_max <= options_.gradient_tolerance) {
+  if (gradient_max <= options_->gradient_tolerance) {
     s.termination_type = ceres::CONVERGENCE;
     s.message = "Gradient tolerance reached.";
     end();
     return;
   }
-  if (options_.max_num_iterations <= 0) {
+  if (options_->max_num_iterations <= 0) {
     s.termination_type = ceres::NO_CONVERGENCE;
     s.message = "Maximum number of iterations reached.";
     end();
@@ -1245,7 +1252,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   for (int iteration = 1;; ++iteration) {
     ceres::IterationSummary it;
     it.iteration = iteration;
-    it.eta = options_.eta;
+    it.eta = options_->eta;
     int cg = 0;
     t0 = Now();
     bool valid = ComputeStep(radius, &cg);
@@ -1275,7 +1282,8 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     bool successful = false;
     double candidate_cost = std::numeric_limits<double>::max();
     if (!valid) {
-      if (++consecutive_invalid >= options_.max_num_consecutive_invalid_steps) {
+      if (++consecutive_invalid >=
+          options_->max_num_consecutive_invalid_steps) {
         s.termination_type = ceres::FAILURE;
         s.message =
             "Number of consecutive invalid steps more than "
@@ -1305,8 +1313,8 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       step_norm = std::sqrt(step_norm);
       it.step_norm = step_norm;
       it.cost_change = cost - candidate_cost;
-      if (step_norm <= options_.parameter_tolerance *
-                           (x_norm + options_.parameter_tolerance)) {
+      if (step_norm <= options_->parameter_tolerance *
+                           (x_norm + options_->parameter_tolerance)) {
         Store(x.data());
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Parameter tolerance reached.";
@@ -1314,7 +1322,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
         return;
       }
       if (std::abs(it.cost_change) <=
-          options_.function_tolerance * std::abs(cost)) {
+          options_->function_tolerance * std::abs(cost)) {
         Store(x.data());
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Function tolerance reached.";
@@ -1322,13 +1330,13 @@ void SchurLm::Solve(const std::vector<Key>& variable,
         return;
       }
       it.relative_decrease = (cost - candidate_cost) / model_change;
-      successful = it.relative_decrease > options_.min_relative_decrease;
+      successful = it.relative_decrease > options_->min_relative_decrease;
       if (successful) {
         x = candidate;
         x_norm = ConstVecMap(x.data(), ambient_dim_).norm();
         cost = candidate_cost;
         const double q = 2.0 * it.relative_decrease - 1.0;
-        radius = std::min(options_.max_trust_region_radius,
+        radius = std::min(options_->max_trust_region_radius,
                           radius / std::max(1.0 / 3.0, 1.0 - q * q * q));
         decrease_factor = 2.0;
         it.cost = cost + fixed_cost_;
@@ -1348,7 +1356,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       end();
       return;
     }
-    if (iteration >= options_.max_num_iterations) {
+    if (iteration >= options_->max_num_iterations) {
       s.termination_type = ceres::NO_CONVERGENCE;
       s.message = "Maximum number of iterations reached.";
       end();
@@ -1361,14 +1369,14 @@ void SchurLm::Solve(const std::vector<Key>& variable,
         end();
         return;
       }
-      if (gradient_max <= options_.gradient_tolerance) {
+      if (gradient_max <= options_->gradient_tolerance) {
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Gradient tolerance reached.";
         end();
         return;
       }
     }
-    if (radius < options_.min_trust_region_radius) {
+    if (radius < options_->min_trust_region_radius) {
       s.termination_type = ceres::CONVERGENCE;
       s.message = "Minimum trust region radius reached.";
       end();
@@ -1403,12 +1411,23 @@ bool SchurLmSupports(const ceres::Solver::Options& options, std::string* why) {
   return reason.empty();
 }
 
+struct SchurLmWorkspace::Impl {
+  SchurLm lm;
+};
+
+SchurLmWorkspace::SchurLmWorkspace() : impl_(std::make_unique<Impl>()) {}
+SchurLmWorkspace::~SchurLmWorkspace() = default;
+
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
                   ceres::Solver::Summary* summary,
-                  bool fixed_factors) {
-  SchurLm(options, window, fixed_factors).Solve(variable, summary);
+                  bool fixed_factors,
+                  SchurLmWorkspace* workspace) {
+  SchurLmWorkspace local;
+  SchurLm& lm = (workspace != nullptr ? workspace : &local)->impl_->lm;
+  lm.Reset(options, window, fixed_factors);
+  lm.Solve(variable, summary);
 }
 
 }  // namespace dynojepp

@@ -68,6 +68,7 @@
 #ifndef DYNOJEPP_GRAPH_SCHUR_LM_H_
 #define DYNOJEPP_GRAPH_SCHUR_LM_H_
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -87,11 +88,38 @@ bool SchurLmSupports(const ceres::Solver::Options& options,
 // ceres::Solve on the whole window (their cost is summary.fixed_cost);
 // without, the problem is the stage's own factors, as ceres::Solve on
 // Window::SubProblem(variable) (fixed cost 0).
+// SchurLmSolve's buffers (residuals, Jacobians, the structure of the
+// stage, CG vectors), kept with their capacity from one solve to the next:
+// a caller that solves a stage of similar size every frame passes the same
+// workspace and allocates nothing per solve once it has grown (issue #8).
+// It holds no state a solve reads: every solve rebuilds what it uses, so a
+// solve with a workspace is the same solve, bit for bit, as one without.
+// One solve at a time per workspace.
+class SchurLmWorkspace {
+ public:
+  SchurLmWorkspace();
+  ~SchurLmWorkspace();
+  SchurLmWorkspace(const SchurLmWorkspace&) = delete;
+  SchurLmWorkspace& operator=(const SchurLmWorkspace&) = delete;
+
+ private:
+  friend void SchurLmSolve(const ceres::Solver::Options&,
+                           Window*,
+                           const std::vector<Key>&,
+                           ceres::Solver::Summary*,
+                           bool,
+                           SchurLmWorkspace*);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// `workspace`: nullptr for buffers of this solve alone.
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
                   ceres::Solver::Summary* summary,
-                  bool fixed_factors = true);
+                  bool fixed_factors = true,
+                  SchurLmWorkspace* workspace = nullptr);
 
 }  // namespace dynojepp
 

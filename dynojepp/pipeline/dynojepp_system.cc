@@ -519,20 +519,30 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   DirectedSolver::Minimizer minimizer;
   if (native) {
-    minimizer = [&window, &variable](const ceres::Solver::Options& o,
-                                     ceres::Problem*,
-                                     ceres::Solver::Summary* summary) {
-      SchurLmSolve(o, &window, variable, summary);
+    minimizer = [this, &window, &variable](const ceres::Solver::Options& o,
+                                           ceres::Problem*,
+                                           ceres::Solver::Summary* summary) {
+      SchurLmSolve(o,
+                   &window,
+                   variable,
+                   summary,
+                   /*fixed_factors=*/true,
+                   schur_lm_workspace_.get());
     };
   } else if (subproblem && config_.native_downstream &&
              config_.policy != DirectedPolicy::kFrozenAtLinearisation &&
              SchurLmSupports(options)) {
     // The stage's own factors, as Ceres on the sub-problem (which
     // DirectedSolver still reads: sources, true costs).
-    minimizer = [&window, &variable](const ceres::Solver::Options& o,
-                                     ceres::Problem*,
-                                     ceres::Solver::Summary* summary) {
-      SchurLmSolve(o, &window, variable, summary, /*fixed_factors=*/false);
+    minimizer = [this, &window, &variable](const ceres::Solver::Options& o,
+                                           ceres::Problem*,
+                                           ceres::Solver::Summary* summary) {
+      SchurLmSolve(o,
+                   &window,
+                   variable,
+                   summary,
+                   /*fixed_factors=*/false,
+                   schur_lm_workspace_.get());
     };
   }
   SolveReport report =

@@ -47,6 +47,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,6 +58,7 @@
 #include "dynojepp/geometry/se3.h"
 #include "dynojepp/graph/directed_solver.h"
 #include "dynojepp/graph/flow_policy.h"
+#include "dynojepp/graph/schur_lm.h"
 #include "dynojepp/map/esdf.h"
 #include "dynojepp/planning/global_planner.h"
 #include "dynojepp/planning/mpc_planner.h"
@@ -436,6 +438,10 @@ class DynoJeppSystem {
   double current_acceleration_[2] = {0.0, 0.0};
   std::map<int64_t, PredictionState> previous_predictions_;
   TrackGate track_gate_;
+  // The buffers of every SchurLmSolve of the steps (one solve at a time),
+  // kept from frame to frame.
+  std::unique_ptr<SchurLmWorkspace> schur_lm_workspace_ =
+      std::make_unique<SchurLmWorkspace>();
 };
 
 }  // namespace dynojepp

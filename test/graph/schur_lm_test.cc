@@ -1,6 +1,7 @@
 #include "dynojepp/graph/schur_lm.h"
 
 #include <cmath>
+#include <iterator>
 #include <memory>
 #include <random>
 #include <string>
@@ -209,6 +210,72 @@ TEST(SchurLm, WithoutFixedFactorsSolvesAsTheSubProblem) {
               1e-9 * ceres_summary.final_cost);
   ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
   t.ExpectSameBlocks(1e-8);
+}
+
+// A workspace keeps only capacity: a sequence of solves of different stages
+// and linear solvers (CG over every block, an exact solve of the points
+// alone, CG over the poses alone, CG over the poses and half the points, an
+// exact solve over every block) through one workspace is, solve by solve,
+// bit for bit the sequence with a fresh workspace each time.
+TEST(SchurLm, WorkspaceReuseSolvesAsFresh) {
+  Window a, b;
+  std::vector<Key> variable, unused;
+  BuildScene(&a, &variable);
+  BuildScene(&b, &unused);
+  std::vector<Key> points, poses, some;
+  for (const Key& key : variable) {
+    (key.symbol == 'l' ? points : poses).push_back(key);
+    if (key.symbol != 'l' || key.i % 2 == 0) some.push_back(key);
+  }
+  ASSERT_FALSE(points.empty());
+  ASSERT_FALSE(poses.empty());
+  ceres::Solver::Options cg = Options();
+  cg.eta = 0.1;  // inexact CG: the iterates depend on every bit
+  cg.max_num_iterations = 3;
+  ceres::Solver::Options exact = Options();
+  exact.linear_solver_type = ceres::SPARSE_SCHUR;
+  exact.max_num_iterations = 3;
+  const struct {
+    const ceres::Solver::Options* options;
+    const std::vector<Key>* stage;
+    bool fixed_factors;
+  } solves[] = {{&cg, &variable, true},
+                {&exact, &points, false},
+                {&cg, &poses, true},
+                {&cg, &some, true},
+                {&exact, &variable, true}};
+  SchurLmWorkspace workspace;
+  for (size_t i = 0; i < std::size(solves); ++i) {
+    ceres::Solver::Summary reused, fresh;
+    SchurLmSolve(*solves[i].options,
+                 &a,
+                 *solves[i].stage,
+                 &reused,
+                 solves[i].fixed_factors,
+                 &workspace);
+    SchurLmSolve(*solves[i].options,
+                 &b,
+                 *solves[i].stage,
+                 &fresh,
+                 solves[i].fixed_factors);
+    ASSERT_TRUE(reused.IsSolutionUsable()) << i << reused.message;
+    EXPECT_EQ(reused.initial_cost, fresh.initial_cost) << i;
+    EXPECT_EQ(reused.final_cost, fresh.final_cost) << i;
+    ASSERT_EQ(reused.iterations.size(), fresh.iterations.size()) << i;
+    for (size_t k = 0; k < fresh.iterations.size(); ++k) {
+      EXPECT_EQ(reused.iterations[k].cost, fresh.iterations[k].cost) << i;
+      EXPECT_EQ(reused.iterations[k].linear_solver_iterations,
+                fresh.iterations[k].linear_solver_iterations)
+          << i;
+    }
+    EXPECT_GT(fresh.num_successful_steps, 1) << i;  // it moved
+    for (const Key& key : a.Keys()) {
+      const int n = a.Find(key)->size;
+      EXPECT_EQ(std::vector<double>(a.Data(key), a.Data(key) + n),
+                std::vector<double>(b.Data(key), b.Data(key) + n))
+          << i << " " << KeyToString(key);
+    }
+  }
 }
 
 // With Ceres' default CG forcing (eta 0.1) the two inexact solvers need not
