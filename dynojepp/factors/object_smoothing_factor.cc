@@ -9,24 +9,14 @@
 namespace dynojepp {
 namespace {
 
-// Ad_T = [[R, [t]x R], [0, R]] for the tangent order [rho; phi]:
-// T Exp(xi) T^{-1} = Exp(Ad_T xi).
-Matrix6d Adjoint(const SE3d& T) {
-  const Eigen::Matrix3d R = T.rotation().toRotationMatrix();
-  Matrix6d A;
-  A.topLeftCorner<3, 3>() = R;
-  A.topRightCorner<3, 3>() = internal::Hat(T.translation()) * R;
-  A.bottomLeftCorner<3, 3>().setZero();
-  A.bottomRightCorner<3, 3>() = R;
-  return A;
-}
-
 // The factor with the analytic Jacobians of the header comment.
 class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7>,
                                   public TangentJacobians {
  public:
   ObjectSmoothingCost(const SE3d& L_e, const Matrix6d& sqrt_info)
-      : L_e_(L_e), sqrt_info_(sqrt_info), Ad_Le_inv_(Adjoint(L_e.inverse())) {}
+      : L_e_(L_e),
+        sqrt_info_(sqrt_info),
+        Ad_Le_inv_(SE3Adjoint(L_e.inverse())) {}
 
   bool Evaluate(double const* const* parameters,
                 double* residuals,
@@ -57,11 +47,11 @@ class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7>,
     r = sqrt_info_ * xi;
     if (jacobians == nullptr) return true;
     const Matrix6d J0 = sqrt_info_ * SE3RightJacobianInverse(xi);
-    const Matrix6d Ad_Dk_inv = Adjoint(D_k.inverse());
+    const Matrix6d Ad_Dk_inv = SE3Adjoint(D_k.inverse());
     Matrix6d J[3];
     if (jacobians[0] != nullptr) J[0] = J0 * Ad_Dk_inv * Ad_Le_inv_;
     if (jacobians[1] != nullptr)
-      J[1] = -(J0 * (Adjoint(E.inverse()) + Ad_Dk_inv)) * Ad_Le_inv_;
+      J[1] = -(J0 * (SE3Adjoint(E.inverse()) + Ad_Dk_inv)) * Ad_Le_inv_;
     if (jacobians[2] != nullptr) J[2] = J0 * Ad_Le_inv_;
     for (int i = 0; i < 3; ++i) {
       if (jacobians[i] == nullptr) continue;

@@ -42,4 +42,14 @@ Matrix6d SE3RightJacobianInverse(const Vector6d& xi) {
   return J;
 }
 
+Matrix6d SE3Adjoint(const SE3d& T) {
+  const Eigen::Matrix3d R = T.rotation().toRotationMatrix();
+  Matrix6d ad;
+  ad.topLeftCorner<3, 3>() = R;
+  ad.topRightCorner<3, 3>() = internal::Hat(T.translation()) * R;
+  ad.bottomLeftCorner<3, 3>().setZero();
+  ad.bottomRightCorner<3, 3>() = R;
+  return ad;
+}
+
 }  // namespace dynojepp

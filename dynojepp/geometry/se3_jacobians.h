@@ -24,6 +24,10 @@ namespace dynojepp {
 // geometry/se3.h).
 Matrix6d SE3RightJacobianInverse(const Vector6d& xi);
 
+// The adjoint of T for tangents [rho; phi], T Exp(xi) T^{-1} =
+// Exp(Ad(T) xi): Ad(T) = [[R, [t]x R], [0, R]].
+Matrix6d SE3Adjoint(const SE3d& T);
+
 }  // namespace dynojepp
 
 #endif  // DYNOJEPP_GEOMETRY_SE3_JACOBIANS_H_

@@ -6,6 +6,7 @@
 
 #include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/geometry/se2.h"
+#include "dynojepp/geometry/se3_jacobians.h"
 
 namespace dynojepp {
 namespace {
@@ -27,16 +28,6 @@ bool IsFinite(const OdometryMeasurement& m) {
          m.covariance.allFinite();
 }
 
-// Adjoint of T for tangents [rho; phi]: T Exp(xi) T^{-1} = Exp(Ad(T) xi).
-Matrix6d Adjoint(const SE3d& T) {
-  const Eigen::Matrix3d R = T.rotation().toRotationMatrix();
-  Matrix6d ad = Matrix6d::Zero();
-  ad.topLeftCorner<3, 3>() = R;
-  ad.topRightCorner<3, 3>() = internal::Hat<double>(T.translation()) * R;
-  ad.bottomRightCorner<3, 3>() = R;
-  return ad;
-}
-
 }  // namespace
 
 OdometryMeasurement ComposeOdometry(const OdometryMeasurement& a,
@@ -44,7 +35,7 @@ OdometryMeasurement ComposeOdometry(const OdometryMeasurement& a,
   // A Exp(da) B Exp(db) = A B Exp(Ad(B^{-1}) da) Exp(db).
   OdometryMeasurement out;
   out.T_prev_curr = a.T_prev_curr * b.T_prev_curr;
-  const Matrix6d ad = Adjoint(b.T_prev_curr.inverse());
+  const Matrix6d ad = SE3Adjoint(b.T_prev_curr.inverse());
   out.covariance = ad * a.covariance * ad.transpose() + b.covariance;
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
   return out;

@@ -49,5 +49,20 @@ TEST(SE3RightJacobianInverse, MatchesAutodiff) {
   EXPECT_EQ(checked, 55);
 }
 
+// T Exp(xi) T^{-1} = Exp(Ad(T) xi), for random poses and tangents.
+TEST(SE3Adjoint, ConjugatesExp) {
+  std::mt19937 rng(18);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vector6d t, xi;
+    for (int i = 0; i < 6; ++i) t[i] = 2.0 * n(rng);
+    for (int i = 0; i < 6; ++i) xi[i] = 0.5 * n(rng);
+    const SE3d T = SE3d::Exp(t);
+    const SE3d lhs = T * SE3d::Exp(xi) * T.inverse();
+    const SE3d rhs = SE3d::Exp(SE3Adjoint(T) * xi);
+    EXPECT_LT((lhs.inverse() * rhs).Log().norm(), 1e-12) << trial;
+  }
+}
+
 }  // namespace
 }  // namespace dynojepp
