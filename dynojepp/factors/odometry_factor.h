@@ -5,6 +5,17 @@
 // two frames; the residual is in Z's tangent [rho; phi] (right convention),
 // so sqrt_info is the square root of the information of a right perturbation
 // of Z.
+//
+// Create() returns analytic Jacobians (issue #8): with E = Z^{-1} X_{k-1}^{-1}
+// X_k, xi = Log(E), the poses perturbed on the right (X Exp([rho; phi])),
+// J_r^{-1} the inverse right Jacobian of SE(3) and Ad the adjoint
+// (geometry/se3_jacobians.h):
+//   dr/dX_k     =  S J_r^{-1}(xi),
+//   dr/dX_{k-1} = -S J_r^{-1}(xi) Ad(X_k^{-1} X_{k-1}),
+// written in the tangent spaces (TangentJacobians, for SchurLm) or times
+// SE3Manifold::MinusJacobian (ambient, for Ceres). CreateAutoDiff() is the
+// autodiff reference of the functor below (compared in
+// test/factors/analytic_jacobian_test.cc).
 #ifndef DYNOJEPP_FACTORS_ODOMETRY_FACTOR_H_
 #define DYNOJEPP_FACTORS_ODOMETRY_FACTOR_H_
 
@@ -28,8 +39,15 @@ struct OdometryFactor {
     return true;
   }
 
-  // An AutoDiffCostFunction<OdometryFactor, 6, 7, 7>.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h).
   static ceres::CostFunction* Create(const SE3d& Z, const Matrix6d& sqrt_info);
+  // An AutoDiffCostFunction<OdometryFactor, 6, 7, 7>.
+  static ceres::CostFunction* CreateAutoDiff(const SE3d& Z,
+                                             const Matrix6d& sqrt_info);
+
+  const SE3d& Z_inv() const { return Z_inv_; }
+  const Matrix6d& sqrt_info() const { return sqrt_info_; }
 
  private:
   SE3d Z_inv_;

@@ -11,6 +11,7 @@
 #include "dynojepp/factors/hybrid_motion_factor.h"
 #include "dynojepp/factors/jacobian_mode.h"
 #include "dynojepp/factors/object_smoothing_factor.h"
+#include "dynojepp/factors/odometry_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
 #include "dynojepp/geometry/tangent_jacobians.h"
 #include "estimation_jacobian_check.h"
@@ -184,6 +185,33 @@ TEST_P(AnalyticJacobianTest, ObjectSmoothingMatchesAutoDiff) {
                             testing_util::PoseArray(H2)},
                            {true, true, true},
                            tangent),
+              1e-12)
+        << "trial " << trial;
+  }
+}
+
+TEST_P(AnalyticJacobianTest, OdometryMatchesAutoDiff) {
+  std::mt19937 rng(24);
+  for (int trial = 0; trial < 12; ++trial) {
+    const SE3d X0 = testing_util::RandomPose(&rng, GetParam());
+    const SE3d X1 = testing_util::RandomPose(&rng, GetParam());
+    // A measured motion near the true one (the usual case) or anywhere.
+    const SE3d Z = trial % 2 == 0
+                       ? X0.inverse() * X1 *
+                             SE3d::Exp(testing_util::RandomTangent(
+                                 &rng, testing_util::Scale(GetParam())))
+                       : testing_util::RandomPose(&rng, GetParam());
+    const Matrix6d S = testing_util::RandomSqrtInfo<6>(&rng, GetParam());
+    std::unique_ptr<ceres::CostFunction> analytic(OdometryFactor::Create(Z, S));
+    std::unique_ptr<ceres::CostFunction> autodiff(
+        OdometryFactor::CreateAutoDiff(Z, S));
+    const std::vector<std::vector<double>> blocks = {
+        testing_util::PoseArray(X0), testing_util::PoseArray(X1)};
+    EXPECT_LT(CompareCosts(*analytic, *autodiff, blocks, {true, true}), 1e-12)
+        << "trial " << trial;
+    const auto* tangent = dynamic_cast<const TangentJacobians*>(analytic.get());
+    ASSERT_NE(tangent, nullptr);
+    EXPECT_LT(CompareCosts(*analytic, *autodiff, blocks, {true, true}, tangent),
               1e-12)
         << "trial " << trial;
   }
