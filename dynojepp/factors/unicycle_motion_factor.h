@@ -16,6 +16,20 @@
 // v_{k+1} [2], a_k [2]. The current pose x_k may instead be the estimated
 // SE(3) pose block [7] (UnicycleMotionSE3Factor), read through ToPlanar; both
 // functors share UnicycleMotionResidual.
+//
+// UnicycleMotionFactor::Create() returns analytic Jacobians (issue #8; the
+// planner's most numerous factor): with h = theta_k + w dt / 2, (C, S) =
+// (cos h, sin h), (c, s) = (cos theta_{k+1}, sin theta_{k+1}) and
+// (dx, dy) = p_f - p_{k+1}, the rotated rows u = c dx + s dy and
+// n = -s dx + c dy have
+//   d(dx, dy) / d(x_k, y_k) = I,  d(dx, dy) / d theta_k = v dt (-S, C),
+//   d(dx, dy) / d v = dt (C, S),  d(dx, dy) / d w = v dt^2 / 2 (-S, C),
+//   d(dx, dy) / d(x_{k+1}, y_{k+1}) = -I,  du / d theta_{k+1} = n,
+//   dn / d theta_{k+1} = -u,
+// the heading row d/d(theta_k, theta_{k+1}, w) = (1, -1, dt) (the wrap has
+// slope 1) and the velocity rows are linear. CreateAutoDiff() is the
+// autodiff reference (test/factors/unicycle_motion_factor_test.cc). The SE(3)
+// variant (one factor per horizon) stays autodiff.
 #ifndef DYNOJEPP_FACTORS_UNICYCLE_MOTION_FACTOR_H_
 #define DYNOJEPP_FACTORS_UNICYCLE_MOTION_FACTOR_H_
 
@@ -73,8 +87,12 @@ struct UnicycleMotionFactor {
     return true;
   }
 
-  // Autodiff cost with blocks [3, 3, 2, 2, 2] and 5 residuals.
+  // The analytic cost (or the autodiff one if !UseAnalyticJacobians(),
+  // factors/jacobian_mode.h), blocks [3, 3, 2, 2, 2], 5 residuals.
   static ceres::CostFunction* Create(double dt, const Vector5d& sqrt_info);
+  // An AutoDiffCostFunction<UnicycleMotionFactor, 5, 3, 3, 2, 2, 2>.
+  static ceres::CostFunction* CreateAutoDiff(double dt,
+                                             const Vector5d& sqrt_info);
 
   double dt;
   Vector5d sqrt_info;

@@ -87,6 +87,33 @@ TEST_P(UnicycleJacobianTest, PlanarAndSE3MatchNumeric) {
       UnicycleMotionFactor::Create(kDt, Info()));
   ExpectJacobiansMatchNumeric(*planar, blocks);
 
+  // The analytic cost against its autodiff reference: the same residual and
+  // Jacobians to round-off.
+  std::unique_ptr<ceres::CostFunction> autodiff(
+      UnicycleMotionFactor::CreateAutoDiff(kDt, Info()));
+  {
+    std::vector<const double*> params;
+    for (const auto& b : blocks) params.push_back(b.data());
+    double ra[5], rb[5];
+    std::vector<std::vector<double>> Ja, Jb;
+    std::vector<double*> pa, pb;
+    for (const auto& b : blocks) {
+      Ja.emplace_back(5 * b.size(), -1.0);
+      Jb.emplace_back(5 * b.size(), -2.0);
+    }
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      pa.push_back(Ja[i].data());
+      pb.push_back(Jb[i].data());
+    }
+    ASSERT_TRUE(planar->Evaluate(params.data(), ra, pa.data()));
+    ASSERT_TRUE(autodiff->Evaluate(params.data(), rb, pb.data()));
+    for (int r = 0; r < 5; ++r) EXPECT_NEAR(ra[r], rb[r], 1e-12) << r;
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      for (size_t k = 0; k < Ja[i].size(); ++k)
+        EXPECT_NEAR(Ja[i][k], Jb[i][k], 1e-12) << "block " << i << " " << k;
+    }
+  }
+
   // The SE(3) variant on the same pose (also tilted off the plane a little,
   // which ToPlanar projects away) gives the same residual.
   const SE3d T = FromPlanar(blocks[0][0], blocks[0][1], blocks[0][2]);
