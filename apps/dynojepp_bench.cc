@@ -527,17 +527,19 @@ int main(int argc, char** argv) {
   if (FLAGS_factor_reps > 0) {
     const dynojepp::FactorEvaluationTimes t =
         dynojepp::TimeFactorEvaluations(FLAGS_factor_reps);
-    char buf[600];
+    char buf[1000];
     std::snprintf(
         buf,
         sizeof(buf),
-        "## Point and smoothing factors: one Evaluate with all Jacobians "
-        "(CPU ns)\n\n"
+        "## Analytic factors: one Evaluate with all Jacobians (CPU ns)\n\n"
         "| factor | analytic | autodiff | autodiff / analytic |\n"
         "|---|---|---|---|\n"
         "| static point | %.0f | %.0f | %.2f |\n"
         "| hybrid motion | %.0f | %.0f | %.2f |\n"
-        "| object smoothing | %.0f | %.0f | %.2f |\n\n",
+        "| object smoothing | %.0f | %.0f | %.2f |\n"
+        "| odometry | %.0f | %.0f | %.2f |\n"
+        "| dynamic obstacle (in its hinge) | %.0f | %.0f | %.2f |\n"
+        "| unicycle motion | %.0f | %.0f | %.2f |\n\n",
         t.static_point_analytic_ns,
         t.static_point_autodiff_ns,
         t.static_point_autodiff_ns / t.static_point_analytic_ns,
@@ -546,7 +548,16 @@ int main(int argc, char** argv) {
         t.hybrid_motion_autodiff_ns / t.hybrid_motion_analytic_ns,
         t.object_smoothing_analytic_ns,
         t.object_smoothing_autodiff_ns,
-        t.object_smoothing_autodiff_ns / t.object_smoothing_analytic_ns);
+        t.object_smoothing_autodiff_ns / t.object_smoothing_analytic_ns,
+        t.odometry_analytic_ns,
+        t.odometry_autodiff_ns,
+        t.odometry_autodiff_ns / t.odometry_analytic_ns,
+        t.dynamic_obstacle_analytic_ns,
+        t.dynamic_obstacle_autodiff_ns,
+        t.dynamic_obstacle_autodiff_ns / t.dynamic_obstacle_analytic_ns,
+        t.unicycle_motion_analytic_ns,
+        t.unicycle_motion_autodiff_ns,
+        t.unicycle_motion_autodiff_ns / t.unicycle_motion_analytic_ns);
     md << buf;
   }
 

@@ -17,9 +17,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dynojepp/factors/dynamic_obstacle_factor.h"
 #include "dynojepp/factors/hybrid_motion_factor.h"
 #include "dynojepp/factors/object_smoothing_factor.h"
+#include "dynojepp/factors/odometry_factor.h"
 #include "dynojepp/factors/static_point_factor.h"
+#include "dynojepp/factors/unicycle_motion_factor.h"
 #include "dynojepp/map/synthetic_maps.h"
 #include "dynojepp/pipeline/sim_controller.h"
 #include "dynojepp/sim/route_controller.h"
@@ -181,6 +184,26 @@ FactorEvaluationTimes TimeFactorEvaluations(int reps) {
   t.object_smoothing_analytic_ns = EvaluateNs(*c, {H, H1, H2}, reps);
   c.reset(ObjectSmoothingFactor::CreateAutoDiff(L_e, S6));
   t.object_smoothing_autodiff_ns = EvaluateNs(*c, {H, H1, H2}, reps);
+  const SE3d Z =
+      SE3d::FromArray(X.data()).inverse() * SE3d::FromArray(H.data());
+  c.reset(OdometryFactor::Create(Z, S6));
+  t.odometry_analytic_ns = EvaluateNs(*c, {X, H1}, reps);
+  c.reset(OdometryFactor::CreateAutoDiff(Z, S6));
+  t.odometry_autodiff_ns = EvaluateNs(*c, {X, H1}, reps);
+  // A planned pose 0.2 m from the object's centre, inside d_ros = 1.
+  const Eigen::Vector3d centre = SE3d::FromArray(H.data()) * L_e.translation();
+  const std::vector<double> x = {centre.x() + 0.2, centre.y(), 0.1};
+  c.reset(DynamicObstacleFactor::Create(L_e, 1.0, 3.0));
+  t.dynamic_obstacle_analytic_ns = EvaluateNs(*c, {x, H}, reps);
+  c.reset(DynamicObstacleFactor::CreateAutoDiff(L_e, 1.0, 3.0));
+  t.dynamic_obstacle_autodiff_ns = EvaluateNs(*c, {x, H}, reps);
+  const Vector5d info = (Vector5d() << 10, 10, 20, 5, 5).finished();
+  const std::vector<double> x0 = {0.1, -0.2, 0.3}, x1 = {0.2, -0.15, 0.32},
+                            v0 = {0.5, 0.1}, v1 = {0.52, 0.12}, a0 = {0.2, 0.1};
+  c.reset(UnicycleMotionFactor::Create(0.1, info));
+  t.unicycle_motion_analytic_ns = EvaluateNs(*c, {x0, x1, v0, v1, a0}, reps);
+  c.reset(UnicycleMotionFactor::CreateAutoDiff(0.1, info));
+  t.unicycle_motion_autodiff_ns = EvaluateNs(*c, {x0, x1, v0, v1, a0}, reps);
   return t;
 }
 

@@ -159,6 +159,12 @@ struct FactorEvaluationTimes {
   double hybrid_motion_autodiff_ns = 0.0;
   double object_smoothing_analytic_ns = 0.0;
   double object_smoothing_autodiff_ns = 0.0;
+  double odometry_analytic_ns = 0.0;
+  double odometry_autodiff_ns = 0.0;
+  double dynamic_obstacle_analytic_ns = 0.0;  // inside its hinge
+  double dynamic_obstacle_autodiff_ns = 0.0;
+  double unicycle_motion_analytic_ns = 0.0;
+  double unicycle_motion_autodiff_ns = 0.0;
 };
 FactorEvaluationTimes TimeFactorEvaluations(int reps = 200000);
 

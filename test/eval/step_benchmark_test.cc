@@ -211,7 +211,15 @@ TEST(StepBenchmark, FactorTimingsArePositive) {
   for (double ns : {t.static_point_analytic_ns,
                     t.static_point_autodiff_ns,
                     t.hybrid_motion_analytic_ns,
-                    t.hybrid_motion_autodiff_ns}) {
+                    t.hybrid_motion_autodiff_ns,
+                    t.object_smoothing_analytic_ns,
+                    t.object_smoothing_autodiff_ns,
+                    t.odometry_analytic_ns,
+                    t.odometry_autodiff_ns,
+                    t.dynamic_obstacle_analytic_ns,
+                    t.dynamic_obstacle_autodiff_ns,
+                    t.unicycle_motion_analytic_ns,
+                    t.unicycle_motion_autodiff_ns}) {
     EXPECT_GT(ns, 0.0);
     EXPECT_LT(ns, 1e8);
   }
