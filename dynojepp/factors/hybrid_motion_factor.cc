@@ -1,16 +1,15 @@
 #include "dynojepp/factors/hybrid_motion_factor.h"
 
 #include "ceres/autodiff_cost_function.h"
-#include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
-#include "dynojepp/geometry/tangent_jacobians.h"
+#include "dynojepp/factors/tangent_cost_function.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3>,
-                               public TangentJacobians {
+class HybridMotionCost final
+    : public TangentSizedCostFunction<HybridMotionCost, 3, 7, 7, 3> {
  public:
   HybridMotionCost(const Eigen::Vector3d& z_body,
                    const Eigen::Matrix3d& sqrt_info,
@@ -20,19 +19,11 @@ class HybridMotionCost final : public ceres::SizedCostFunction<3, 7, 7, 3>,
         R_world_e_(L_e.rotation().toRotationMatrix()),
         t_world_e_(L_e.translation()) {}
 
-  bool Evaluate(double const* const* parameters,
-                double* residuals,
-                double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
-  }
-  bool EvaluateTangent(double const* const* parameters,
-                       double* residuals,
-                       double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
-  }
   int TangentSize(int i) const override { return i == 2 ? 3 : 6; }
 
  private:
+  friend TangentSizedCostFunction<HybridMotionCost, 3, 7, 7, 3>;
+
   // The residual and Jacobians; the pose's and the motion's in their
   // tangent spaces, pose [-S, S [m_body]x] and motion
   // [S R_X^T R_H, -S R_X^T R_H [p]x] (tangent), or those times

@@ -9,6 +9,7 @@
 #define DYNOJEPP_FACTORS_JACOBIAN_MODE_H_
 
 #include "Eigen/Core"
+#include "Eigen/Geometry"
 
 namespace dynojepp {
 
@@ -39,6 +40,28 @@ void PoseTangentToAmbient(const double* pose,
   Eigen::Map<Eigen::Matrix<double, Rows, 7, Eigen::RowMajor>> J(jacobian);
   J.template leftCols<3>() = J_rho_R;
   J.template rightCols<4>() = J_phi * Qt2;
+}
+
+// A pose block's Jacobian J (Rows x 6, in its tangent space [rho; phi])
+// written as it is (tangent: Rows x 6, row-major) or in the ambient form of
+// PoseTangentToAmbient (Rows x 7).
+template <int Rows>
+void WritePoseJacobian(const double* pose,
+                       const Eigen::Matrix<double, Rows, 6>& J,
+                       bool tangent,
+                       double* jacobian) {
+  if (tangent) {
+    Eigen::Map<Eigen::Matrix<double, Rows, 6, Eigen::RowMajor>> out(jacobian);
+    out = J;
+    return;
+  }
+  const Eigen::Matrix3d R =
+      Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).toRotationMatrix();
+  PoseTangentToAmbient<Rows>(
+      pose,
+      Eigen::Matrix<double, Rows, 3>(J.template leftCols<3>() * R.transpose()),
+      Eigen::Matrix<double, Rows, 3>(J.template rightCols<3>()),
+      jacobian);
 }
 
 }  // namespace internal

@@ -1,36 +1,27 @@
 #include "dynojepp/factors/object_smoothing_factor.h"
 
 #include "ceres/autodiff_cost_function.h"
-#include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/factors/tangent_cost_function.h"
 #include "dynojepp/geometry/se3_jacobians.h"
-#include "dynojepp/geometry/tangent_jacobians.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7>,
-                                  public TangentJacobians {
+class ObjectSmoothingCost final
+    : public TangentSizedCostFunction<ObjectSmoothingCost, 6, 7, 7, 7> {
  public:
   ObjectSmoothingCost(const SE3d& L_e, const Matrix6d& sqrt_info)
       : L_e_(L_e),
         sqrt_info_(sqrt_info),
         Ad_Le_inv_(SE3Adjoint(L_e.inverse())) {}
 
-  bool Evaluate(double const* const* parameters,
-                double* residuals,
-                double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
-  }
-  bool EvaluateTangent(double const* const* parameters,
-                       double* residuals,
-                       double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
-  }
   int TangentSize(int) const override { return 6; }
 
  private:
+  friend TangentSizedCostFunction<ObjectSmoothingCost, 6, 7, 7, 7>;
+
   // The residual and the Jacobians of the header comment, in the motions'
   // tangent spaces (tangent) or those times SE3Manifold::MinusJacobian
   // (ambient, for Ceres).
@@ -54,21 +45,9 @@ class ObjectSmoothingCost final : public ceres::SizedCostFunction<6, 7, 7, 7>,
       J[1] = -(J0 * (SE3Adjoint(E.inverse()) + Ad_Dk_inv)) * Ad_Le_inv_;
     if (jacobians[2] != nullptr) J[2] = J0 * Ad_Le_inv_;
     for (int i = 0; i < 3; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      if (tangent) {
-        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> Jt(
-            jacobians[i]);
-        Jt = J[i];
-        continue;
-      }
-      const double* h = parameters[i];
-      const Eigen::Matrix3d R_H =
-          Eigen::Quaterniond(h[6], h[3], h[4], h[5]).toRotationMatrix();
-      internal::PoseTangentToAmbient<6>(
-          h,
-          Eigen::Matrix<double, 6, 3>(J[i].leftCols<3>() * R_H.transpose()),
-          Eigen::Matrix<double, 6, 3>(J[i].rightCols<3>()),
-          jacobians[i]);
+      if (jacobians[i] != nullptr)
+        internal::WritePoseJacobian<6>(
+            parameters[i], J[i], tangent, jacobians[i]);
     }
     return true;
   }

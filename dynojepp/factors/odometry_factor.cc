@@ -1,33 +1,24 @@
 #include "dynojepp/factors/odometry_factor.h"
 
 #include "ceres/autodiff_cost_function.h"
-#include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/factors/tangent_cost_function.h"
 #include "dynojepp/geometry/se3_jacobians.h"
-#include "dynojepp/geometry/tangent_jacobians.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class OdometryCost final : public ceres::SizedCostFunction<6, 7, 7>,
-                           public TangentJacobians {
+class OdometryCost final
+    : public TangentSizedCostFunction<OdometryCost, 6, 7, 7> {
  public:
   explicit OdometryCost(const OdometryFactor& f) : f_(f) {}
 
-  bool Evaluate(double const* const* parameters,
-                double* residuals,
-                double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
-  }
-  bool EvaluateTangent(double const* const* parameters,
-                       double* residuals,
-                       double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
-  }
   int TangentSize(int) const override { return 6; }
 
  private:
+  friend TangentSizedCostFunction<OdometryCost, 6, 7, 7>;
+
   bool Compute(double const* const* parameters,
                double* residuals,
                double** jacobians,
@@ -43,21 +34,9 @@ class OdometryCost final : public ceres::SizedCostFunction<6, 7, 7>,
     J[1] = f_.sqrt_info() * SE3RightJacobianInverse(xi);
     if (jacobians[0] != nullptr) J[0] = -J[1] * SE3Adjoint(relative.inverse());
     for (int i = 0; i < 2; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      if (tangent) {
-        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> Jt(
-            jacobians[i]);
-        Jt = J[i];
-        continue;
-      }
-      const double* x = parameters[i];
-      const Eigen::Matrix3d R =
-          Eigen::Quaterniond(x[6], x[3], x[4], x[5]).toRotationMatrix();
-      internal::PoseTangentToAmbient<6>(
-          x,
-          Eigen::Matrix<double, 6, 3>(J[i].leftCols<3>() * R.transpose()),
-          Eigen::Matrix<double, 6, 3>(J[i].rightCols<3>()),
-          jacobians[i]);
+      if (jacobians[i] != nullptr)
+        internal::WritePoseJacobian<6>(
+            parameters[i], J[i], tangent, jacobians[i]);
     }
     return true;
   }

@@ -1,34 +1,25 @@
 #include "dynojepp/factors/static_point_factor.h"
 
 #include "ceres/autodiff_cost_function.h"
-#include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
-#include "dynojepp/geometry/tangent_jacobians.h"
+#include "dynojepp/factors/tangent_cost_function.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class StaticPointCost final : public ceres::SizedCostFunction<3, 7, 3>,
-                              public TangentJacobians {
+class StaticPointCost final
+    : public TangentSizedCostFunction<StaticPointCost, 3, 7, 3> {
  public:
   StaticPointCost(const Eigen::Vector3d& z_body,
                   const Eigen::Matrix3d& sqrt_info)
       : z_body_(z_body), sqrt_info_(sqrt_info) {}
 
-  bool Evaluate(double const* const* parameters,
-                double* residuals,
-                double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/false);
-  }
-  bool EvaluateTangent(double const* const* parameters,
-                       double* residuals,
-                       double** jacobians) const override {
-    return Compute(parameters, residuals, jacobians, /*tangent=*/true);
-  }
   int TangentSize(int i) const override { return i == 0 ? 6 : 3; }
 
  private:
+  friend TangentSizedCostFunction<StaticPointCost, 3, 7, 3>;
+
   // The residual and Jacobians; the pose's in its tangent space
   // [J_rho J_phi] = [-S, S [m_body]x] (tangent) or that times
   // SE3Manifold::MinusJacobian (ambient, for Ceres).
