@@ -517,33 +517,30 @@ SolveReport DynoJeppSystem::SolveStage(
       frozen.push_back(data);
     }
   }
-  DirectedSolver::Minimizer minimizer;
-  if (native) {
-    minimizer = [this, &window, &variable](const ceres::Solver::Options& o,
-                                           ceres::Problem*,
-                                           ceres::Solver::Summary* summary) {
+  // SchurLmSolve on the window's stage, with the factors touching no stage
+  // block counted (the estimation stage) or not (a sub-problem stage).
+  auto native_minimizer = [this, &window, &variable](bool fixed_factors) {
+    return [this, &window, &variable, fixed_factors](
+               const ceres::Solver::Options& o,
+               ceres::Problem*,
+               ceres::Solver::Summary* summary) {
       SchurLmSolve(o,
                    &window,
                    variable,
                    summary,
-                   /*fixed_factors=*/true,
+                   fixed_factors,
                    schur_lm_workspace_.get());
     };
+  };
+  DirectedSolver::Minimizer minimizer;
+  if (native) {
+    minimizer = native_minimizer(/*fixed_factors=*/true);
   } else if (subproblem && config_.native_downstream &&
              config_.policy != DirectedPolicy::kFrozenAtLinearisation &&
              SchurLmSupports(options)) {
     // The stage's own factors, as Ceres on the sub-problem (which
     // DirectedSolver still reads: sources, true costs).
-    minimizer = [this, &window, &variable](const ceres::Solver::Options& o,
-                                           ceres::Problem*,
-                                           ceres::Solver::Summary* summary) {
-      SchurLmSolve(o,
-                   &window,
-                   variable,
-                   summary,
-                   /*fixed_factors=*/false,
-                   schur_lm_workspace_.get());
-    };
+    minimizer = native_minimizer(/*fixed_factors=*/false);
   }
   SolveReport report =
       solver_.Solve(options,
