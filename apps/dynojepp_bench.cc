@@ -527,38 +527,42 @@ int main(int argc, char** argv) {
   if (FLAGS_factor_reps > 0) {
     const dynojepp::FactorEvaluationTimes t =
         dynojepp::TimeFactorEvaluations(FLAGS_factor_reps);
-    char buf[1000];
-    std::snprintf(
-        buf,
-        sizeof(buf),
-        "## Analytic factors: one Evaluate with all Jacobians (CPU ns)\n\n"
-        "| factor | analytic | autodiff | autodiff / analytic |\n"
-        "|---|---|---|---|\n"
-        "| static point | %.0f | %.0f | %.2f |\n"
-        "| hybrid motion | %.0f | %.0f | %.2f |\n"
-        "| object smoothing | %.0f | %.0f | %.2f |\n"
-        "| odometry | %.0f | %.0f | %.2f |\n"
-        "| dynamic obstacle (in its hinge) | %.0f | %.0f | %.2f |\n"
-        "| unicycle motion | %.0f | %.0f | %.2f |\n\n",
-        t.static_point_analytic_ns,
-        t.static_point_autodiff_ns,
-        t.static_point_autodiff_ns / t.static_point_analytic_ns,
-        t.hybrid_motion_analytic_ns,
-        t.hybrid_motion_autodiff_ns,
-        t.hybrid_motion_autodiff_ns / t.hybrid_motion_analytic_ns,
-        t.object_smoothing_analytic_ns,
-        t.object_smoothing_autodiff_ns,
-        t.object_smoothing_autodiff_ns / t.object_smoothing_analytic_ns,
-        t.odometry_analytic_ns,
-        t.odometry_autodiff_ns,
-        t.odometry_autodiff_ns / t.odometry_analytic_ns,
-        t.dynamic_obstacle_analytic_ns,
-        t.dynamic_obstacle_autodiff_ns,
-        t.dynamic_obstacle_autodiff_ns / t.dynamic_obstacle_analytic_ns,
-        t.unicycle_motion_analytic_ns,
-        t.unicycle_motion_autodiff_ns,
-        t.unicycle_motion_autodiff_ns / t.unicycle_motion_analytic_ns);
-    md << buf;
+    const struct {
+      const char* name;
+      double analytic, autodiff;
+    } factors[] = {
+        {"static point",
+         t.static_point_analytic_ns,
+         t.static_point_autodiff_ns},
+        {"hybrid motion",
+         t.hybrid_motion_analytic_ns,
+         t.hybrid_motion_autodiff_ns},
+        {"object smoothing",
+         t.object_smoothing_analytic_ns,
+         t.object_smoothing_autodiff_ns},
+        {"odometry", t.odometry_analytic_ns, t.odometry_autodiff_ns},
+        {"dynamic obstacle (in its hinge)",
+         t.dynamic_obstacle_analytic_ns,
+         t.dynamic_obstacle_autodiff_ns},
+        {"unicycle motion",
+         t.unicycle_motion_analytic_ns,
+         t.unicycle_motion_autodiff_ns},
+    };
+    md << "## Analytic factors: one Evaluate with all Jacobians (CPU ns)\n\n"
+          "| factor | analytic | autodiff | autodiff / analytic |\n"
+          "|---|---|---|---|\n";
+    for (const auto& f : factors) {
+      char buf[160];
+      std::snprintf(buf,
+                    sizeof(buf),
+                    "| %s | %.0f | %.0f | %.2f |\n",
+                    f.name,
+                    f.analytic,
+                    f.autodiff,
+                    f.autodiff / f.analytic);
+      md << buf;
+    }
+    md << "\n";
   }
 
   // Reference scene, every config.
