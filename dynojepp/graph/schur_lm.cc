@@ -119,9 +119,37 @@ DYNOJEPP_INLINE void MulTAdd(CellKind kind,
   });
 }
 
-// H (cols x cols, row-major) += J^T J.
+// The lower triangle of H (6 x 6, row-major) += J^T J for a 3 x 6 cell J,
+// the commonest (a point observation's pose cell). Written out with the
+// products and sums of Eigen's lazy product of the whole block, associated
+// as it associates them (a0 b0 + (a1 b1 + a2 b2)): the same bits (closed-
+// loop runs reproduce to the last digit), in a third of the time per cell
+// in a microbenchmark, for about the same instructions (README
+// "Performance", session 15). The strict upper triangle is left to
+// MirrorLower.
+DYNOJEPP_INLINE void AddJtJLower3x6(const double* J, double* H) {
+  for (int i = 0; i < 6; ++i) {
+    for (int k = 0; k <= i; ++k)
+      H[6 * i + k] +=
+          J[i] * J[k] + (J[6 + i] * J[6 + k] + J[12 + i] * J[12 + k]);
+  }
+}
+
+// The strict upper triangle of H (n x n, row-major) from its lower one.
+inline void MirrorLower(double* H, int n) {
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < i; ++k) H[n * k + i] = H[n * i + k];
+  }
+}
+
+// H (cols x cols, row-major) += J^T J; for a 3 x 6 cell only H's lower
+// triangle (MirrorLower completes it).
 DYNOJEPP_INLINE void AddJtJ(
     CellKind kind, const double* J, int rows, int cols, double* H) {
+  if (kind == k3x6) {
+    AddJtJLower3x6(J, H);
+    return;
+  }
   WithCell(kind, J, rows, cols, [&](const auto& m) {
     using M = std::decay_t<decltype(m)>;
     constexpr int C = M::ColsAtCompileTime;
@@ -806,6 +834,13 @@ bool SchurLm::Linearize(double* gradient_max) {
     MulTAdd(
         c.kind, J, c.rows, c.cols, &residuals_[c.row], &gradient_[v.offset]);
     if (!exact_) AddJtJ(c.kind, J, c.rows, c.cols, &block_diag_[v.block_diag]);
+  }
+  // The 3 x 6 cells added only the lower triangles; every other cell's
+  // J^T J is symmetric bit for bit (the same products in the same order),
+  // so the lower triangles hold the whole sums.
+  if (!exact_) {
+    for (const Var& v : vars_)
+      MirrorLower(&block_diag_[v.block_diag], v.tangent);
   }
   bool finite = true;
   double g = 0.0;
