@@ -1459,8 +1459,13 @@ void SchurLmSolve(const ceres::Solver::Options& options,
                   ceres::Solver::Summary* summary,
                   bool fixed_factors,
                   SchurLmWorkspace* workspace) {
-  SchurLmWorkspace local;
-  SchurLm& lm = (workspace != nullptr ? workspace : &local)->impl_->lm;
+  // Buffers of this solve alone only when the caller passes none.
+  std::unique_ptr<SchurLmWorkspace> local;
+  if (workspace == nullptr) {
+    local = std::make_unique<SchurLmWorkspace>();
+    workspace = local.get();
+  }
+  SchurLm& lm = workspace->impl_->lm;
   lm.Reset(options, window, fixed_factors);
   lm.Solve(variable, summary);
 }
