@@ -721,6 +721,9 @@ bool SchurLm::EvaluateFixed(double* cost) {
   return std::isfinite(total);
 }
 
+// How many factors ahead Evaluate prefetches.
+constexpr size_t kPrefetchAhead = 4;
+
 bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
   if (jacobians) {
     for (const Var& v : vars_) {
@@ -733,7 +736,19 @@ bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
   // A cost-only evaluation (a candidate) keeps residuals_, the linearised
   // iterate's, for the next step's model.
   std::vector<double>& out = jacobians ? residuals_ : candidate_residuals_;
-  for (const Factor& f : factors_) {
+  const size_t nfactors = factors_.size();
+  for (size_t i = 0; i < nfactors; ++i) {
+    const Factor& f = factors_[i];
+    // The cost and loss objects are scattered over the heap (one of each per
+    // factor, allocated as the window grew): ask for a later factor's ahead
+    // of its call, or the vtable loads stall on memory (issue #8: most of
+    // this loop's time). A prefetch changes no result.
+    if (i + kPrefetchAhead < nfactors) {
+      const Factor& ahead = factors_[i + kPrefetchAhead];
+      __builtin_prefetch(ahead.cost);
+      __builtin_prefetch(ahead.loss);
+      __builtin_prefetch(ahead.tangent);
+    }
     double* r = &out[f.row];
     double** jp = nullptr;
     if (jacobians) {
