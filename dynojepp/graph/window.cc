@@ -73,9 +73,8 @@ double* Window::AddBlock(const Key& key,
   double* data = block.info.data;
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
-  key_of_data_[data] = key;
   AppendToProgramOrder(&block);
-  blocks_.emplace(key, std::move(block));
+  block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
   return data;
 }
 
@@ -86,7 +85,7 @@ double* Window::AddExternalBlock(const Key& key,
                                  double* data,
                                  const ceres::Manifold* manifold) {
   if (size <= 0 || data == nullptr || blocks_.count(key) > 0 ||
-      key_of_data_.count(data) > 0) {
+      block_of_data_.count(data) > 0) {
     return nullptr;
   }
   if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
@@ -100,9 +99,8 @@ double* Window::AddExternalBlock(const Key& key,
   block.info.data = data;
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
-  key_of_data_[data] = key;
   AppendToProgramOrder(&block);
-  blocks_.emplace(key, std::move(block));
+  block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
   return data;
 }
 
@@ -122,9 +120,9 @@ bool Window::RemoveBlock(const Key& key) {
   // removed by Ceres, in its order.
   problem_->RemoveParameterBlock(data);
   EraseAsCeres(&program_order_, it->second.program_index, [&](double* moved) {
-    return &blocks_.at(key_of_data_.at(moved)).program_index;
+    return &block_of_data_.at(moved)->program_index;
   });
-  key_of_data_.erase(data);
+  block_of_data_.erase(data);
   blocks_.erase(it);
   return true;
 }
@@ -147,10 +145,8 @@ const BlockInfo* Window::Find(const Key& key) const {
 }
 
 const Window::Block* Window::BlockOfData(const double* data) const {
-  auto it = key_of_data_.find(data);
-  if (it == key_of_data_.end()) return nullptr;
-  auto b = blocks_.find(it->second);
-  return b == blocks_.end() ? nullptr : &b->second;
+  auto it = block_of_data_.find(data);
+  return it == block_of_data_.end() ? nullptr : it->second;
 }
 
 const BlockInfo* Window::FindByData(const double* data) const {
@@ -163,6 +159,13 @@ std::vector<Key> Window::Keys() const {
   keys.reserve(blocks_.size());
   for (const auto& kv : blocks_) keys.push_back(kv.first);
   return keys;
+}
+
+std::vector<const BlockInfo*> Window::Blocks() const {
+  std::vector<const BlockInfo*> blocks;
+  blocks.reserve(blocks_.size());
+  for (const auto& kv : blocks_) blocks.push_back(&kv.second.info);
+  return blocks;
 }
 
 std::vector<Key> Window::KeysOfModule(Module module) const {
@@ -332,7 +335,7 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   }
   for (double* data : program_order_) {
     if (in_use.count(data) == 0) continue;
-    const Block& block = blocks_.at(key_of_data_.at(data));
+    const Block& block = *block_of_data_.at(data);
     sub->AddParameterBlock(data,
                            block.info.size,
                            const_cast<ceres::Manifold*>(block.info.manifold));
@@ -370,7 +373,22 @@ void Window::BuildStage(const std::vector<Key>& variable,
     it->second.stage_variable = true;
     it->second.stage_index = -1;
   }
-  for (const OwnedFactor* f : residual_order_) {
+  // The factors are nodes of factors_ and their block lists heap arrays,
+  // scattered as the window grew: prefetch a later factor's node, and its
+  // block list once the node is in (issue #8: pointer chasing was most of
+  // this loop's time). A prefetch changes no result.
+  const size_t nfactors = residual_order_.size();
+  constexpr size_t kNodeAhead = 8, kListAhead = 4;
+  for (size_t i = 0; i < nfactors; ++i) {
+    if (i + kNodeAhead < nfactors) {
+      const char* node =
+          reinterpret_cast<const char*>(residual_order_[i + kNodeAhead]);
+      __builtin_prefetch(node);
+      __builtin_prefetch(node + sizeof(OwnedFactor) - 1);
+    }
+    if (i + kListAhead < nfactors)
+      __builtin_prefetch(residual_order_[i + kListAhead]->blocks.data());
+    const OwnedFactor* f = residual_order_[i];
     bool touches = false;
     for (const Block* b : f->blocks)
       touches = touches || (b->stage == mark && b->stage_variable);

@@ -135,6 +135,9 @@ class Window {
   std::vector<Key> Keys() const;
   std::vector<Key> KeysOfModule(Module module) const;
   std::vector<Key> KeysOfFrame(int64_t frame) const;
+  // Every block's info in key order (Keys()' order): one pass, no lookup
+  // per key.
+  std::vector<const BlockInfo*> Blocks() const;
 
   // Ceres' program order, which Ceres does not expose
   // (Problem::GetParameterBlocks lists by address), mirrored: blocks and
@@ -268,7 +271,8 @@ class Window {
   // Lookup only: nothing that reaches a solve, a marginalisation or a
   // removal iterates these two (their order is the heap's); lists are
   // returned by key or insertion order.
-  std::unordered_map<const double*, Key> key_of_data_;
+  // The block of each storage pointer (std::map nodes are stable).
+  std::unordered_map<const double*, Block*> block_of_data_;
   struct OwnedFactor {
     FactorInfo info;
     std::unique_ptr<ceres::CostFunction> cost;

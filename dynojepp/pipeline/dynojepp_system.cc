@@ -404,9 +404,8 @@ SolveReport DynoJeppSystem::SolveStage(
       std::find(variable_modules.begin(),
                 variable_modules.end(),
                 Module::kEstimation) == variable_modules.end();
-  // One map lookup per block (the block's data pointer is in its info),
-  // then Ceres directly: this runs over every block of the window for each
-  // stage.
+  // One pass over the window's blocks, then Ceres directly: this runs over
+  // every block of the window for each stage.
   // SchurLm takes the stage's variable blocks as a list; whether it
   // supports the stage's options is known below, so until then the held
   // blocks are only collected (frozen only if Ceres solves after all).
@@ -418,8 +417,8 @@ SolveReport DynoJeppSystem::SolveStage(
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;
-  for (const Key& key : window.Keys()) {
-    const BlockInfo* info = window.Find(key);
+  for (const BlockInfo* info : window.Blocks()) {
+    const Key& key = info->key;
     if (problem.IsParameterBlockConstant(info->data)) continue;
     const bool held = objects_only && key.symbol != MotionKey(0, 0).symbol &&
                       key.symbol != DynamicPointKey(0, 0).symbol;

@@ -225,6 +225,21 @@ TEST(Window, BlocksCarryTheirTags) {
   EXPECT_THAT(w.KeysOfFrame(4), ::testing::ElementsAre(Key{'p', 1, 4}));
   EXPECT_THAT(w.KeysOfModule(Module::kEstimation),
               ::testing::ElementsAre(Key{'x', 3, 0}));
+  // Blocks(): every block's info, in Keys()' order.
+  const std::vector<const BlockInfo*> infos = w.Blocks();
+  ASSERT_EQ(infos.size(), 2u);
+  const std::vector<Key> keys = w.Keys();
+  for (size_t i = 0; i < infos.size(); ++i) {
+    EXPECT_EQ(infos[i]->key, keys[i]);
+    EXPECT_EQ(infos[i], w.Find(keys[i]));
+  }
+  EXPECT_EQ(infos[0]->data, b);  // 'p' < 'x'
+  // The data lookup forgets a removed block, and still finds the other.
+  ASSERT_TRUE(w.RemoveBlock({'p', 1, 4}));
+  EXPECT_EQ(w.FindByData(b), nullptr);
+  EXPECT_EQ(w.FindByData(a)->key, (Key{'x', 3, 0}));
+  ASSERT_EQ(w.Blocks().size(), 1u);
+  EXPECT_EQ(w.Blocks()[0]->data, a);
 }
 
 TEST(Window, FactorsAreTaggedAndRemovedWithTheirBlocks) {
