@@ -223,6 +223,9 @@ inline void BlockApply(const double* M, int t, const double* in, double* out) {
 
 // Eliminated blocks up to this tangent size (larger ones stay in F).
 constexpr int kMaxTangent = 16;
+// How many factors ahead the passes over the factors prefetch their cost
+// and loss objects (Build, Evaluate).
+constexpr size_t kPrefetchAhead = 4;
 
 // The linear solvers that solve the LM system exactly (up to round-off).
 bool IsExact(ceres::LinearSolverType type) {
@@ -336,6 +339,12 @@ class SchurLm {
   // (CSR): the factors the elimination couples to the reduced system.
   std::vector<int> e_first_;
   std::vector<Cell> e_cells_;
+  // Per E cell (index into e_cells_) the F cells of its factor (CSR
+  // e_f_first_ over e_f_cells_, copies in the factor's order): the right
+  // side and the back substitution walk them in E order, where a lookup
+  // through factors_ and cells_ is a cache miss per cell (issue #8).
+  std::vector<int> e_f_first_;
+  std::vector<Cell> e_f_cells_;
   // The Schur product's fused path for the usual pattern, a point (3-D E
   // block) whose every coupling factor has one 3 x 6 F cell (its static
   // observations): per such E block its observations (PairObs, CSR
@@ -389,7 +398,15 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   param_data_.clear();
   rows_ = 0;
   scratch_size_ = 0;
-  for (const Window::Stage::Factor& sf : stage_.factors) {
+  const size_t nstage = stage_.factors.size();
+  for (size_t fi = 0; fi < nstage; ++fi) {
+    const Window::Stage::Factor& sf = stage_.factors[fi];
+    // The cost objects are read (num_residuals, TangentSize): prefetched
+    // as in Evaluate.
+    if (fi + kPrefetchAhead < nstage) {
+      __builtin_prefetch(stage_.factors[fi + kPrefetchAhead].cost);
+      __builtin_prefetch(stage_.factors[fi + kPrefetchAhead].tangent);
+    }
     Factor f;
     f.cost = sf.cost;
     f.loss = sf.loss;
@@ -602,12 +619,31 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   }
   for (size_t i = 0; i < e_vars_.size(); ++i) e_first_[i + 1] += e_first_[i];
   e_cells_.assign(e_first_.back(), Cell());
+  e_f_first_.assign(e_cells_.size() + 1, 0);
+  int max_e_rows = 0;
   {
+    // Two passes in factor order (sequential reads): the E cells and their
+    // F cell counts, then the F cells.
     std::vector<int> at(e_first_.begin(), e_first_.end() - 1);
     for (const Factor& f : factors_) {
       if (f.has_e && f.has_f) {
         const Cell& c = cells_[f.cell];
-        e_cells_[at[e_index[c.var]]++] = c;
+        const int a = at[e_index[c.var]]++;
+        e_cells_[a] = c;
+        e_f_first_[a + 1] = f.cells - 1;
+        max_e_rows = std::max(max_e_rows, c.rows);
+      }
+    }
+    for (size_t a = 0; a < e_cells_.size(); ++a)
+      e_f_first_[a + 1] += e_f_first_[a];
+    e_f_cells_.resize(e_f_first_.back());
+    std::copy(e_first_.begin(), e_first_.end() - 1, at.begin());
+    for (const Factor& f : factors_) {
+      if (f.has_e && f.has_f) {
+        const int a = at[e_index[cells_[f.cell].var]]++;
+        std::copy(cells_.begin() + f.cell + 1,
+                  cells_.begin() + f.cell + f.cells,
+                  e_f_cells_.begin() + e_f_first_[a]);
       }
     }
   }
@@ -665,7 +701,7 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   block_diag_.assign(ndiag, 0.0);
   inverse_.assign(ndiag, 0.0);
   rows_a_.assign(rows_, 0.0);
-  rows_b_.assign(rows_, 0.0);
+  rows_b_.assign(std::max(max_e_rows, 1), 0.0);  // one E cell's rows
   step_.assign(dim_, 0.0);
   const int dim_f = dim_ - dim_e_;
   reduced_rhs_.assign(dim_f, 0.0);
@@ -720,9 +756,6 @@ bool SchurLm::EvaluateFixed(double* cost) {
   *cost = total;
   return std::isfinite(total);
 }
-
-// How many factors ahead Evaluate prefetches.
-constexpr size_t kPrefetchAhead = 4;
 
 bool SchurLm::Evaluate(bool jacobians, double* cost_out) {
   if (jacobians) {
@@ -1035,13 +1068,12 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
                       &step_[v.offset]);
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
       const Cell& e = e_cells_[a];
-      double* t = &rows_b_[e.row];
+      double* t = rows_b_.data();
       std::fill(t, t + e.rows, 0.0);
       // t = -J_E w_E; reduced_rhs += J_F^T t.
       MulAdd<-1>(e.kind, &jac_[e.jac], e.rows, e.cols, &step_[v.offset], t);
-      const Factor& f = factors_[e.factor];
-      for (int c = f.cell + 1; c < f.cell + f.cells; ++c) {
-        const Cell& fc = cells_[c];
+      for (int c = e_f_first_[a]; c < e_f_first_[a + 1]; ++c) {
+        const Cell& fc = e_f_cells_[c];
         MulTAdd(
             fc.kind, &jac_[fc.jac], fc.rows, fc.cols, t, &reduced_rhs_[fc.x]);
       }
@@ -1115,11 +1147,10 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
     std::fill(u, u + v.tangent, 0.0);
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
       const Cell& e = e_cells_[a];
-      double* t = &rows_b_[e.row];
+      double* t = rows_b_.data();
       std::fill(t, t + e.rows, 0.0);
-      const Factor& f = factors_[e.factor];
-      for (int c = f.cell + 1; c < f.cell + f.cells; ++c) {
-        const Cell& fc = cells_[c];
+      for (int c = e_f_first_[a]; c < e_f_first_[a + 1]; ++c) {
+        const Cell& fc = e_f_cells_[c];
         MulAdd<1>(fc.kind, &jac_[fc.jac], fc.rows, fc.cols, x + fc.x, t);
       }
       MulTAdd(e.kind, &jac_[e.jac], e.rows, e.cols, t, u);
