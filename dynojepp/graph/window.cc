@@ -75,6 +75,7 @@ double* Window::AddBlock(const Key& key,
       data, size, const_cast<ceres::Manifold*>(manifold));
   AppendToProgramOrder(&block);
   block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
+  block_list_valid_ = false;
   return data;
 }
 
@@ -101,6 +102,7 @@ double* Window::AddExternalBlock(const Key& key,
       data, size, const_cast<ceres::Manifold*>(manifold));
   AppendToProgramOrder(&block);
   block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
+  block_list_valid_ = false;
   return data;
 }
 
@@ -124,6 +126,7 @@ bool Window::RemoveBlock(const Key& key) {
   });
   block_of_data_.erase(data);
   blocks_.erase(it);
+  block_list_valid_ = false;
   return true;
 }
 
@@ -161,17 +164,20 @@ std::vector<Key> Window::Keys() const {
   return keys;
 }
 
-std::vector<const BlockInfo*> Window::Blocks() const {
-  std::vector<const BlockInfo*> blocks;
-  blocks.reserve(blocks_.size());
-  for (const auto& kv : blocks_) blocks.push_back(&kv.second.info);
-  return blocks;
+const std::vector<const BlockInfo*>& Window::Blocks() const {
+  if (!block_list_valid_) {
+    block_list_.clear();
+    block_list_.reserve(blocks_.size());
+    for (const auto& kv : blocks_) block_list_.push_back(&kv.second.info);
+    block_list_valid_ = true;
+  }
+  return block_list_;
 }
 
 std::vector<Key> Window::KeysOfModule(Module module) const {
   std::vector<Key> keys;
-  for (const auto& kv : blocks_) {
-    if (kv.second.info.module == module) keys.push_back(kv.first);
+  for (const BlockInfo* info : Blocks()) {
+    if (info->module == module) keys.push_back(info->key);
   }
   return keys;
 }

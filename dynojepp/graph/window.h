@@ -135,9 +135,11 @@ class Window {
   std::vector<Key> Keys() const;
   std::vector<Key> KeysOfModule(Module module) const;
   std::vector<Key> KeysOfFrame(int64_t frame) const;
-  // Every block's info in key order (Keys()' order): one pass, no lookup
-  // per key.
-  std::vector<const BlockInfo*> Blocks() const;
+  // Every block's info in key order (Keys()' order). Kept between calls
+  // (rebuilt after a block was added or removed; walking the block map is a
+  // cache miss per node, and the stages of a step walk it several times):
+  // valid until a block is added or removed. Not thread-safe.
+  const std::vector<const BlockInfo*>& Blocks() const;
 
   // Ceres' program order, which Ceres does not expose
   // (Problem::GetParameterBlocks lists by address), mirrored: blocks and
@@ -264,6 +266,8 @@ class Window {
 
   std::unique_ptr<ceres::Problem> problem_;
   std::map<Key, Block> blocks_;
+  mutable std::vector<const BlockInfo*> block_list_;  // Blocks()
+  mutable bool block_list_valid_ = false;
   std::vector<double*> program_order_;
   struct OwnedFactor;
   std::vector<OwnedFactor*> residual_order_;  // factors_' nodes are stable

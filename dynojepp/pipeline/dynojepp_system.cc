@@ -417,9 +417,11 @@ SolveReport DynoJeppSystem::SolveStage(
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;
+  // Ceres is asked whether a block is constant (a map lookup) only where
+  // it matters: a held block is not, for a sub-problem (which lists the
+  // variable blocks) or SchurLm (asked if it falls back to Ceres, below).
   for (const BlockInfo* info : window.Blocks()) {
     const Key& key = info->key;
-    if (problem.IsParameterBlockConstant(info->data)) continue;
     const bool held = objects_only && key.symbol != MotionKey(0, 0).symbol &&
                       key.symbol != DynamicPointKey(0, 0).symbol;
     if (held || std::find(variable_modules.begin(),
@@ -430,9 +432,11 @@ SolveReport DynoJeppSystem::SolveStage(
         held_for_native.push_back(info->data);
         continue;
       }
+      if (problem.IsParameterBlockConstant(info->data)) continue;
       problem.SetParameterBlockConstant(info->data);
       frozen.push_back(info->data);
     } else {
+      if (problem.IsParameterBlockConstant(info->data)) continue;
       if (objects_only) ++variable_objects;
       if (subproblem || native) variable.push_back(key);
     }
@@ -512,6 +516,7 @@ SolveReport DynoJeppSystem::SolveStage(
                  options.linear_solver_type != ceres::ITERATIVE_SCHUR)) {
     native = false;
     for (double* data : held_for_native) {
+      if (problem.IsParameterBlockConstant(data)) continue;
       problem.SetParameterBlockConstant(data);
       frozen.push_back(data);
     }

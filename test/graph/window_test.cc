@@ -240,6 +240,14 @@ TEST(Window, BlocksCarryTheirTags) {
   EXPECT_EQ(w.FindByData(a)->key, (Key{'x', 3, 0}));
   ASSERT_EQ(w.Blocks().size(), 1u);
   EXPECT_EQ(w.Blocks()[0]->data, a);
+  // Kept between calls, and rebuilt after a block is added.
+  EXPECT_EQ(&w.Blocks(), &w.Blocks());
+  double c = 2.0;
+  ASSERT_NE(w.AddExternalBlock({'a', 0}, Module::kPlanning, 0, 1, &c), nullptr);
+  ASSERT_EQ(w.Blocks().size(), 2u);
+  EXPECT_EQ(w.Blocks()[0]->data, &c);
+  EXPECT_THAT(w.KeysOfModule(Module::kPlanning),
+              ::testing::ElementsAre(Key{'a', 0, 0}));
 }
 
 TEST(Window, FactorsAreTaggedAndRemovedWithTheirBlocks) {
