@@ -1575,18 +1575,18 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     const Eigen::VectorXd& gv = p.Jtr0;
     const int no = static_cast<int>(io.size());
     const int np = static_cast<int>(ip.size());
+    // (The copies below walk the column-major matrices by column.)
     Eigen::MatrixXd Hpp(np, np);
-    for (int a = 0; a < np; ++a)
-      for (int b = 0; b < np; ++b) Hpp(a, b) = H(ip[a], ip[b]);
+    for (int b = 0; b < np; ++b)
+      for (int a = 0; a < np; ++a) Hpp(a, b) = H(ip[a], ip[b]);
     Eigen::VectorXd gp(np);
     for (int a = 0; a < np; ++a) gp[a] = gv[ip[a]];
     if (no == 0) {
       // Only shared blocks: the whole prior moves (its constant from its
       // square root).
-      for (int a = 0; a < np; ++a) {
-        s[to_s[a]] += gp[a];
-        for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b);
-      }
+      for (int a = 0; a < np; ++a) s[to_s[a]] += gp[a];
+      for (int b = 0; b < np; ++b)
+        for (int a = 0; a < np; ++a) S(to_s[a], to_s[b]) += Hpp(a, b);
       FactorPrior(&p, &(*reports)[g]);
       constant += p.r0.squaredNorm();
       p.r0.resize(0);
@@ -1597,12 +1597,12 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     }
     Eigen::MatrixXd Hoo(no, no), Hop(no, np);
     Eigen::VectorXd go(no);
-    for (int a = 0; a < no; ++a) {
-      go[a] = gv[io[a]];
-      for (int b = 0; b < no; ++b)
+    for (int a = 0; a < no; ++a) go[a] = gv[io[a]];
+    for (int b = 0; b < no; ++b)
+      for (int a = 0; a < no; ++a)
         Hoo(a, b) = 0.5 * (H(io[a], io[b]) + H(io[b], io[a]));
-      for (int b = 0; b < np; ++b) Hop(a, b) = H(io[a], ip[b]);
-    }
+    for (int b = 0; b < np; ++b)
+      for (int a = 0; a < no; ++a) Hop(a, b) = H(io[a], ip[b]);
     // The rows over O: J_O (rows x no) with J_O^T J_O = A and J_O^T r_O = a,
     // and Y (rows x np) with J_O^T Y = B. Upper triangular J_O = L^T when A
     // is certified (Y = L^{-1} B); else A carries a gauge (an object's
@@ -1632,10 +1632,9 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     YtY.selfadjointView<Eigen::Lower>().rankUpdate(Y.transpose());
     YtY.triangularView<Eigen::StrictlyUpper>() = YtY.transpose();
     const Eigen::VectorXd Ytr = Y.transpose() * ro;
-    for (int a = 0; a < np; ++a) {
-      s[to_s[a]] += gp[a] - Ytr[a];
-      for (int b = 0; b < np; ++b) S(to_s[a], to_s[b]) += Hpp(a, b) - YtY(a, b);
-    }
+    for (int a = 0; a < np; ++a) s[to_s[a]] += gp[a] - Ytr[a];
+    for (int b = 0; b < np; ++b)
+      for (int a = 0; a < np; ++a) S(to_s[a], to_s[b]) += Hpp(a, b) - YtY(a, b);
     // The constant: the prior's ||r0||^2 = g^T H^+ g is the rows'
     // ||r_O||^2 plus s_g^T S_g^+ s_g (block elimination); the latter moves,
     // from a root of S_g.
