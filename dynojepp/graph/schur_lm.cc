@@ -691,7 +691,11 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   }
   residuals_.assign(rows_, 0.0);
   candidate_residuals_.assign(rows_, 0.0);
-  jac_.assign(njac, 0.0);
+  // Neither zeroed nor shrunk: every entry is written by its factor's
+  // evaluation before it is read (a cost writes every Jacobian entry asked
+  // for; Ceres checks that on its own path). Zeroing it, or the tail that a
+  // resize after a smaller stage zeroes, was ~1 % of the step (issue #8).
+  if (jac_.size() < static_cast<size_t>(njac)) jac_.resize(njac);
   plus_jac_.assign(nplus, 0.0);
   scratch_.assign(std::max(scratch_size_, 1), 0.0);
   jac_ptrs_.assign(params_.size(), nullptr);
