@@ -366,6 +366,9 @@ class SchurLm {
       scratch_;
   std::vector<double> gradient_, diagonal_, damping_;
   std::vector<double> block_diag_, inverse_;  // per var: J^T J block, inverse
+  // Scratch: rows_a_ one entry per row (the Schur product, the model cost
+  // change), rows_b_ one E cell's rows (the right side, the back
+  // substitution).
   std::vector<double> rows_a_, rows_b_;
   std::vector<double> step_, reduced_rhs_;
   std::vector<double> cg_r_, cg_z_, cg_p_, cg_q_, cg_x_;

@@ -131,7 +131,8 @@ class Window {
   double* Data(const Key& key) const;  // nullptr if unknown
   const BlockInfo* Find(const Key& key) const;
   const BlockInfo* FindByData(const double* data) const;
-  // All keys (sorted), or those of one module / one frame.
+  // All keys (sorted), or those of one module / one frame. (KeysOfModule
+  // walks Blocks(), so it is not thread-safe either.)
   std::vector<Key> Keys() const;
   std::vector<Key> KeysOfModule(Module module) const;
   std::vector<Key> KeysOfFrame(int64_t frame) const;
