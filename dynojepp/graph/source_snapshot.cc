@@ -23,16 +23,18 @@ bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
   // a source); the pointers are filled in once sources_ stops growing.
   std::vector<std::pair<const DirectedCostFunction*, std::vector<int>>> found;
   const size_t n = residual_blocks.size();
+  constexpr size_t kBlockAhead = 8, kCostAhead = 4;
   for (size_t r = 0; r < n; ++r) {
     const ceres::ResidualBlockId id = residual_blocks[r];
     // The residual blocks and their costs are scattered over the heap:
     // prefetch a later residual block, and the cost of a nearer one once its
     // block is in (issue #8: the type test stalled on memory). A prefetch
     // changes no result.
-    if (r + 8 < n) __builtin_prefetch(residual_blocks[r + 8]);
-    if (r + 4 < n) {
-      __builtin_prefetch(
-          problem.GetCostFunctionForResidualBlock(residual_blocks[r + 4]));
+    if (r + kBlockAhead < n)
+      __builtin_prefetch(residual_blocks[r + kBlockAhead]);
+    if (r + kCostAhead < n) {
+      __builtin_prefetch(problem.GetCostFunctionForResidualBlock(
+          residual_blocks[r + kCostAhead]));
     }
     // DirectedCostFunction is final: an exact type test is the same as a
     // dynamic_cast and cheaper (this runs over every residual block of the

@@ -417,6 +417,12 @@ SolveReport DynoJeppSystem::SolveStage(
   std::vector<double*> frozen;
   std::vector<Key> variable;
   int variable_objects = 0;
+  // Holds a variable block for this stage (set variable again at its end).
+  auto freeze = [&problem, &frozen](double* data) {
+    if (problem.IsParameterBlockConstant(data)) return;
+    problem.SetParameterBlockConstant(data);
+    frozen.push_back(data);
+  };
   // Ceres is asked whether a block is constant (a map lookup) only where
   // it matters: a held block is not, for a sub-problem (which lists the
   // variable blocks) or SchurLm (asked if it falls back to Ceres, below).
@@ -432,9 +438,7 @@ SolveReport DynoJeppSystem::SolveStage(
         held_for_native.push_back(info->data);
         continue;
       }
-      if (problem.IsParameterBlockConstant(info->data)) continue;
-      problem.SetParameterBlockConstant(info->data);
-      frozen.push_back(info->data);
+      freeze(info->data);
     } else {
       if (problem.IsParameterBlockConstant(info->data)) continue;
       if (objects_only) ++variable_objects;
@@ -515,11 +519,7 @@ SolveReport DynoJeppSystem::SolveStage(
   if (native && (!SchurLmSupports(options) ||
                  options.linear_solver_type != ceres::ITERATIVE_SCHUR)) {
     native = false;
-    for (double* data : held_for_native) {
-      if (problem.IsParameterBlockConstant(data)) continue;
-      problem.SetParameterBlockConstant(data);
-      frozen.push_back(data);
-    }
+    for (double* data : held_for_native) freeze(data);
   }
   // SchurLmSolve on the window's stage, with the factors touching no stage
   // block counted (the estimation stage) or not (a sub-problem stage).
