@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -548,8 +549,17 @@ void Estimator::UpdateSurfaces() {
     }
   }
   const Eigen::Vector3d t_bc = options_.T_body_camera.translation();
-  for (const auto& [key, last] : point_last_frame_) {
-    if (key.symbol != 'm') continue;
+  // The dynamic points only: the keys are ordered by symbol first, so they
+  // are one run of the map, after the static points' (issue #8: most of the
+  // map, walked node by node, for nothing).
+  const Key first_dynamic{'m',
+                          std::numeric_limits<int64_t>::min(),
+                          std::numeric_limits<int64_t>::min()};
+  for (auto it = point_last_frame_.lower_bound(first_dynamic);
+       it != point_last_frame_.end() && it->first.symbol == 'm';
+       ++it) {
+    const Key& key = it->first;
+    const int64_t last = it->second;
     const int64_t object = track_object_.at(key.i);
     const ObjectState& o = objects_.at(object);
     if (key.j != o.keyframe) continue;
