@@ -160,9 +160,28 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
                                   ceres::Problem* problem,
                                   int max_rounds,
                                   const Minimizer& minimizer) {
+  return Solve(options, problem, max_rounds, minimizer, nullptr);
+}
+
+SolveReport DirectedSolver::Solve(
+    const ceres::Solver::Options& options,
+    ceres::Problem* problem,
+    int max_rounds,
+    const Minimizer& minimizer,
+    const std::vector<ceres::ResidualBlockId>* residuals) {
   const auto start = std::chrono::steady_clock::now();
   SolveReport report;
   report.policy = policy_;
+  if (residuals != nullptr && !minimizer) {
+    report.message =
+        "a solve over some of a problem's residual blocks needs a minimiser";
+    return report;
+  }
+  // The objective's true cost: the whole problem's, or the listed blocks'.
+  auto true_cost = [problem, residuals](double* cost) {
+    return residuals != nullptr ? SumCosts(*problem, *residuals, cost)
+                                : TrueCost(problem, cost);
+  };
   const bool per_linearisation =
       policy_ == DirectedPolicy::kFrozenAtLinearisation;
   if (per_linearisation && minimizer) {
@@ -184,7 +203,7 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   if (evaluate_initial) {
     const int callbacks_before = snapshot_.num_callbacks();
     ++report.true_cost_evaluations;
-    if (!TrueCost(problem, &report.initial_cost)) {
+    if (!true_cost(&report.initial_cost)) {
       report.message = "the initial cost could not be evaluated";
       return report;
     }
@@ -202,7 +221,10 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   if (policy_ == DirectedPolicy::kNonmonotonic) {
     solver_options.use_nonmonotonic_steps = true;
   }
-  if (UsesSnapshot() && !snapshot_.Engage(*problem, &report.message)) {
+  if (UsesSnapshot() &&
+      !(residuals != nullptr
+            ? snapshot_.Engage(*problem, *residuals, &report.message)
+            : snapshot_.Engage(*problem, &report.message))) {
     return report;
   }
   const bool per_solve = policy_ == DirectedPolicy::kFrozenPerSolve;
@@ -309,7 +331,7 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
   report.iterations = report.successful_steps + report.unsuccessful_steps;
   if (!have_initial) {
     ++report.true_cost_evaluations;
-    if (!TrueCost(problem, &report.initial_cost)) {
+    if (!true_cost(&report.initial_cost)) {
       report.message += " (the initial cost could not be evaluated)";
     }
   }
@@ -326,7 +348,7 @@ SolveReport DirectedSolver::Solve(const ceres::Solver::Options& options,
     report.final_cost = ceres_final;
   } else {
     ++report.true_cost_evaluations;
-    if (!TrueCost(problem, &report.final_cost)) {
+    if (!true_cost(&report.final_cost)) {
       report.termination = ceres::FAILURE;
       report.message += " (the final cost could not be evaluated)";
     }

@@ -201,6 +201,19 @@ class DirectedSolver {
                     ceres::Problem* problem,
                     int max_rounds,
                     const Minimizer& minimizer);
+  // As above, with the objective the residual blocks `residuals` of
+  // `problem` alone (nullptr: all of them): the minimiser solves over them
+  // (e.g. SchurLmSolve on a window stage without the factors touching no
+  // stage block), the snapshot binds only their directed factors and the
+  // true costs sum only theirs. The same solve as on a sub-problem of just
+  // those residual blocks in that order (Window::SubProblem), without
+  // building it. Needs a minimiser (ceres::Solve would solve all of
+  // `problem`; a failed report otherwise).
+  SolveReport Solve(const ceres::Solver::Options& options,
+                    ceres::Problem* problem,
+                    int max_rounds,
+                    const Minimizer& minimizer,
+                    const std::vector<ceres::ResidualBlockId>* residuals);
 
   const SourceSnapshot& snapshot() const { return snapshot_; }
 

@@ -15,9 +15,16 @@ namespace dynojepp {
 static_assert(std::is_final_v<DirectedCostFunction>);
 
 bool SourceSnapshot::Engage(const ceres::Problem& problem, std::string* error) {
-  Disengage();
   std::vector<ceres::ResidualBlockId> residual_blocks;
   problem.GetResidualBlocks(&residual_blocks);
+  return Engage(problem, residual_blocks, error);
+}
+
+bool SourceSnapshot::Engage(
+    const ceres::Problem& problem,
+    const std::vector<ceres::ResidualBlockId>& residual_blocks,
+    std::string* error) {
+  Disengage();
   std::vector<double*> blocks;
   // Per bound factor, the index into sources_ of each of its blocks (-1: not
   // a source); the pointers are filled in once sources_ stops growing.

@@ -60,6 +60,12 @@ class SourceSnapshot final : public ceres::EvaluationCallback {
   // bound cost function object is shared by residual blocks with different
   // source blocks.
   bool Engage(const ceres::Problem& problem, std::string* error = nullptr);
+  // As Engage, over the residual blocks `residuals` of `problem` only (in
+  // that order; e.g. one stage's factors of a larger problem, in the order
+  // of that stage's sub-problem).
+  bool Engage(const ceres::Problem& problem,
+              const std::vector<ceres::ResidualBlockId>& residuals,
+              std::string* error = nullptr);
   // Stops the substitution: directed factors read live values again (as
   // Problem::Evaluate, ceres::Covariance and plain residual evaluations after
   // a solve must).

@@ -318,6 +318,13 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfAny(
   return touching;
 }
 
+std::vector<ceres::ResidualBlockId> Window::StageResiduals(
+    const std::vector<Key>& variable) const {
+  std::vector<ceres::ResidualBlockId> ids = Touching(variable);
+  SortByProgramOrder(&ids);  // also removes the repeats
+  return ids;
+}
+
 std::unique_ptr<ceres::Problem> Window::SubProblem(
     const std::vector<Key>& variable) const {
   ceres::Problem::Options options;
@@ -328,8 +335,7 @@ std::unique_ptr<ceres::Problem> Window::SubProblem(
   // Every factor and block was checked when it entered the window.
   options.disable_all_safety_checks = true;
   auto sub = std::make_unique<ceres::Problem>(options);
-  std::vector<ceres::ResidualBlockId> ids = Touching(variable);
-  SortByProgramOrder(&ids);  // also removes the repeats
+  const std::vector<ceres::ResidualBlockId> ids = StageResiduals(variable);
   std::unordered_set<const double*> is_variable, in_use;
   for (const Key& key : variable) {
     if (const double* d = Data(key)) is_variable.insert(d);
@@ -379,22 +385,7 @@ void Window::BuildStage(const std::vector<Key>& variable,
     it->second.stage_variable = true;
     it->second.stage_index = -1;
   }
-  // The factors are nodes of factors_ and their block lists heap arrays,
-  // scattered as the window grew: prefetch a later factor's node, and its
-  // block list once the node is in (issue #8: pointer chasing was most of
-  // this loop's time). A prefetch changes no result.
-  const size_t nfactors = residual_order_.size();
-  constexpr size_t kNodeAhead = 8, kListAhead = 4;
-  for (size_t i = 0; i < nfactors; ++i) {
-    if (i + kNodeAhead < nfactors) {
-      const char* node =
-          reinterpret_cast<const char*>(residual_order_[i + kNodeAhead]);
-      __builtin_prefetch(node);
-      __builtin_prefetch(node + sizeof(OwnedFactor) - 1);
-    }
-    if (i + kListAhead < nfactors)
-      __builtin_prefetch(residual_order_[i + kListAhead]->blocks.data());
-    const OwnedFactor* f = residual_order_[i];
+  auto list = [&](const OwnedFactor* f) {
     bool touches = false;
     for (const Block* b : f->blocks)
       touches = touches || (b->stage == mark && b->stage_variable);
@@ -404,13 +395,13 @@ void Window::BuildStage(const std::vector<Key>& variable,
     out.loss = f->loss.get();
     out.tangent = f->tangent;
     if (!touches) {
-      if (!fixed) continue;
+      if (!fixed) return;
       out.first = static_cast<int>(stage->fixed_data.size());
       out.count = static_cast<int>(f->blocks.size());
       for (const Block* b : f->blocks)
         stage->fixed_data.push_back(b->info.data);
       stage->fixed.push_back(out);
-      continue;
+      return;
     }
     out.first = static_cast<int>(stage->block_indices.size());
     out.count = static_cast<int>(f->blocks.size());
@@ -429,6 +420,51 @@ void Window::BuildStage(const std::vector<Key>& variable,
       stage->block_indices.push_back(b->stage_index);
     }
     stage->factors.push_back(out);
+  };
+  if (!fixed) {
+    // Only the factors touching a variable block are listed: gathered from
+    // Ceres' residual set of each variable block (enable_fast_removal) and
+    // put in program order, the order of the walk below, instead of
+    // walking every factor (issue #8: a downstream stage's few hundred
+    // factors in a window of thousands).
+    std::vector<const OwnedFactor*>& candidates = stage_candidates_;
+    candidates.clear();
+    for (const Key& key : variable) {
+      auto it = blocks_.find(key);
+      if (it == blocks_.end()) continue;
+      problem_->GetResidualBlocksForParameterBlock(it->second.info.data,
+                                                   &stage_ids_);
+      for (ceres::ResidualBlockId id : stage_ids_) {
+        auto f = factors_.find(id);
+        if (f != factors_.end()) candidates.push_back(&f->second);
+      }
+    }
+    std::sort(candidates.begin(),
+              candidates.end(),
+              [](const OwnedFactor* a, const OwnedFactor* b) {
+                return a->program_index < b->program_index;
+              });
+    candidates.erase(std::unique(candidates.begin(), candidates.end()),
+                     candidates.end());
+    for (const OwnedFactor* f : candidates) list(f);
+    return;
+  }
+  // The factors are nodes of factors_ and their block lists heap arrays,
+  // scattered as the window grew: prefetch a later factor's node, and its
+  // block list once the node is in (issue #8: pointer chasing was most of
+  // this loop's time). A prefetch changes no result.
+  const size_t nfactors = residual_order_.size();
+  constexpr size_t kNodeAhead = 8, kListAhead = 4;
+  for (size_t i = 0; i < nfactors; ++i) {
+    if (i + kNodeAhead < nfactors) {
+      const char* node =
+          reinterpret_cast<const char*>(residual_order_[i + kNodeAhead]);
+      __builtin_prefetch(node);
+      __builtin_prefetch(node + sizeof(OwnedFactor) - 1);
+    }
+    if (i + kListAhead < nfactors)
+      __builtin_prefetch(residual_order_[i + kListAhead]->blocks.data());
+    list(residual_order_[i]);
   }
 }
 

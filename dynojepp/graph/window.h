@@ -166,6 +166,10 @@ class Window {
   // "Performance", session 11). Its costs are those of its factors alone.
   std::unique_ptr<ceres::Problem> SubProblem(
       const std::vector<Key>& variable) const;
+  // The factors touching any of `variable` in program order: the residual
+  // blocks of SubProblem(variable), as problem()'s ids.
+  std::vector<ceres::ResidualBlockId> StageResiduals(
+      const std::vector<Key>& variable) const;
 
   // The same stage for a minimiser other than Ceres' (graph/schur_lm.h): the
   // factors touching any of `variable` in program order (the residual
@@ -273,6 +277,9 @@ class Window {
   struct OwnedFactor;
   std::vector<OwnedFactor*> residual_order_;  // factors_' nodes are stable
   mutable uint64_t stage_count_ = 0;
+  // BuildStage's scratch without `fixed` (kept for their capacity).
+  mutable std::vector<ceres::ResidualBlockId> stage_ids_;
+  mutable std::vector<const OwnedFactor*> stage_candidates_;
   // Lookup only: nothing that reaches a solve, a marginalisation or a
   // removal iterates these two (their order is the heap's); lists are
   // returned by key or insertion order.

@@ -512,8 +512,6 @@ SolveReport DynoJeppSystem::SolveStage(
       options.callbacks.push_back(step_limit.get());
     }
   }
-  std::unique_ptr<ceres::Problem> stage_problem;
-  if (subproblem) stage_problem = window.SubProblem(variable);
   // (SchurLm's exact solvers are for the banded downstream stages: the
   // estimation stage takes it with CG only.)
   if (native && (!SchurLmSupports(options) ||
@@ -536,21 +534,34 @@ SolveReport DynoJeppSystem::SolveStage(
                    schur_lm_workspace_.get());
     };
   };
+  // A sub-problem stage that SchurLm solves is solved on its own factors,
+  // as Ceres on the sub-problem, and DirectedSolver reads those factors of
+  // the window (sources, true costs) in the sub-problem's order: the
+  // sub-problem itself is not built (issue #8).
+  const bool native_subproblem =
+      subproblem && config_.native_downstream &&
+      config_.policy != DirectedPolicy::kFrozenAtLinearisation &&
+      SchurLmSupports(options);
   DirectedSolver::Minimizer minimizer;
   if (native) {
     minimizer = native_minimizer(/*fixed_factors=*/true);
-  } else if (subproblem && config_.native_downstream &&
-             config_.policy != DirectedPolicy::kFrozenAtLinearisation &&
-             SchurLmSupports(options)) {
-    // The stage's own factors, as Ceres on the sub-problem (which
-    // DirectedSolver still reads: sources, true costs).
+  } else if (native_subproblem) {
     minimizer = native_minimizer(/*fixed_factors=*/false);
+  }
+  std::unique_ptr<ceres::Problem> stage_problem;
+  std::vector<ceres::ResidualBlockId> stage_residuals;
+  if (native_subproblem) {
+    stage_residuals = window.StageResiduals(variable);
+  } else if (subproblem) {
+    stage_problem = window.SubProblem(variable);
   }
   SolveReport report =
       solver_.Solve(options,
-                    subproblem ? stage_problem.get() : &window.problem(),
+                    subproblem && !native_subproblem ? stage_problem.get()
+                                                     : &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds,
-                    minimizer);
+                    minimizer,
+                    native_subproblem ? &stage_residuals : nullptr);
   for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }

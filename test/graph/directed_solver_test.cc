@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "ceres/ceres.h"
+#include "dynojepp/graph/schur_lm.h"
+#include "dynojepp/graph/window.h"
 #include "dynojepp/toy/policy_problems.h"
 #include "dynojepp/toy/toy_graph.h"
 #include "gtest/gtest.h"
@@ -297,6 +299,116 @@ TEST(DirectedSolverTest, NothingVariableCountsNoSteps) {
   EXPECT_EQ(x, 1.0);
   EXPECT_EQ(report.initial_cost, 0.5);  // Ceres' fixed cost
   EXPECT_EQ(report.final_cost, 0.5);
+}
+
+// r = b - a - d.
+struct Gap {
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    r[0] = b[0] - a[0] - T(d);
+    return true;
+  }
+  double d;
+};
+
+// A window with an estimation chain x_i and a plan p_i: directed factors
+// from x_7 (source) to each p_i (Cauchy loss), a chain over the p_i, and a
+// directed factor inside the estimation chain, outside the plan's stage.
+struct PlanWindow {
+  PlanWindow() {
+    const auto gap = [this](double d, std::vector<int> sources) {
+      ceres::CostFunction* cost =
+          new ceres::AutoDiffCostFunction<Gap, 1, 1, 1>(new Gap{d});
+      return sources.empty() ? cost
+                             : solver.MakeDirected(cost, std::move(sources));
+    };
+    for (int i = 0; i < 8; ++i) {
+      const double init = 0.9 * i;
+      window.AddBlock(Key{'x', i, 0}, Module::kEstimation, i, 1, &init);
+      if (i > 0) {
+        window.AddFactor(
+            Module::kEstimation,
+            gap(1.0, i == 1 ? std::vector<int>{0} : std::vector<int>{}),
+            nullptr,
+            std::vector<Key>{Key{'x', i - 1, 0}, Key{'x', i, 0}});
+      }
+    }
+    const double zero = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      const Key p{'p', i, 0};
+      window.AddBlock(p, Module::kPlanning, 8, 1, &zero);
+      plan.push_back(p);
+      window.AddFactor(Module::kPlanning,
+                       gap(0.5 * i + 0.3, {0}),
+                       new ceres::CauchyLoss(1.0),
+                       std::vector<Key>{Key{'x', 7, 0}, p});
+      if (i > 0) {
+        window.AddFactor(Module::kPlanning,
+                         gap(0.4, {}),
+                         nullptr,
+                         std::vector<Key>{Key{'p', i - 1, 0}, p});
+      }
+    }
+  }
+  DirectedSolver::Minimizer Minimizer() {
+    return [this](const ceres::Solver::Options& o,
+                  ceres::Problem*,
+                  ceres::Solver::Summary* summary) {
+      SchurLmSolve(o, &window, plan, summary, /*fixed_factors=*/false);
+    };
+  }
+  DirectedSolver solver;
+  Window window;
+  std::vector<Key> plan;
+};
+
+// A window stage solved by a minimiser over the window's stage residual
+// blocks (Solve with `residuals`, the pipeline's downstream stages) is the
+// solve on the stage's sub-problem (Window::SubProblem): the same plan bit
+// for bit and the same report, also with the true costs evaluated (summed
+// over the listed blocks, against Problem::Evaluate of the sub-problem).
+// Without a minimiser such a solve is refused.
+TEST(DirectedSolverTest, StageResidualsSolveAsTheSubProblem) {
+  ceres::Solver::Options options = TightSolverOptions();
+  options.linear_solver_type = ceres::SPARSE_SCHUR;
+  for (const bool evaluate : {false, true}) {
+    SCOPED_TRACE(evaluate);
+    PlanWindow listed, sub;
+    listed.solver.set_evaluate_true_costs(evaluate);
+    sub.solver.set_evaluate_true_costs(evaluate);
+    const std::vector<ceres::ResidualBlockId> residuals =
+        listed.window.StageResiduals(listed.plan);
+    ASSERT_EQ(residuals.size(), 11u);
+    const SolveReport a = listed.solver.Solve(
+        options, &listed.window.problem(), 1, listed.Minimizer(), &residuals);
+    const std::unique_ptr<ceres::Problem> problem =
+        sub.window.SubProblem(sub.plan);
+    const SolveReport b =
+        sub.solver.Solve(options, problem.get(), 1, sub.Minimizer());
+    ASSERT_TRUE(a.usable()) << a.message;
+    ASSERT_TRUE(b.usable()) << b.message;
+    EXPECT_GT(a.iterations, 2);
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(a.true_cost_evaluations, evaluate ? 2 : 0);
+    EXPECT_EQ(a.true_cost_evaluations, b.true_cost_evaluations);
+    EXPECT_NEAR(a.initial_cost, b.initial_cost, 1e-14 * b.initial_cost);
+    EXPECT_NEAR(a.final_cost, b.final_cost, 1e-14 * b.initial_cost);
+    EXPECT_LT(a.final_cost, 0.5 * a.initial_cost);
+    for (size_t i = 0; i < listed.plan.size(); ++i) {
+      EXPECT_EQ(*listed.window.Data(listed.plan[i]),
+                *sub.window.Data(sub.plan[i]))
+          << i;
+    }
+    EXPECT_EQ(*listed.window.Data(Key{'x', 7, 0}), 0.9 * 7);
+  }
+  PlanWindow refused;
+  const std::vector<ceres::ResidualBlockId> residuals =
+      refused.window.StageResiduals(refused.plan);
+  const SolveReport r = refused.solver.Solve(
+      options, &refused.window.problem(), 1, nullptr, &residuals);
+  EXPECT_FALSE(r.usable());
+  EXPECT_NE(r.message.find("minimiser"), std::string::npos);
+  EXPECT_EQ(*refused.window.Data(refused.plan[3]), 0.0);
 }
 
 TEST(DirectedSolverTest, OptionsFollowThePolicy) {

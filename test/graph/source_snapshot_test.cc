@@ -138,6 +138,35 @@ TEST(SourceSnapshotTest, FactorAddedAfterEngageFailsItsEvaluation) {
       problem.EvaluateResidualBlock(late, false, &cost, nullptr, nullptr));
 }
 
+// Engaged over some of the problem's residual blocks, the snapshot binds
+// the directed factors among them alone: an unlisted one fails its
+// evaluation meanwhile, as one added after Engage does.
+TEST(SourceSnapshotTest, EngagesOnlyTheListedResidualBlocks) {
+  double a = 1.0, b = 5.0, c = 2.0, d = 9.0;
+  SourceSnapshot snapshot;
+  ceres::Problem problem;
+  const ceres::ResidualBlockId listed = problem.AddResidualBlock(
+      MakeDirected(NewStep(), {0}, &snapshot), nullptr, &a, &b);
+  const ceres::ResidualBlockId other = problem.AddResidualBlock(
+      MakeDirected(NewStep(), {0}, &snapshot), nullptr, &c, &d);
+  problem.AddResidualBlock(NewStep(), nullptr, &b, &d);
+  const std::vector<ceres::ResidualBlockId> ids = {listed};
+  ASSERT_TRUE(snapshot.Engage(problem, ids));
+  EXPECT_EQ(snapshot.num_tracked_blocks(), 1);
+  a = 3.0;
+  c = 4.0;
+  EXPECT_DOUBLE_EQ(EvaluateResidual(&problem, listed), 3.0);  // a frozen at 1
+  double cost = 0.0;
+  EXPECT_FALSE(
+      problem.EvaluateResidualBlock(other, false, &cost, nullptr, nullptr));
+  // Engage(problem): every residual block.
+  ASSERT_TRUE(snapshot.Engage(problem));
+  EXPECT_EQ(snapshot.num_tracked_blocks(), 2);
+  c = 0.0;
+  EXPECT_DOUBLE_EQ(EvaluateResidual(&problem, other), 4.0);  // c frozen at 4
+  snapshot.Disengage();
+}
+
 TEST(SourceSnapshotTest, RejectsASharedCostFunctionWithDifferentSources) {
   double a = 1.0, b = 2.0, c = 3.0;
   SourceSnapshot snapshot;

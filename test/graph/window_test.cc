@@ -206,6 +206,90 @@ TEST(Window, SubProblemSolvesAsTheHeldWindow) {
   }
 }
 
+// BuildStage without the fixed factors gathers the stage's factors from the
+// variable blocks' residual sets instead of walking every factor: it lists
+// what the walk (BuildStage with them) lists as the stage's factors, in the
+// same program order with the same blocks, and StageResiduals names the
+// same factors. The window's program order is not its insertion order
+// (removals), and the stages include an unknown key, a repeated key and a
+// factor touching two variable blocks.
+TEST(Window, StageWithoutFixedFactorsListsWhatTheWalkLists) {
+  Window w;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  for (int i = 0; i < 30; ++i) {
+    const double init = i + noise(rng);
+    w.AddBlock(Key{'x', i, 0}, Module::kEstimation, i, 1, &init);
+    if (i > 0) {
+      w.AddFactor(Module::kEstimation,
+                  MakeDifference(1.0),
+                  i % 3 == 0 ? new ceres::HuberLoss(0.5) : nullptr,
+                  std::vector<Key>{Key{'x', i - 1, 0}, Key{'x', i, 0}});
+    }
+    if (i % 4 == 0) {
+      w.AddFactor(Module::kEstimation,
+                  new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(i)),
+                  nullptr,
+                  std::vector<Key>{Key{'x', i, 0}});
+    }
+  }
+  const double zero = 0.0;
+  for (int i = 0; i < 10; ++i) {
+    w.AddBlock(Key{'p', i, 0}, Module::kPlanning, 0, 1, &zero);
+    w.AddFactor(Module::kPlanning,
+                MakeDifference(0.5 * i),
+                nullptr,
+                std::vector<Key>{Key{'x', 20 + i % 5, 0}, Key{'p', i, 0}});
+    if (i > 0) {
+      w.AddFactor(Module::kPlanning,
+                  MakeDifference(0.5),
+                  new ceres::CauchyLoss(1.0),
+                  std::vector<Key>{Key{'p', i - 1, 0}, Key{'p', i, 0}});
+    }
+  }
+  for (int i : {2, 11, 23}) w.RemoveBlock(Key{'x', i, 0});
+  w.RemoveBlock(Key{'p', 6, 0});
+
+  std::vector<Key> plan;
+  for (int i = 0; i < 10; ++i)
+    if (i != 6) plan.push_back(Key{'p', i, 0});
+  std::vector<Key> mixed = {Key{'p', 3, 0},
+                            Key{'x', 21, 0},
+                            Key{'x', 11, 0},  // removed: unknown
+                            Key{'x', 7, 0},
+                            Key{'p', 3, 0},  // repeated
+                            Key{'x', 8, 0}};
+  std::vector<Key> all;
+  for (const BlockInfo* info : w.Blocks()) all.push_back(info->key);
+  for (const std::vector<Key>* variable : {&plan, &mixed, &all}) {
+    SCOPED_TRACE(variable->size());
+    Window::Stage gathered, walked;
+    w.BuildStage(*variable, &gathered, /*fixed=*/false);
+    w.BuildStage(*variable, &walked, /*fixed=*/true);
+    EXPECT_TRUE(gathered.fixed.empty());
+    EXPECT_TRUE(gathered.fixed_data.empty());
+    EXPECT_EQ(gathered.blocks, walked.blocks);
+    EXPECT_EQ(gathered.variable, walked.variable);
+    EXPECT_EQ(gathered.program_index, walked.program_index);
+    EXPECT_EQ(gathered.block_indices, walked.block_indices);
+    ASSERT_EQ(gathered.factors.size(), walked.factors.size());
+    ASSERT_FALSE(gathered.factors.empty());
+    std::vector<ceres::ResidualBlockId> ids;
+    for (size_t f = 0; f < walked.factors.size(); ++f) {
+      const Window::Stage::Factor& a = gathered.factors[f];
+      const Window::Stage::Factor& b = walked.factors[f];
+      EXPECT_EQ(a.id, b.id) << f;
+      EXPECT_EQ(a.cost, b.cost) << f;
+      EXPECT_EQ(a.loss, b.loss) << f;
+      EXPECT_EQ(a.tangent, b.tangent) << f;
+      EXPECT_EQ(a.first, b.first) << f;
+      EXPECT_EQ(a.count, b.count) << f;
+      ids.push_back(b.id);
+    }
+    EXPECT_EQ(w.StageResiduals(*variable), ids);
+  }
+}
+
 TEST(Window, BlocksCarryTheirTags) {
   Window w;
   const double x = 1.0;
