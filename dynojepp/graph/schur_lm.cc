@@ -100,8 +100,17 @@ DYNOJEPP_INLINE void MulAdd(CellKind kind,
                             double* z) {
   WithCell(kind, J, rows, cols, [&](const auto& m) {
     using M = std::decay_t<decltype(m)>;
-    FixedVec<M::RowsAtCompileTime>(z, m.rows()).noalias() +=
-        Sign * (m * ConstFixedVec<M::ColsAtCompileTime>(x, m.cols()));
+    FixedVec<M::RowsAtCompileTime> out(z, m.rows());
+    const ConstFixedVec<M::ColsAtCompileTime> v(x, m.cols());
+    // Not out += Sign * (m * v): Eigen moves the factor onto m and
+    // evaluates (Sign m) v coefficient by coefficient in a call per
+    // coefficient (issue #8: ~2 % of the step in the model-cost loop). The
+    // same products and sums, so the same bits.
+    if constexpr (Sign > 0) {
+      out.noalias() += m * v;
+    } else {
+      out.noalias() -= m * v;
+    }
   });
 }
 
