@@ -58,7 +58,7 @@ double* Window::AddBlock(const Key& key,
                          int size,
                          const double* init,
                          const ceres::Manifold* manifold) {
-  if (size <= 0 || init == nullptr || blocks_.count(key) > 0) return nullptr;
+  if (size <= 0 || init == nullptr || Has(key)) return nullptr;
   if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
   Block block;
   block.storage.reset(new double[size]);
@@ -74,7 +74,9 @@ double* Window::AddBlock(const Key& key,
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
   AppendToProgramOrder(&block);
-  block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
+  Block* added = &blocks_.emplace(key, std::move(block)).first->second;
+  block_of_data_[data] = added;
+  block_of_key_[key] = added;
   block_list_valid_ = false;
   return data;
 }
@@ -85,7 +87,7 @@ double* Window::AddExternalBlock(const Key& key,
                                  int size,
                                  double* data,
                                  const ceres::Manifold* manifold) {
-  if (size <= 0 || data == nullptr || blocks_.count(key) > 0 ||
+  if (size <= 0 || data == nullptr || Has(key) ||
       block_of_data_.count(data) > 0) {
     return nullptr;
   }
@@ -101,7 +103,9 @@ double* Window::AddExternalBlock(const Key& key,
   problem_->AddParameterBlock(
       data, size, const_cast<ceres::Manifold*>(manifold));
   AppendToProgramOrder(&block);
-  block_of_data_[data] = &blocks_.emplace(key, std::move(block)).first->second;
+  Block* added = &blocks_.emplace(key, std::move(block)).first->second;
+  block_of_data_[data] = added;
+  block_of_key_[key] = added;
   block_list_valid_ = false;
   return data;
 }
@@ -125,6 +129,7 @@ bool Window::RemoveBlock(const Key& key) {
     return &block_of_data_.at(moved)->program_index;
   });
   block_of_data_.erase(data);
+  block_of_key_.erase(key);
   blocks_.erase(it);
   block_list_valid_ = false;
   return true;
@@ -135,7 +140,7 @@ void Window::AppendToProgramOrder(Block* block) {
   program_order_.push_back(block->info.data);
 }
 
-bool Window::Has(const Key& key) const { return blocks_.count(key) > 0; }
+bool Window::Has(const Key& key) const { return block_of_key_.count(key) > 0; }
 
 double* Window::Data(const Key& key) const {
   const BlockInfo* info = Find(key);
@@ -143,8 +148,8 @@ double* Window::Data(const Key& key) const {
 }
 
 const BlockInfo* Window::Find(const Key& key) const {
-  auto it = blocks_.find(key);
-  return it == blocks_.end() ? nullptr : &it->second.info;
+  auto it = block_of_key_.find(key);
+  return it == block_of_key_.end() ? nullptr : &it->second->info;
 }
 
 const Window::Block* Window::BlockOfData(const double* data) const {
@@ -379,11 +384,11 @@ void Window::BuildStage(const std::vector<Key>& variable,
   stage->fixed_data.clear();
   const uint64_t mark = ++stage_count_;
   for (const Key& key : variable) {
-    auto it = blocks_.find(key);
-    if (it == blocks_.end()) continue;
-    it->second.stage = mark;
-    it->second.stage_variable = true;
-    it->second.stage_index = -1;
+    auto it = block_of_key_.find(key);
+    if (it == block_of_key_.end()) continue;
+    it->second->stage = mark;
+    it->second->stage_variable = true;
+    it->second->stage_index = -1;
   }
   auto list = [&](const OwnedFactor* f) {
     bool touches = false;
@@ -430,9 +435,9 @@ void Window::BuildStage(const std::vector<Key>& variable,
     std::vector<const OwnedFactor*>& candidates = stage_candidates_;
     candidates.clear();
     for (const Key& key : variable) {
-      auto it = blocks_.find(key);
-      if (it == blocks_.end()) continue;
-      problem_->GetResidualBlocksForParameterBlock(it->second.info.data,
+      auto it = block_of_key_.find(key);
+      if (it == block_of_key_.end()) continue;
+      problem_->GetResidualBlocksForParameterBlock(it->second->info.data,
                                                    &stage_ids_);
       for (ceres::ResidualBlockId id : stage_ids_) {
         auto f = factors_.find(id);

@@ -281,10 +281,14 @@ class Window {
   mutable std::vector<ceres::ResidualBlockId> stage_ids_;
   mutable std::vector<const OwnedFactor*> stage_candidates_;
   // Lookup only: nothing that reaches a solve, a marginalisation or a
-  // removal iterates these two (their order is the heap's); lists are
-  // returned by key or insertion order.
+  // removal iterates these three hash maps (block_of_data_, block_of_key_,
+  // factors_; their order is the heap's); lists are returned by key or
+  // insertion order.
   // The block of each storage pointer (std::map nodes are stable).
   std::unordered_map<const double*, Block*> block_of_data_;
+  // The block of each key (Find, Has: a hash lookup instead of the tree's
+  // walk, issue #8).
+  std::unordered_map<Key, Block*, KeyHash> block_of_key_;
   struct OwnedFactor {
     FactorInfo info;
     std::unique_ptr<ceres::CostFunction> cost;
