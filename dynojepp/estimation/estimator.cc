@@ -460,6 +460,7 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
     window_.AddBlock(
         motion, Module::kEstimation, k, 7, buffer, SharedSE3Manifold());
     motions_[{object, k}] = MotionRecord{H_init, o.L_e, o.keyframe};
+    window_motion_objects_[k].push_back(object);
     if (!continuing) {
       window_.AddFactor(
           Module::kEstimation,
@@ -533,9 +534,12 @@ void Estimator::UpdateFromWindow() {
     if (const double* d = window_.Data(PoseKey(f)))
       poses_[f] = SE3d::FromArray(d);
   }
-  for (auto& [id, record] : motions_) {
-    if (const double* d = window_.Data(MotionKey(id.first, id.second))) {
-      record.H = SE3d::FromArray(d);
+  // The motions of the window's frames only (motions_ keeps every motion
+  // ever estimated: a pass over it grew with the length of the run).
+  for (const auto& [f, objects] : window_motion_objects_) {
+    for (int64_t object : objects) {
+      if (const double* d = window_.Data(MotionKey(object, f)))
+        motions_.at({object, f}).H = SE3d::FromArray(d);
     }
   }
 }
@@ -689,6 +693,8 @@ Status Estimator::MarginalizeOldest(FrameSummary* sum) {
                          ": " + error);
   }
   window_frames_.pop_front();
+  window_motion_objects_.erase(window_motion_objects_.begin(),
+                               window_motion_objects_.upper_bound(f));
   anchors_ = std::move(anchors);
   sum->marginalized = true;
   sum->prior_rank = report.prior_rank;
@@ -1002,7 +1008,7 @@ Result<Matrix6d> Estimator::MotionCovariance(int64_t object,
   return Covariance(MotionKey(object, frame));
 }
 
-std::vector<int64_t> Estimator::Frames() const { return frames_; }
+const std::vector<int64_t>& Estimator::Frames() const { return frames_; }
 
 std::vector<int64_t> Estimator::WindowFrames() const {
   return std::vector<int64_t>(window_frames_.begin(), window_frames_.end());
@@ -1015,9 +1021,14 @@ std::vector<int64_t> Estimator::Objects() const {
 }
 
 std::vector<int64_t> Estimator::ObjectFrames(int64_t object) const {
+  // motions_ is ordered by object first: the object's run alone (not a pass
+  // over every motion of every object ever estimated).
   std::vector<int64_t> out;
-  for (const auto& kv : motions_) {
-    if (kv.first.first == object) out.push_back(kv.first.second);
+  for (auto it =
+           motions_.lower_bound({object, std::numeric_limits<int64_t>::min()});
+       it != motions_.end() && it->first.first == object;
+       ++it) {
+    out.push_back(it->first.second);
   }
   return out;
 }

@@ -343,7 +343,7 @@ class Estimator {
   Result<Matrix6d> PoseCovariance(int64_t frame) const;
   Result<Matrix6d> MotionCovariance(int64_t object, int64_t frame) const;
 
-  std::vector<int64_t> Frames() const;        // every frame fed
+  const std::vector<int64_t>& Frames() const;  // every frame fed
   std::vector<int64_t> WindowFrames() const;  // frames in the window
   std::vector<int64_t> Objects() const;       // every object id seen
   std::vector<int64_t> ObjectFrames(int64_t object) const;
@@ -405,6 +405,8 @@ class Estimator {
   std::map<int64_t, SE3d> poses_;
   std::optional<SE3d> odometry_prediction_;  // of the newest frame
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
+  // The objects with a motion block of each window frame (UpdateFromWindow).
+  std::map<int64_t, std::vector<int64_t>> window_motion_objects_;
   // Per object, the points of its current keyframe in L_e (ObjectCentre).
   struct SurfacePoint {
     Eigen::Vector3d m_L;

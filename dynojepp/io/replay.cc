@@ -273,7 +273,7 @@ Result<ReplayResult> ReplayDatasetJoint(
     const StepResult step = system->Step(in);
     // A failed plan still estimates (braking command); an estimator error
     // leaves the frame out, which the next frame cannot recover from.
-    const std::vector<int64_t> frames = system->estimator().Frames();
+    const std::vector<int64_t>& frames = system->estimator().Frames();
     if (frames.empty() || frames.back() != f.frame) {
       return Status::Error("frame " + std::to_string(f.frame) + ": " +
                            step.reason);

@@ -259,7 +259,7 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
     int64_t k, const StepInput& input) {
   std::vector<PredictionAnchor> anchors;
   Window& window = estimator_.window();
-  const std::vector<int64_t> frames = estimator_.Frames();
+  const std::vector<int64_t>& frames = estimator_.Frames();
   for (int64_t object : estimator_.Objects()) {
     const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
     // The anchor is the newest sighting f = seen[i] whose previous sighting

@@ -177,7 +177,7 @@ sim::EgoCommand DynoJeppController::Compute(const sim::Frame& frame) {
   const std::optional<OdometryMeasurement> own = input.frame.odometry;
   input.frame.odometry = odometry_chain_.Chain(own);
   StepResult result = system_->Step(input);
-  const std::vector<int64_t> frames = system_->estimator().Frames();
+  const std::vector<int64_t>& frames = system_->estimator().Frames();
   if (!frames.empty() && frames.back() == frame.k) {
     odometry_chain_.Reset();  // accepted: the next odometry is from k
   } else if (!frames.empty()) {

@@ -304,6 +304,15 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
         EXPECT_TRUE(in_window.count(key.i)) << KeyToString(key);
       } else if (key.symbol == 'h') {
         EXPECT_TRUE(in_window.count(key.j)) << KeyToString(key);
+        // The stored motion is the window's (UpdateFromWindow).
+        const Result<SE3d> H = est.Motion(key.i, key.j);
+        ASSERT_TRUE(H.ok()) << KeyToString(key);
+        const double* d = est.window().Data(key);
+        for (int c = 0; c < 7; ++c) {
+          double stored[7];
+          H->ToArray(stored);
+          EXPECT_EQ(stored[c], d[c]) << KeyToString(key) << " " << c;
+        }
       } else {
         // A point: at least one observation from a frame in the window.
         bool observed = false;
@@ -315,7 +324,16 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
         EXPECT_TRUE(observed) << KeyToString(key) << " at frame " << in.frame;
       }
     }
+    // ObjectFrames: every frame with a stored motion of the object, in order
+    // (against a search over every frame fed).
+    for (int64_t object : est.Objects()) {
+      std::vector<int64_t> with_motion;
+      for (int64_t f : est.Frames())
+        if (est.Motion(object, f).ok()) with_motion.push_back(f);
+      EXPECT_EQ(est.ObjectFrames(object), with_motion) << object;
+    }
   }
+  EXPECT_GE(est.Objects().size(), 2u);
 }
 
 INSTANTIATE_TEST_SUITE_P(
