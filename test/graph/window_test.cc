@@ -334,6 +334,67 @@ TEST(Window, BlocksCarryTheirTags) {
               ::testing::ElementsAre(Key{'a', 0, 0}));
 }
 
+// Through random additions and removals of the three modules' blocks (own
+// and external storage), the key lookups (Has, Find, Data) and KeysOfModule
+// agree with the key-ordered list of every block: each module's keys in
+// key order, a removed key unknown.
+TEST(Window, KeyLookupsAndModuleKeysFollowAdditionsAndRemovals) {
+  Window w;
+  std::mt19937 rng(11);
+  std::vector<double> external(200, 0.5);
+  std::vector<Key> live;
+  const Module modules[] = {
+      Module::kEstimation, Module::kPrediction, Module::kPlanning};
+  const double init = 1.0;
+  int next = 0;
+  const auto check = [&](const char* what) {
+    SCOPED_TRACE(what);
+    const std::vector<Key> keys = w.Keys();
+    ASSERT_EQ(keys.size(), live.size());
+    for (const Module m : modules) {
+      std::vector<Key> expected;
+      for (const Key& key : keys) {
+        ASSERT_TRUE(w.Has(key));
+        ASSERT_NE(w.Find(key), nullptr);
+        EXPECT_EQ(w.Find(key)->key, key);
+        EXPECT_EQ(w.Data(key), w.Find(key)->data);
+        if (w.Find(key)->module == m) expected.push_back(key);
+      }
+      EXPECT_EQ(w.KeysOfModule(m), expected) << ModuleName(m);
+    }
+  };
+  for (int round = 0; round < 6; ++round) {
+    for (int i = 0; i < 30; ++i, ++next) {
+      const Module m = modules[rng() % 3];
+      const Key key{static_cast<char>('a' + rng() % 3), next, round};
+      const bool own = next % 4 != 0;
+      double* data =
+          own ? w.AddBlock(key, m, round, 1, &init)
+              : w.AddExternalBlock(key, m, round, 1, &external[next % 200]);
+      ASSERT_NE(data, nullptr);
+      live.push_back(key);
+    }
+    check("added");
+    std::shuffle(live.begin(), live.end(), rng);
+    for (int i = 0; i < 12; ++i) {
+      const Key gone = live.back();
+      live.pop_back();
+      ASSERT_TRUE(w.RemoveBlock(gone));
+      EXPECT_FALSE(w.Has(gone));
+      EXPECT_EQ(w.Find(gone), nullptr);
+      EXPECT_EQ(w.Data(gone), nullptr);
+    }
+    check("removed");
+  }
+  w.RemoveModule(Module::kPlanning);
+  live.erase(std::remove_if(live.begin(),
+                            live.end(),
+                            [&](const Key& key) { return !w.Has(key); }),
+             live.end());
+  check("planning removed");
+  EXPECT_TRUE(w.KeysOfModule(Module::kPlanning).empty());
+}
+
 TEST(Window, FactorsAreTaggedAndRemovedWithTheirBlocks) {
   Window w;
   const double zero = 0.0;
