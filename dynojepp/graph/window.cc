@@ -77,9 +77,6 @@ double* Window::AddBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  std::vector<Key>& same_module = module_keys_[static_cast<int>(module)];
-  added->module_slot = same_module.size();
-  same_module.push_back(key);
   block_list_valid_ = false;
   return data;
 }
@@ -109,9 +106,6 @@ double* Window::AddExternalBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  std::vector<Key>& same_module = module_keys_[static_cast<int>(module)];
-  added->module_slot = same_module.size();
-  same_module.push_back(key);
   block_list_valid_ = false;
   return data;
 }
@@ -136,14 +130,6 @@ bool Window::RemoveBlock(const Key& key) {
   });
   block_of_data_.erase(data);
   block_of_key_.erase(key);
-  std::vector<Key>& same_module =
-      module_keys_[static_cast<int>(it->second.info.module)];
-  const size_t slot = it->second.module_slot;
-  if (slot + 1 != same_module.size()) {
-    same_module[slot] = same_module.back();
-    block_of_key_.at(same_module[slot])->module_slot = slot;
-  }
-  same_module.pop_back();
   blocks_.erase(it);
   block_list_valid_ = false;
   return true;
@@ -194,8 +180,10 @@ const std::vector<const BlockInfo*>& Window::Blocks() const {
 }
 
 std::vector<Key> Window::KeysOfModule(Module module) const {
-  std::vector<Key> keys = module_keys_[static_cast<int>(module)];
-  std::sort(keys.begin(), keys.end());
+  std::vector<Key> keys;
+  for (const BlockInfo* info : Blocks()) {
+    if (info->module == module) keys.push_back(info->key);
+  }
   return keys;
 }
 

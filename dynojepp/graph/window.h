@@ -131,7 +131,8 @@ class Window {
   double* Data(const Key& key) const;  // nullptr if unknown
   const BlockInfo* Find(const Key& key) const;
   const BlockInfo* FindByData(const double* data) const;
-  // All keys (sorted), or those of one module / one frame.
+  // All keys (sorted), or those of one module / one frame. (KeysOfModule
+  // walks Blocks(), so it is not thread-safe either.)
   std::vector<Key> Keys() const;
   std::vector<Key> KeysOfModule(Module module) const;
   std::vector<Key> KeysOfFrame(int64_t frame) const;
@@ -253,7 +254,6 @@ class Window {
     BlockInfo info;
     std::unique_ptr<double[]> storage;  // null for an external block
     size_t program_index = 0;           // in program_order_
-    size_t module_slot = 0;             // in module_keys_[info.module]
     // BuildStage's marks: the stage it was last seen in, whether it is
     // variable there, and its index in the stage's blocks (-1: not listed
     // yet).
@@ -312,9 +312,6 @@ class Window {
   };
   bool IsLive(const std::pair<int64_t, ceres::ResidualBlockId>& entry) const;
   OwnerList by_owner_[3];
-  // The keys of each module's blocks, in no order (KeysOfModule sorts a
-  // copy): RemoveModule without a pass over every block (issue #8).
-  std::vector<Key> module_keys_[3];
   int64_t next_sequence_ = 0;
 };
 
