@@ -166,8 +166,10 @@ class Window {
   // "Performance", session 11). Its costs are those of its factors alone.
   std::unique_ptr<ceres::Problem> SubProblem(
       const std::vector<Key>& variable) const;
-  // The factors touching any of `variable` in program order: the residual
-  // blocks of SubProblem(variable), as problem()'s ids.
+  // The factors touching any of `variable` in program order (then any
+  // residual blocks added to problem() directly, which a window stage does
+  // not list): the residual blocks of SubProblem(variable), as problem()'s
+  // ids.
   std::vector<ceres::ResidualBlockId> StageResiduals(
       const std::vector<Key>& variable) const;
 
