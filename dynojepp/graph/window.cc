@@ -428,21 +428,15 @@ void Window::BuildStage(const std::vector<Key>& variable,
   };
   if (!fixed) {
     // Only the factors touching a variable block are listed: gathered from
-    // Ceres' residual set of each variable block (enable_fast_removal) and
-    // put in program order, the order of the walk below, instead of
-    // walking every factor (issue #8: a downstream stage's few hundred
-    // factors in a window of thousands).
+    // Ceres' residual set of each variable block (Touching;
+    // enable_fast_removal) and put in program order, the order of the walk
+    // below, instead of walking every factor (issue #8: a downstream
+    // stage's few hundred factors in a window of thousands).
     std::vector<const OwnedFactor*>& candidates = stage_candidates_;
     candidates.clear();
-    for (const Key& key : variable) {
-      auto it = block_of_key_.find(key);
-      if (it == block_of_key_.end()) continue;
-      problem_->GetResidualBlocksForParameterBlock(it->second->info.data,
-                                                   &stage_ids_);
-      for (ceres::ResidualBlockId id : stage_ids_) {
-        auto f = factors_.find(id);
-        if (f != factors_.end()) candidates.push_back(&f->second);
-      }
+    for (ceres::ResidualBlockId id : Touching(variable)) {
+      auto f = factors_.find(id);
+      if (f != factors_.end()) candidates.push_back(&f->second);
     }
     std::sort(candidates.begin(),
               candidates.end(),

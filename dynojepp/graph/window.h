@@ -279,8 +279,7 @@ class Window {
   struct OwnedFactor;
   std::vector<OwnedFactor*> residual_order_;  // factors_' nodes are stable
   mutable uint64_t stage_count_ = 0;
-  // BuildStage's scratch without `fixed` (kept for their capacity).
-  mutable std::vector<ceres::ResidualBlockId> stage_ids_;
+  // BuildStage's scratch without `fixed` (kept for its capacity).
   mutable std::vector<const OwnedFactor*> stage_candidates_;
   // Lookup only: nothing that reaches a solve, a marginalisation or a
   // removal iterates these three hash maps (block_of_data_, block_of_key_,
