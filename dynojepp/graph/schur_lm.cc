@@ -249,10 +249,12 @@ class SchurLm {
   // buffers below keep their capacity from one solve to the next.
   void Reset(const ceres::Solver::Options& options,
              Window* window,
-             bool fixed_factors) {
+             bool fixed_factors,
+             bool first_candidate_jacobians) {
     options_ = &options;
     window_ = window;
     fixed_factors_ = fixed_factors;
+    first_candidate_jacobians_ = first_candidate_jacobians;
     exact_ = IsExact(options.linear_solver_type);
   }
 
@@ -325,6 +327,7 @@ class SchurLm {
   const ceres::Solver::Options* options_ = nullptr;
   Window* window_ = nullptr;
   bool fixed_factors_ = true;
+  bool first_candidate_jacobians_ = false;
   // An exact linear solver (SPARSE_SCHUR, DENSE_QR, ...): no eliminated
   // blocks; the step solves (J^T J + D) step = -g with a Cholesky
   // factorisation over the envelope of J^T J, the blocks in reverse
@@ -373,6 +376,10 @@ class SchurLm {
   int scratch_size_ = 0;
   std::vector<double> residuals_, candidate_residuals_, jac_, plus_jac_,
       scratch_;
+  // The first step's candidate is evaluated with its Jacobians (Solve) into
+  // these, swapped with residuals_ and jac_ while it is evaluated and kept
+  // if the step is taken.
+  std::vector<double> spare_residuals_, spare_jac_;
   std::vector<double> gradient_, diagonal_, damping_;
   std::vector<double> block_diag_, inverse_;  // per var: J^T J block, inverse
   // Scratch: rows_a_ one entry per row (the Schur product, the model cost
@@ -708,6 +715,8 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
   // for; Ceres checks that on its own path). Zeroing it, or the tail that a
   // resize after a smaller stage zeroes, was ~1 % of the step (issue #8).
   if (jac_.size() < static_cast<size_t>(njac)) jac_.resize(njac);
+  if (spare_jac_.size() < static_cast<size_t>(njac)) spare_jac_.resize(njac);
+  spare_residuals_.assign(rows_, 0.0);
   plus_jac_.assign(nplus, 0.0);
   scratch_.assign(std::max(scratch_size_, 1), 0.0);
   jac_ptrs_.assign(params_.size(), nullptr);
@@ -1275,12 +1284,30 @@ void SchurLm::Solve(const std::vector<Key>& variable,
 
   double cost = 0.0;
   double gradient_max = 0.0;
-  // Residuals, Jacobian, gradient and J^T J blocks at the blocks' values.
+  // With first_candidate_jacobians_ the first step's candidate is evaluated
+  // with its Jacobians (below; SchurLmSolve). `speculated`: jac_ and
+  // residuals_ hold the candidate's (the iterate's are in spare_jac_ and
+  // spare_residuals_).
+  bool speculated = false;
+  auto unspeculate = [&]() {
+    if (!speculated) return;
+    jac_.swap(spare_jac_);
+    residuals_.swap(spare_residuals_);
+    speculated = false;
+  };
+  // Residuals, Jacobian, gradient and J^T J blocks at the blocks' values
+  // (the Jacobians already evaluated if the step taken was speculated).
   auto linearize = [&]() {
     const double t = Now();
-    const bool ok = Evaluate(true, &cost) && Linearize(&gradient_max);
+    bool ok = true;
+    if (speculated) {
+      speculated = false;  // spare_jac_ is free again
+    } else {
+      ok = Evaluate(true, &cost);
+      ++s.num_jacobian_evaluations;
+    }
+    ok = ok && Linearize(&gradient_max);
     s.jacobian_evaluation_time_in_seconds += Now() - t;
-    ++s.num_jacobian_evaluations;
     return ok;
   };
   double t0 = 0.0;
@@ -1398,11 +1425,26 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       it.step_is_valid = true;
       Plus(x.data(), step_.data(), candidate.data());
       Store(candidate.data());
-      t0 = Now();
       double c = 0.0;
-      const bool ok = Evaluate(false, &c);
-      s.residual_evaluation_time_in_seconds += Now() - t0;
-      ++s.num_residual_evaluations;
+      bool ok = false;
+      if (iteration == 1 && first_candidate_jacobians_) {
+        t0 = Now();
+        jac_.swap(spare_jac_);
+        residuals_.swap(spare_residuals_);
+        speculated = true;
+        ok = Evaluate(true, &c);
+        s.jacobian_evaluation_time_in_seconds += Now() - t0;
+        ++s.num_jacobian_evaluations;
+        // A candidate whose Jacobians cannot be evaluated is judged by its
+        // cost alone, as without the speculation.
+        if (!ok) unspeculate();
+      }
+      if (!speculated) {
+        t0 = Now();
+        ok = Evaluate(false, &c);
+        s.residual_evaluation_time_in_seconds += Now() - t0;
+        ++s.num_residual_evaluations;
+      }
       if (ok) candidate_cost = c;
       double step_norm = 0.0;
       for (int i = 0; i < ambient_dim_; ++i)
@@ -1412,6 +1454,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       it.cost_change = cost - candidate_cost;
       if (step_norm <= options_->parameter_tolerance *
                            (x_norm + options_->parameter_tolerance)) {
+        unspeculate();
         Store(x.data());
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Parameter tolerance reached.";
@@ -1420,6 +1463,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       }
       if (std::abs(it.cost_change) <=
           options_->function_tolerance * std::abs(cost)) {
+        unspeculate();
         Store(x.data());
         s.termination_type = ceres::CONVERGENCE;
         s.message = "Function tolerance reached.";
@@ -1438,6 +1482,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
         decrease_factor = 2.0;
         it.cost = cost + fixed_cost_;
       } else {
+        unspeculate();
         Store(x.data());
         radius /= decrease_factor;
         decrease_factor *= 2.0;
@@ -1520,7 +1565,8 @@ void SchurLmSolve(const ceres::Solver::Options& options,
                   const std::vector<Key>& variable,
                   ceres::Solver::Summary* summary,
                   bool fixed_factors,
-                  SchurLmWorkspace* workspace) {
+                  SchurLmWorkspace* workspace,
+                  bool first_candidate_jacobians) {
   // Buffers of this solve alone only when the caller passes none.
   std::unique_ptr<SchurLmWorkspace> local;
   if (workspace == nullptr) {
@@ -1528,7 +1574,7 @@ void SchurLmSolve(const ceres::Solver::Options& options,
     workspace = local.get();
   }
   SchurLm& lm = workspace->impl_->lm;
-  lm.Reset(options, window, fixed_factors);
+  lm.Reset(options, window, fixed_factors, first_candidate_jacobians);
   lm.Solve(variable, summary);
 }
 

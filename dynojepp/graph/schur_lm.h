@@ -108,18 +108,34 @@ class SchurLmWorkspace {
                            const std::vector<Key>&,
                            ceres::Solver::Summary*,
                            bool,
-                           SchurLmWorkspace*);
+                           SchurLmWorkspace*,
+                           bool);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
 // `workspace`: nullptr for buffers of this solve alone.
+//
+// first_candidate_jacobians: the first step's candidate is evaluated with
+// its Jacobians, not by its cost alone; if the step is taken, they are the
+// linearisation at the new iterate, and the cost-only evaluation is saved
+// (a stage that takes two steps or more: the estimation stage, where that
+// evaluation is ~0.23 ms of a ~13.6 ms step on the bench, issue #8). A
+// rejected step costs the Jacobians in vain; a candidate whose Jacobians
+// fail to evaluate is judged by its cost alone, as without. The solve is
+// the same bit for bit when the stage's cost functions compute the same
+// residuals with and without Jacobians (this library's analytic estimation
+// factors do), otherwise the same up to their round-off: Ceres' automatic
+// differentiation of the ESDF's interpolation (the planning stage's
+// obstacle factors) differs from its plain evaluation by ~1e-14, which
+// the trust-region radius and the closed loop carry on.
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
                   ceres::Solver::Summary* summary,
                   bool fixed_factors = true,
-                  SchurLmWorkspace* workspace = nullptr);
+                  SchurLmWorkspace* workspace = nullptr,
+                  bool first_candidate_jacobians = false);
 
 }  // namespace dynojepp
 

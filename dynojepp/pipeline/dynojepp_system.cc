@@ -526,12 +526,16 @@ SolveReport DynoJeppSystem::SolveStage(
                const ceres::Solver::Options& o,
                ceres::Problem*,
                ceres::Solver::Summary* summary) {
+      // The estimation stage takes two steps or more (its remaining-decrease
+      // criterion needs two decreases): its first candidate's Jacobians are
+      // needed anyway.
       SchurLmSolve(o,
                    &window,
                    variable,
                    summary,
                    fixed_factors,
-                   schur_lm_workspace_.get());
+                   schur_lm_workspace_.get(),
+                   /*first_candidate_jacobians=*/fixed_factors);
     };
   };
   // A sub-problem stage that SchurLm solves is solved on its own factors,

@@ -108,8 +108,15 @@ struct Twin {
   // usable.
   void Solve(const ceres::Solver::Options& options,
              ceres::Solver::Summary* ours_summary,
-             ceres::Solver::Summary* theirs_summary) {
-    SchurLmSolve(options, &ours, variable, ours_summary);
+             ceres::Solver::Summary* theirs_summary,
+             bool first_candidate_jacobians = false) {
+    SchurLmSolve(options,
+                 &ours,
+                 variable,
+                 ours_summary,
+                 /*fixed_factors=*/true,
+                 /*workspace=*/nullptr,
+                 first_candidate_jacobians);
     ceres::Solve(options, &theirs.problem(), theirs_summary);
     ASSERT_TRUE(ours_summary->IsSolutionUsable()) << ours_summary->message;
     ASSERT_TRUE(theirs_summary->IsSolutionUsable()) << theirs_summary->message;
@@ -130,10 +137,12 @@ struct Twin {
 // Every iteration's cost and trust-region radius agree with Ceres' to
 // round-off, as do the final blocks; the held block and the constant pose
 // are not moved; the fixed cost is the held factor's.
-void ExpectIteratesAsCeres(const ceres::Solver::Options& options) {
+void ExpectIteratesAsCeres(const ceres::Solver::Options& options,
+                           bool first_candidate_jacobians = false) {
   Twin t;
   ceres::Solver::Summary ours, ceres_summary;
-  ASSERT_NO_FATAL_FAILURE(t.Solve(options, &ours, &ceres_summary));
+  ASSERT_NO_FATAL_FAILURE(
+      t.Solve(options, &ours, &ceres_summary, first_candidate_jacobians));
   EXPECT_NEAR(ours.fixed_cost,
               ceres_summary.fixed_cost,
               1e-12 * ceres_summary.fixed_cost);
@@ -166,7 +175,11 @@ void ExpectIteratesAsCeres(const ceres::Solver::Options& options) {
 
 // The same problem and algorithm as Ceres' LM with ITERATIVE_SCHUR, with CG
 // solved to convergence.
-TEST(SchurLm, IteratesAsCeres) { ExpectIteratesAsCeres(Options()); }
+TEST(SchurLm, IteratesAsCeres) {
+  ExpectIteratesAsCeres(Options());
+  // The first candidate evaluated with its Jacobians: the same iterates.
+  ExpectIteratesAsCeres(Options(), /*first_candidate_jacobians=*/true);
+}
 
 // With an exact linear solver SchurLm factors J^T J + D over its envelope
 // (no eliminated blocks); the steps are Ceres' for each of them. The
@@ -385,6 +398,113 @@ TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
         after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
       EXPECT_EQ(before, after) << nan_jacobian << use_ceres;
     }
+  }
+}
+
+// With first_candidate_jacobians the first step's candidate is evaluated
+// with its Jacobians; when that step is rejected, the next step must come
+// from the Jacobians at the iterate again. A block z with r = 10 (z^2 - 4) from
+// z = 0.05, undamped: the first (Gauss-Newton) step overshoots to z ~ 40
+// and is rejected; the iterates still follow Ceres'.
+TEST(SchurLm, RejectedFirstStepIteratesAsCeres) {
+  struct Square : ceres::SizedCostFunction<1, 1> {
+    bool Evaluate(double const* const* x,
+                  double* r,
+                  double** J) const override {
+      r[0] = 10.0 * (x[0][0] * x[0][0] - 4.0);
+      if (J != nullptr && J[0] != nullptr) J[0][0] = 20.0 * x[0][0];
+      return true;
+    }
+  };
+  Twin t;
+  const double z0 = 0.05;
+  for (Window* w : {&t.ours, &t.theirs}) {
+    w->AddBlock({'z', 0}, Module::kEstimation, 0, 1, &z0);
+    w->AddFactor(
+        Module::kEstimation, new Square, nullptr, std::vector<Key>{{'z', 0}});
+  }
+  t.variable.push_back({'z', 0});
+  ceres::Solver::Options options = Options();
+  options.initial_trust_region_radius = 1e6;
+  options.max_num_iterations = 30;
+  ceres::Solver::Summary ours, ceres_summary;
+  ASSERT_NO_FATAL_FAILURE(t.Solve(options,
+                                  &ours,
+                                  &ceres_summary,
+                                  /*first_candidate_jacobians=*/true));
+  ASSERT_GE(ceres_summary.iterations.size(), 3u);
+  ASSERT_FALSE(ceres_summary.iterations[1].step_is_successful);
+  ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
+  for (size_t i = 0; i < ours.iterations.size(); ++i) {
+    const ceres::IterationSummary& x = ours.iterations[i];
+    const ceres::IterationSummary& y = ceres_summary.iterations[i];
+    EXPECT_EQ(x.step_is_successful, y.step_is_successful) << i;
+    EXPECT_NEAR(x.cost, y.cost, 1e-9 * y.cost) << i;
+  }
+  EXPECT_NEAR(ours.final_cost,
+              ceres_summary.final_cost,
+              1e-9 * ceres_summary.final_cost);
+  t.ExpectSameBlocks(1e-8);
+  // Steps were taken after the rejected one (iteration 0 counts as one).
+  EXPECT_GE(ours.num_successful_steps, 3);
+}
+
+// With first_candidate_jacobians, a cost whose residual evaluates at the
+// first candidate but whose Jacobian does not: the candidate is judged by
+// its cost, taken, and the solve fails
+// at the Jacobian evaluation after it, as Ceres' does (the blocks as they
+// were), not retried as a failed step.
+TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
+  // r = x[0] - 1, whose Jacobian fails away from the start.
+  struct FailsAway : ceres::SizedCostFunction<1, 3> {
+    explicit FailsAway(double start) : start(start) {}
+    bool Evaluate(double const* const* x,
+                  double* r,
+                  double** J) const override {
+      r[0] = x[0][0] - 1.0;
+      if (J == nullptr || J[0] == nullptr) return true;
+      if (x[0][0] != start) return false;
+      J[0][0] = 1.0;
+      J[0][1] = J[0][2] = 0.0;
+      return true;
+    }
+    double start;
+  };
+  for (const bool use_ceres : {false, true}) {
+    Window a;
+    std::vector<Key> variable;
+    BuildScene(&a, &variable);
+    a.AddFactor(Module::kEstimation,
+                new FailsAway(a.Data({'l', 3})[0]),
+                nullptr,
+                std::vector<Key>{{'l', 3}});
+    a.SetConstant({'q', 0});
+    a.SetConstant({'q', 1});
+    std::vector<double> before;
+    for (const Key& key : variable)
+      before.insert(before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+    ceres::Solver::Summary s;
+    if (use_ceres) {
+      ceres::Solve(Options(), &a.problem(), &s);
+    } else {
+      SchurLmSolve(Options(),
+                   &a,
+                   variable,
+                   &s,
+                   /*fixed_factors=*/true,
+                   /*workspace=*/nullptr,
+                   /*first_candidate_jacobians=*/true);
+    }
+    EXPECT_EQ(s.termination_type, ceres::FAILURE) << use_ceres;
+    EXPECT_NE(s.message.find("evaluation failed"), std::string::npos)
+        << use_ceres << " " << s.message;
+    // The first step was taken, not retried.
+    EXPECT_EQ(s.num_unsuccessful_steps, 0) << use_ceres;
+    EXPECT_GE(s.iterations.size(), 1u) << use_ceres;
+    std::vector<double> after;
+    for (const Key& key : variable)
+      after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+    EXPECT_EQ(before, after) << use_ceres;
   }
 }
 
