@@ -459,7 +459,14 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
     const Key motion = MotionKey(object, k);
     window_.AddBlock(
         motion, Module::kEstimation, k, 7, buffer, SharedSE3Manifold());
-    motions_[{object, k}] = MotionRecord{H_init, o.L_e, o.keyframe};
+    if (motions_
+            .insert_or_assign({object, k},
+                              MotionRecord{H_init, o.L_e, o.keyframe})
+            .second) {
+      // In order (frames are fed in increasing order: at the end).
+      std::vector<int64_t>& seen = object_frames_[object];
+      seen.insert(std::upper_bound(seen.begin(), seen.end(), k), k);
+    }
     window_motion_objects_[k].push_back(object);
     if (!continuing) {
       window_.AddFactor(
@@ -1020,17 +1027,10 @@ std::vector<int64_t> Estimator::Objects() const {
   return ids;
 }
 
-std::vector<int64_t> Estimator::ObjectFrames(int64_t object) const {
-  // motions_ is ordered by object first: the object's run alone (not a pass
-  // over every motion of every object ever estimated).
-  std::vector<int64_t> out;
-  for (auto it =
-           motions_.lower_bound({object, std::numeric_limits<int64_t>::min()});
-       it != motions_.end() && it->first.first == object;
-       ++it) {
-    out.push_back(it->first.second);
-  }
-  return out;
+const std::vector<int64_t>& Estimator::ObjectFrames(int64_t object) const {
+  static const std::vector<int64_t> kNone;
+  auto it = object_frames_.find(object);
+  return it == object_frames_.end() ? kNone : it->second;
 }
 
 std::map<int64_t, SE3d> Estimator::FrameToFrameMotions(int64_t object) const {

@@ -346,7 +346,11 @@ class Estimator {
   const std::vector<int64_t>& Frames() const;  // every frame fed
   std::vector<int64_t> WindowFrames() const;  // frames in the window
   std::vector<int64_t> Objects() const;       // every object id seen
-  std::vector<int64_t> ObjectFrames(int64_t object) const;
+  // The frames with a motion estimate of `object`, in order (empty if
+  // unknown): a reference to the object's own list, kept as the motions are
+  // made, so a caller that reads the last few (DynoJeppSystem, every step)
+  // does not copy or walk the whole track.
+  const std::vector<int64_t>& ObjectFrames(int64_t object) const;
   // Frame -> ^W_{k-1}H_k of one object (frames with a previous-frame motion).
   std::map<int64_t, SE3d> FrameToFrameMotions(int64_t object) const;
   std::map<int64_t, SE3d> Trajectory() const;
@@ -405,6 +409,8 @@ class Estimator {
   std::map<int64_t, SE3d> poses_;
   std::optional<SE3d> odometry_prediction_;  // of the newest frame
   std::map<std::pair<int64_t, int64_t>, MotionRecord> motions_;
+  // Per object, the frames of its motions_ in order (ObjectFrames).
+  std::map<int64_t, std::vector<int64_t>> object_frames_;
   // The objects with a motion block of each window frame (UpdateFromWindow).
   std::map<int64_t, std::vector<int64_t>> window_motion_objects_;
   // Per object, the points of its current keyframe in L_e (ObjectCentre).

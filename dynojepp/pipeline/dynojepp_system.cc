@@ -261,7 +261,7 @@ std::vector<PredictionAnchor> DynoJeppSystem::FindAnchors(
   Window& window = estimator_.window();
   const std::vector<int64_t>& frames = estimator_.Frames();
   for (int64_t object : estimator_.Objects()) {
-    const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
+    const std::vector<int64_t>& seen = estimator_.ObjectFrames(object);
     // The anchor is the newest sighting f = seen[i] whose previous sighting
     // is the frame fed just before f, in the same keyframe, seen at most
     // max_unseen_seconds ago: usually the last sighting. An object that
@@ -1073,7 +1073,7 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     failure = "estimation: " + finished.message();
   }
   for (int64_t object : estimator_.Objects()) {
-    const std::vector<int64_t> seen = estimator_.ObjectFrames(object);
+    const std::vector<int64_t>& seen = estimator_.ObjectFrames(object);
     if (seen.empty()) continue;
     ObjectEstimate e;
     e.object = object;

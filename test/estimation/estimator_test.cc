@@ -332,6 +332,7 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
         if (est.Motion(object, f).ok()) with_motion.push_back(f);
       EXPECT_EQ(est.ObjectFrames(object), with_motion) << object;
     }
+    EXPECT_TRUE(est.ObjectFrames(-12345).empty());  // no such object
   }
   EXPECT_GE(est.Objects().size(), 2u);
 }
