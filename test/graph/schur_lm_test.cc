@@ -134,6 +134,23 @@ struct Twin {
   std::vector<Key> variable;
 };
 
+// Iteration by iteration the same steps taken, and the costs and
+// trust-region radii to round-off.
+void ExpectSameIterations(const ceres::Solver::Summary& ours,
+                          const ceres::Solver::Summary& theirs) {
+  ASSERT_EQ(ours.iterations.size(), theirs.iterations.size());
+  for (size_t i = 0; i < ours.iterations.size(); ++i) {
+    const ceres::IterationSummary& x = ours.iterations[i];
+    const ceres::IterationSummary& y = theirs.iterations[i];
+    EXPECT_EQ(x.step_is_successful, y.step_is_successful) << i;
+    EXPECT_NEAR(x.cost, y.cost, 1e-9 * y.cost) << i;
+    EXPECT_NEAR(x.trust_region_radius,
+                y.trust_region_radius,
+                1e-6 * y.trust_region_radius)
+        << i;
+  }
+}
+
 // Every iteration's cost and trust-region radius agree with Ceres' to
 // round-off, as do the final blocks; the held block and the constant pose
 // are not moved; the fixed cost is the held factor's.
@@ -150,18 +167,8 @@ void ExpectIteratesAsCeres(const ceres::Solver::Options& options,
   EXPECT_NEAR(ours.initial_cost,
               ceres_summary.initial_cost,
               1e-12 * ceres_summary.initial_cost);
-  ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
   ASSERT_GE(ours.iterations.size(), 6u);
-  for (size_t i = 0; i < ours.iterations.size(); ++i) {
-    const ceres::IterationSummary& x = ours.iterations[i];
-    const ceres::IterationSummary& y = ceres_summary.iterations[i];
-    EXPECT_EQ(x.step_is_successful, y.step_is_successful) << i;
-    EXPECT_NEAR(x.cost, y.cost, 1e-9 * y.cost) << i;
-    EXPECT_NEAR(x.trust_region_radius,
-                y.trust_region_radius,
-                1e-6 * y.trust_region_radius)
-        << i;
-  }
+  ExpectSameIterations(ours, ceres_summary);
   EXPECT_LT(ours.final_cost, 0.5 * ours.initial_cost);
   EXPECT_NEAR(ours.final_cost,
               ceres_summary.final_cost,
@@ -346,6 +353,23 @@ TEST(SchurLm, CallbackEndsTheSolve) {
               1e-9 * ceres_summary.final_cost);
 }
 
+// Adds `extra` (owned by the window) on point l3 of a BuildScene window and
+// holds the 'q' blocks, so that ceres::Solve on the whole problem solves the
+// stage SchurLmSolve does.
+void AddOnL3AndHold(ceres::CostFunction* extra, Window* w) {
+  w->AddFactor(Module::kEstimation, extra, nullptr, std::vector<Key>{{'l', 3}});
+  w->SetConstant({'q', 0});
+  w->SetConstant({'q', 1});
+}
+
+// The values of the blocks `keys`, concatenated.
+std::vector<double> Values(const Window& w, const std::vector<Key>& keys) {
+  std::vector<double> out;
+  for (const Key& key : keys)
+    out.insert(out.end(), w.Data(key), w.Data(key) + w.Find(key)->size);
+  return out;
+}
+
 // A cost that cannot be evaluated at the start, or whose Jacobian is not
 // finite: FAILURE (as Ceres), the blocks as they were.
 TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
@@ -371,16 +395,8 @@ TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
       Window a;
       std::vector<Key> variable;
       BuildScene(&a, &variable);
-      a.AddFactor(Module::kEstimation,
-                  new Bad(nan_jacobian),
-                  nullptr,
-                  std::vector<Key>{{'l', 3}});
-      a.SetConstant({'q', 0});
-      a.SetConstant({'q', 1});
-      std::vector<double> before;
-      for (const Key& key : variable)
-        before.insert(
-            before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+      AddOnL3AndHold(new Bad(nan_jacobian), &a);
+      const std::vector<double> before = Values(a, variable);
       ceres::Solver::Summary s;
       if (use_ceres) {
         ceres::Solve(Options(), &a.problem(), &s);
@@ -393,10 +409,7 @@ TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
       EXPECT_NE(s.message.find("evaluation failed"), std::string::npos)
           << s.message;
       EXPECT_EQ(s.iterations.size(), 0u) << s.message;
-      std::vector<double> after;
-      for (const Key& key : variable)
-        after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
-      EXPECT_EQ(before, after) << nan_jacobian << use_ceres;
+      EXPECT_EQ(before, Values(a, variable)) << nan_jacobian << use_ceres;
     }
   }
 }
@@ -434,13 +447,7 @@ TEST(SchurLm, RejectedFirstStepIteratesAsCeres) {
                                   /*first_candidate_jacobians=*/true));
   ASSERT_GE(ceres_summary.iterations.size(), 3u);
   ASSERT_FALSE(ceres_summary.iterations[1].step_is_successful);
-  ASSERT_EQ(ours.iterations.size(), ceres_summary.iterations.size());
-  for (size_t i = 0; i < ours.iterations.size(); ++i) {
-    const ceres::IterationSummary& x = ours.iterations[i];
-    const ceres::IterationSummary& y = ceres_summary.iterations[i];
-    EXPECT_EQ(x.step_is_successful, y.step_is_successful) << i;
-    EXPECT_NEAR(x.cost, y.cost, 1e-9 * y.cost) << i;
-  }
+  ExpectSameIterations(ours, ceres_summary);
   EXPECT_NEAR(ours.final_cost,
               ceres_summary.final_cost,
               1e-9 * ceres_summary.final_cost);
@@ -451,9 +458,8 @@ TEST(SchurLm, RejectedFirstStepIteratesAsCeres) {
 
 // With first_candidate_jacobians, a cost whose residual evaluates at the
 // first candidate but whose Jacobian does not: the candidate is judged by
-// its cost, taken, and the solve fails
-// at the Jacobian evaluation after it, as Ceres' does (the blocks as they
-// were), not retried as a failed step.
+// its cost, taken, and the solve fails at the Jacobian evaluation after it,
+// as Ceres' does (the blocks as they were), not retried as a failed step.
 TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
   // r = x[0] - 1, whose Jacobian fails away from the start.
   struct FailsAway : ceres::SizedCostFunction<1, 3> {
@@ -474,15 +480,8 @@ TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
     Window a;
     std::vector<Key> variable;
     BuildScene(&a, &variable);
-    a.AddFactor(Module::kEstimation,
-                new FailsAway(a.Data({'l', 3})[0]),
-                nullptr,
-                std::vector<Key>{{'l', 3}});
-    a.SetConstant({'q', 0});
-    a.SetConstant({'q', 1});
-    std::vector<double> before;
-    for (const Key& key : variable)
-      before.insert(before.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
+    AddOnL3AndHold(new FailsAway(a.Data({'l', 3})[0]), &a);
+    const std::vector<double> before = Values(a, variable);
     ceres::Solver::Summary s;
     if (use_ceres) {
       ceres::Solve(Options(), &a.problem(), &s);
@@ -501,10 +500,7 @@ TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
     // The first step was taken, not retried.
     EXPECT_EQ(s.num_unsuccessful_steps, 0) << use_ceres;
     EXPECT_GE(s.iterations.size(), 1u) << use_ceres;
-    std::vector<double> after;
-    for (const Key& key : variable)
-      after.insert(after.end(), a.Data(key), a.Data(key) + a.Find(key)->size);
-    EXPECT_EQ(before, after) << use_ceres;
+    EXPECT_EQ(before, Values(a, variable)) << use_ceres;
   }
 }
 
