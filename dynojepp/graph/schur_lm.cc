@@ -1289,11 +1289,13 @@ void SchurLm::Solve(const std::vector<Key>& variable,
   // residuals_ hold the candidate's (the iterate's are in spare_jac_ and
   // spare_residuals_).
   bool speculated = false;
-  auto unspeculate = [&]() {
-    if (!speculated) return;
+  auto swap_spares = [&]() {
     jac_.swap(spare_jac_);
     residuals_.swap(spare_residuals_);
-    speculated = false;
+    speculated = !speculated;
+  };
+  auto unspeculate = [&]() {
+    if (speculated) swap_spares();
   };
   // Residuals, Jacobian, gradient and J^T J blocks at the blocks' values
   // (the Jacobians already evaluated if the step taken was speculated).
@@ -1429,9 +1431,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
       bool ok = false;
       if (iteration == 1 && first_candidate_jacobians_) {
         t0 = Now();
-        jac_.swap(spare_jac_);
-        residuals_.swap(spare_residuals_);
-        speculated = true;
+        swap_spares();
         ok = Evaluate(true, &c);
         s.jacobian_evaluation_time_in_seconds += Now() - t0;
         ++s.num_jacobian_evaluations;

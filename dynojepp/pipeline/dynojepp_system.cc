@@ -521,21 +521,20 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   // SchurLmSolve on the window's stage, with the factors touching no stage
   // block counted (the estimation stage) or not (a sub-problem stage).
-  auto native_minimizer = [this, &window, &variable](bool fixed_factors) {
-    return [this, &window, &variable, fixed_factors](
+  auto native_minimizer = [this, &window, &variable](
+                              bool fixed_factors,
+                              bool first_candidate_jacobians) {
+    return [this, &window, &variable, fixed_factors, first_candidate_jacobians](
                const ceres::Solver::Options& o,
                ceres::Problem*,
                ceres::Solver::Summary* summary) {
-      // The estimation stage takes two steps or more (its remaining-decrease
-      // criterion needs two decreases): its first candidate's Jacobians are
-      // needed anyway.
       SchurLmSolve(o,
                    &window,
                    variable,
                    summary,
                    fixed_factors,
                    schur_lm_workspace_.get(),
-                   /*first_candidate_jacobians=*/fixed_factors);
+                   first_candidate_jacobians);
     };
   };
   // A sub-problem stage that SchurLm solves is solved on its own factors,
@@ -548,9 +547,15 @@ SolveReport DynoJeppSystem::SolveStage(
       SchurLmSupports(options);
   DirectedSolver::Minimizer minimizer;
   if (native) {
-    minimizer = native_minimizer(/*fixed_factors=*/true);
+    // The estimation stage takes two steps or more (its remaining-decrease
+    // criterion needs two decreases): its first candidate's Jacobians are
+    // needed anyway. Not the downstream stages, whose ESDF factors' residuals
+    // differ by round-off with and without Jacobians (schur_lm.h).
+    minimizer = native_minimizer(/*fixed_factors=*/true,
+                                 /*first_candidate_jacobians=*/true);
   } else if (native_subproblem) {
-    minimizer = native_minimizer(/*fixed_factors=*/false);
+    minimizer = native_minimizer(/*fixed_factors=*/false,
+                                 /*first_candidate_jacobians=*/false);
   }
   std::unique_ptr<ceres::Problem> stage_problem;
   std::vector<ceres::ResidualBlockId> stage_residuals;

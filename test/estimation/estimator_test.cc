@@ -308,11 +308,10 @@ TEST_P(WindowConsistencyTest, NothingIsStranded) {
         const Result<SE3d> H = est.Motion(key.i, key.j);
         ASSERT_TRUE(H.ok()) << KeyToString(key);
         const double* d = est.window().Data(key);
-        for (int c = 0; c < 7; ++c) {
-          double stored[7];
-          H->ToArray(stored);
+        double stored[7];
+        H->ToArray(stored);
+        for (int c = 0; c < 7; ++c)
           EXPECT_EQ(stored[c], d[c]) << KeyToString(key) << " " << c;
-        }
       } else {
         // A point: at least one observation from a frame in the window.
         bool observed = false;
