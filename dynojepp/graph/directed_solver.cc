@@ -168,13 +168,20 @@ SolveReport DirectedSolver::Solve(
     ceres::Problem* problem,
     int max_rounds,
     const Minimizer& minimizer,
-    const std::vector<ceres::ResidualBlockId>* residuals) {
+    const std::vector<ceres::ResidualBlockId>* residuals,
+    const std::vector<ceres::ResidualBlockId>* bind_candidates) {
   const auto start = std::chrono::steady_clock::now();
   SolveReport report;
   report.policy = policy_;
   if (residuals != nullptr && !minimizer) {
     report.message =
         "a solve over some of a problem's residual blocks needs a minimiser";
+    return report;
+  }
+  if (residuals != nullptr && bind_candidates != nullptr) {
+    report.message =
+        "bind_candidates are for a solve over all of a problem's residual "
+        "blocks (the listed residual blocks are the candidates)";
     return report;
   }
   // The objective's true cost: the whole problem's, or the listed blocks'.
@@ -222,8 +229,11 @@ SolveReport DirectedSolver::Solve(
     solver_options.use_nonmonotonic_steps = true;
   }
   if (UsesSnapshot() &&
-      !(residuals != nullptr
-            ? snapshot_.Engage(*problem, *residuals, &report.message)
+      !(residuals != nullptr || bind_candidates != nullptr
+            ? snapshot_.Engage(
+                  *problem,
+                  residuals != nullptr ? *residuals : *bind_candidates,
+                  &report.message)
             : snapshot_.Engage(*problem, &report.message))) {
     return report;
   }

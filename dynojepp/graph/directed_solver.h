@@ -209,11 +209,25 @@ class DirectedSolver {
   // those residual blocks in that order (Window::SubProblem), without
   // building it. Needs a minimiser (ceres::Solve would solve all of
   // `problem`; a failed report otherwise).
-  SolveReport Solve(const ceres::Solver::Options& options,
-                    ceres::Problem* problem,
-                    int max_rounds,
-                    const Minimizer& minimizer,
-                    const std::vector<ceres::ResidualBlockId>* residuals);
+  //
+  // bind_candidates (with residuals == nullptr; nullptr: all of problem's
+  // residual blocks): the residual blocks the snapshot looks for its
+  // directed factors in, instead of every residual block of `problem`. They
+  // must hold every residual block of `problem` whose cost is a
+  // DirectedCostFunction of this solver, in the problem's program order
+  // (Window::DirectedFactors() on a window's problem): then the binding, and
+  // so the solve, is the same as without, for a pass over a few factors
+  // instead of all of them (issue #8: the estimation stage walked the whole
+  // window's ~8000). A directed factor left out is not bound, and its
+  // evaluation fails (DirectedCostFunction refuses to mix frozen and live
+  // sources), so the solve does. Refused together with `residuals`.
+  SolveReport Solve(
+      const ceres::Solver::Options& options,
+      ceres::Problem* problem,
+      int max_rounds,
+      const Minimizer& minimizer,
+      const std::vector<ceres::ResidualBlockId>* residuals,
+      const std::vector<ceres::ResidualBlockId>* bind_candidates = nullptr);
 
   const SourceSnapshot& snapshot() const { return snapshot_; }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 #include <sstream>
+#include <type_traits>
+#include <typeinfo>
 #include <unordered_set>
 #include <utility>
 
@@ -14,6 +16,8 @@ namespace dynojepp {
 static_assert(static_cast<int>(Module::kEstimation) == 0 &&
               static_cast<int>(Module::kPrediction) == 1 &&
               static_cast<int>(Module::kPlanning) == 2);
+// AddFactor tests a cost's exact type instead of a dynamic_cast.
+static_assert(std::is_final_v<DirectedCostFunction>);
 
 std::string KeyToString(const Key& key) {
   std::ostringstream s;
@@ -250,13 +254,15 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   }
   FactorInfo factor;
   factor.owner = owner;
-  factor.directed = dynamic_cast<const DirectedCostFunction*>(cost) != nullptr;
+  // DirectedCostFunction is final: the exact type test is the dynamic_cast.
+  factor.directed = typeid(*cost) == typeid(DirectedCostFunction);
   factor.keys = std::move(keys);
   factor.frame = frame;
   factor.sequence = next_sequence_++;
   factor.id = problem_->AddResidualBlock(cost, loss, blocks);
   OwnerList& list = by_owner_[static_cast<int>(owner)];
   list.entries.emplace_back(factor.sequence, factor.id);
+  if (factor.directed) directed_.insert(factor.id);
   ++list.live;
   const ceres::ResidualBlockId id = factor.id;
   OwnedFactor& owned = factors_[id];
@@ -278,6 +284,7 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
                it->second.program_index,
                [](OwnedFactor* moved) { return &moved->program_index; });
   OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
+  if (it->second.info.directed) directed_.erase(id);
   factors_.erase(it);  // deletes the cost and loss
   --list.live;
   if (list.entries.size() > 64 && list.entries.size() > 2 * list.live) {
@@ -517,6 +524,12 @@ std::vector<ceres::ResidualBlockId> Window::FactorsOfModule(
   for (const auto& entry : list.entries) {
     if (IsLive(entry)) ids.push_back(entry.second);
   }
+  return ids;
+}
+
+std::vector<ceres::ResidualBlockId> Window::DirectedFactors() const {
+  std::vector<ceres::ResidualBlockId> ids(directed_.begin(), directed_.end());
+  SortByProgramOrder(&ids);
   return ids;
 }
 

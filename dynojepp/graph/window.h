@@ -30,6 +30,7 @@
 #include <memory>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "ceres/cost_function.h"
@@ -234,6 +235,12 @@ class Window {
   const FactorInfo* Factor(ceres::ResidualBlockId id) const;
   std::vector<ceres::ResidualBlockId> FactorsOf(const Key& key) const;
   std::vector<ceres::ResidualBlockId> FactorsOfModule(Module owner) const;
+  // The directed factors (FactorInfo::directed) in program order: every
+  // residual block of problem() whose cost is a DirectedCostFunction, if all
+  // of them were added through the window. What a DirectedSolver's snapshot
+  // may bind on problem() (DirectedSolver::Solve's bind_candidates), without
+  // the pass over every residual block of the window (issue #8).
+  std::vector<ceres::ResidualBlockId> DirectedFactors() const;
   // The factors touching any of `keys` (unknown keys skipped), in insertion
   // order, each once.
   std::vector<ceres::ResidualBlockId> FactorsOfAny(
@@ -313,6 +320,8 @@ class Window {
   };
   bool IsLive(const std::pair<int64_t, ceres::ResidualBlockId>& entry) const;
   OwnerList by_owner_[3];
+  // The ids of the directed factors (few: the factors between modules).
+  std::unordered_set<ceres::ResidualBlockId> directed_;
   int64_t next_sequence_ = 0;
 };
 

@@ -559,10 +559,17 @@ SolveReport DynoJeppSystem::SolveStage(
   }
   std::unique_ptr<ceres::Problem> stage_problem;
   std::vector<ceres::ResidualBlockId> stage_residuals;
+  // A stage on the whole window (the estimation stage): the snapshot looks
+  // for its directed factors among the window's directed factors, not among
+  // all of its factors (every factor of this system is added through the
+  // window).
+  std::vector<ceres::ResidualBlockId> directed;
   if (native_subproblem) {
     stage_residuals = window.StageResiduals(variable);
   } else if (subproblem) {
     stage_problem = window.SubProblem(variable);
+  } else {
+    directed = window.DirectedFactors();
   }
   SolveReport report =
       solver_.Solve(options,
@@ -570,7 +577,8 @@ SolveReport DynoJeppSystem::SolveStage(
                                                      : &window.problem(),
                     max_rounds >= 1 ? max_rounds : config_.max_rounds,
                     minimizer,
-                    native_subproblem ? &stage_residuals : nullptr);
+                    native_subproblem ? &stage_residuals : nullptr,
+                    subproblem ? nullptr : &directed);
   for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }

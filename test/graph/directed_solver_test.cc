@@ -411,6 +411,67 @@ TEST(DirectedSolverTest, StageResidualsSolveAsTheSubProblem) {
   EXPECT_EQ(*refused.window.Data(refused.plan[3]), 0.0);
 }
 
+// A solve on the whole window whose snapshot looks for its directed
+// factors among Window::DirectedFactors() (bind_candidates, the pipeline's
+// estimation stage) is the solve that walks every residual block: the same
+// iterations, costs and blocks bit for bit. A candidate list missing one of
+// them makes the solve fail (that factor's evaluation refuses to run
+// unbound) instead of mixing live and frozen sources; candidates with
+// `residuals` are refused.
+TEST(DirectedSolverTest, BindCandidatesSolveAsTheWalk) {
+  ceres::Solver::Options options = TightSolverOptions();
+  options.linear_solver_type = ceres::DENSE_QR;
+  PlanWindow listed, walked, short_list;
+  const std::vector<ceres::ResidualBlockId> candidates =
+      listed.window.DirectedFactors();
+  ASSERT_EQ(candidates.size(), 7u);  // x0 -> x1 and x7 -> each p_i
+  const SolveReport a = listed.solver.Solve(options,
+                                            &listed.window.problem(),
+                                            1,
+                                            DirectedSolver::Minimizer(),
+                                            nullptr,
+                                            &candidates);
+  const SolveReport b =
+      walked.solver.Solve(options, &walked.window.problem(), 1);
+  ASSERT_TRUE(a.usable()) << a.message;
+  ASSERT_TRUE(b.usable()) << b.message;
+  EXPECT_GT(a.iterations, 2);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.initial_cost, b.initial_cost);
+  EXPECT_EQ(a.final_cost, b.final_cost);
+  for (const Key& key : listed.window.Keys())
+    EXPECT_EQ(*listed.window.Data(key), *walked.window.Data(key))
+        << KeyToString(key);
+  // The plan is for the frozen x7 (0.9 * 7), which the solve moved.
+  EXPECT_NE(*listed.window.Data(Key{'x', 7, 0}), 0.9 * 7);
+
+  std::vector<ceres::ResidualBlockId> missing =
+      short_list.window.DirectedFactors();
+  missing.erase(missing.begin() + 3);
+  const SolveReport c = short_list.solver.Solve(options,
+                                                &short_list.window.problem(),
+                                                1,
+                                                DirectedSolver::Minimizer(),
+                                                nullptr,
+                                                &missing);
+  EXPECT_FALSE(c.usable());
+
+  PlanWindow refused;
+  const std::vector<ceres::ResidualBlockId> residuals =
+      refused.window.StageResiduals(refused.plan);
+  const std::vector<ceres::ResidualBlockId> all_directed =
+      refused.window.DirectedFactors();
+  const SolveReport r = refused.solver.Solve(options,
+                                             &refused.window.problem(),
+                                             1,
+                                             refused.Minimizer(),
+                                             &residuals,
+                                             &all_directed);
+  EXPECT_FALSE(r.usable());
+  EXPECT_NE(r.message.find("bind_candidates"), std::string::npos);
+  EXPECT_EQ(*refused.window.Data(refused.plan[3]), 0.0);
+}
+
 TEST(DirectedSolverTest, OptionsFollowThePolicy) {
   EXPECT_TRUE(DirectedSolver(DirectedPolicy::kNonmonotonic)
                   .SolverOptions()

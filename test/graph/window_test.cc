@@ -467,6 +467,64 @@ TEST(Window, FactorsOfModuleInInsertionOrder) {
   EXPECT_EQ(left, w.NumFactors());
 }
 
+// DirectedFactors: the residual blocks of the problem whose cost is a
+// DirectedCostFunction, in Ceres' own program order
+// (Problem::GetResidualBlocks lists the program's residual blocks in order),
+// through interleaved additions and removals of factors, blocks and a module.
+TEST(Window, DirectedFactorsAreTheProblemsInProgramOrder) {
+  Window w;
+  const double zero = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    w.AddBlock({'x', i},
+               i < 5 ? Module::kEstimation : Module::kPrediction,
+               i,
+               1,
+               &zero);
+  }
+  std::vector<ceres::ResidualBlockId> all;
+  for (int i = 0; i < 40; ++i) {
+    ceres::CostFunction* cost = MakeDifference(i);
+    if (i % 3 != 1) cost = MakeDirected(cost, {0});
+    all.push_back(
+        w.AddFactor(i % 4 == 0 ? Module::kPrediction : Module::kEstimation,
+                    cost,
+                    nullptr,
+                    std::vector<Key>{{'x', i % 8}, {'x', (i + 3) % 8}}));
+    ASSERT_NE(all.back(), nullptr);
+  }
+  const auto expected = [&w] {
+    std::vector<ceres::ResidualBlockId> ids, directed;
+    w.problem().GetResidualBlocks(&ids);
+    for (ceres::ResidualBlockId id : ids) {
+      const ceres::CostFunction* cost =
+          w.problem().GetCostFunctionForResidualBlock(id);
+      if (dynamic_cast<const DirectedCostFunction*>(cost) != nullptr)
+        directed.push_back(id);
+    }
+    return directed;
+  };
+  EXPECT_EQ(w.DirectedFactors().size(), 27u);
+  EXPECT_EQ(w.DirectedFactors(), expected()) << "added";
+  for (const int i : {0, 5, 13, 14, 30}) ASSERT_TRUE(w.RemoveFactor(all[i]));
+  EXPECT_EQ(w.DirectedFactors(), expected()) << "factors removed";
+  ASSERT_TRUE(w.RemoveBlock({'x', 2}));
+  EXPECT_EQ(w.DirectedFactors(), expected()) << "block removed";
+  for (int i = 0; i < 6; ++i) {
+    w.AddFactor(Module::kEstimation,
+                MakeDirected(MakeDifference(-i), {1}),
+                nullptr,
+                std::vector<Key>{{'x', 3}, {'x', i % 2 == 0 ? 1 : 4}});
+  }
+  w.RemoveModule(Module::kPrediction);
+  const std::vector<ceres::ResidualBlockId> left = w.DirectedFactors();
+  EXPECT_FALSE(left.empty());
+  EXPECT_EQ(left, expected()) << "module removed";
+  for (ceres::ResidualBlockId id : left) {
+    EXPECT_TRUE(w.Factor(id)->directed);
+    EXPECT_EQ(w.Factor(id)->owner, Module::kEstimation);
+  }
+}
+
 // FactorsOfAny: the factors touching any of the keys, each once, in
 // insertion order (not the problem's address order), unknown keys skipped;
 // the reference is a pass over the factors in the order they were added.
