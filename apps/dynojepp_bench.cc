@@ -75,7 +75,9 @@ DEFINE_string(
     "sequence), gtolX (LM gradient tolerance), trrX (initial trust region "
     "radius), remtolX (the estimation stage's "
     "remaining_decrease_tolerance; remtol0: off), nomerge "
-    "(Marginalizer::Options::merge_shared_blocks off), "
+    "(Marginalizer::Options::merge_shared_blocks off), mergeconst "
+    "(Marginalizer::Options::merged_cost_constant on, as before session "
+    "20), "
     "nobatch (Marginalizer::Options::batched_point_elimination off), "
     "nostagger (EstimatorOptions::stagger_static_tracks off), nogate "
     "(EstimatorOptions::max_motion_init_rotation 0: no gate), "
@@ -222,6 +224,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
           std::stod(part.substr(6));
     } else if (part == "nomerge") {
       c->estimator.marginalizer.merge_shared_blocks = false;
+    } else if (part == "mergeconst") {
+      c->estimator.marginalizer.merged_cost_constant = true;
     } else if (part.rfind("esttrr", 0) == 0) {
       c->estimation_stage.initial_trust_region_radius =
           std::stod(part.substr(6));

@@ -77,6 +77,8 @@ EstimatorOptions::EstimatorOptions() {
   // The object priors of ObjectPriors::kShared all keep the ego poses:
   // their ego information goes into one prior (Marginalizer::Options).
   marginalizer.merge_shared_blocks = true;
+  // Their constants only shift the cost (README "Performance", session 20).
+  marginalizer.merged_cost_constant = false;
   solver.linear_solver_type = ceres::SPARSE_SCHUR;
   solver.max_num_iterations = 10;
   solver.num_threads = 1;

@@ -1523,6 +1523,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
                                      Prior* merged,
                                      Report* merged_report) const {
   const double eps = options_.relative_eigenvalue_threshold;
+  const bool keep_constant = options_.merged_cost_constant;
   // The blocks kept by two or more priors, in key order, with their specs
   // (the linearisation points agree: every prior read the same window).
   std::map<Key, int> count;
@@ -1587,8 +1588,14 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
       for (int a = 0; a < np; ++a) s[to_s[a]] += gp[a];
       for (int b = 0; b < np; ++b)
         for (int a = 0; a < np; ++a) S(to_s[a], to_s[b]) += Hpp(a, b);
-      FactorPrior(&p, &(*reports)[g]);
-      constant += p.r0.squaredNorm();
+      if (keep_constant) {
+        FactorPrior(&p, &(*reports)[g]);
+        constant += p.r0.squaredNorm();
+      } else {
+        p.factored = true;  // nothing left to factor
+        p.JtJ.resize(0, 0);
+        p.Jtr0.resize(0);
+      }
       p.r0.resize(0);
       p.J.resize(0, 0);
       (*reports)[g].prior_rank = 0;
@@ -1638,7 +1645,7 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
     // The constant: the prior's ||r0||^2 = g^T H^+ g is the rows'
     // ||r_O||^2 plus s_g^T S_g^+ s_g (block elimination); the latter moves,
     // from a root of S_g.
-    {
+    if (keep_constant) {
       Eigen::MatrixXd Sg = Hpp - YtY;
       Sg = (0.5 * (Sg + Sg.transpose())).eval();
       constant += SquareRootConstant(Sg, gp - Ytr, eps);
@@ -1704,7 +1711,8 @@ bool Marginalizer::MergeSharedBlocks(std::vector<Prior>* priors,
   // (Not for a round-off remainder: the sums agree when the groups' shared
   // parts have independent ranges.)
   const double rest = constant - merged->r0.squaredNorm();
-  if (rest > 1e-12 * std::max(1.0, constant) && merged->r0.size() > 0) {
+  if (keep_constant && rest > 1e-12 * std::max(1.0, constant) &&
+      merged->r0.size() > 0) {
     const Eigen::Index rows = merged->J.rows();
     merged->J.conservativeResize(rows + 1, Eigen::NoChange);
     merged->J.row(rows).setZero();

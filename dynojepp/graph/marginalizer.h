@@ -157,6 +157,15 @@ class Marginalizer {
     // dim(P) block instead of one per group (issue #8). The shared prior's
     // Report is appended after the groups'. Off in the reference mode.
     bool merge_shared_blocks = false;
+    // With merge_shared_blocks: keep the cost constant of the unmerged sum
+    // (the row of zeros above, from a square root of every group's S). False:
+    // the merged priors are the same function of the blocks up to a constant
+    // (the same gradient and Hessian everywhere), each with minimum 0 as
+    // every other prior (the cost lower by sum_g s_g^T S_g^+ s_g - s^T S^+ s
+    // >= 0), without the group's 120 x 120 factorisation each; only cost
+    // values and Ceres' relative function tolerance see the constant
+    // (issue #8, README session 20).
+    bool merged_cost_constant = true;
     // Eliminate the blocks of M that no factor couples to each other (the
     // points) in batches: H_RR -= W W^T, W the stacked H_Re F_e with
     // F_e F_e^T = H_ee^+, one symmetric rank update per batch of points

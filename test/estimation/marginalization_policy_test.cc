@@ -495,7 +495,9 @@ TEST(MarginalizationPolicy, PerObjectPriorsAreConservativeOnlyWhenShared) {
 // function (cost, gradient) with and without the merge, with fewer Jacobian
 // entries; later the priors differ (the ego information that each object
 // prior held is shared equally at the next marginalisation) and the
-// estimates stay close.
+// estimates stay close. (The estimator drops the merged priors' constant,
+// Options::merged_cost_constant: at a linearisation point at the minimum
+// the moved constants g^T H^+ g are far below 1e-9 of the cost.)
 TEST(MarginalizationPolicy, MergedEgoPriorKeepsTheWindowFunction) {
   SyntheticSceneOptions so;
   so.frames = 30;

@@ -802,12 +802,15 @@ struct MergeRun {
   size_t num_groups = 0;
 };
 
-void RunMerge(const MergeScene& s, MergeRun* run) {
+void RunMerge(const MergeScene& s,
+              MergeRun* run,
+              bool merged_cost_constant = true) {
   const auto plain_groups = BuildMergeWindow(s, &run->plain);
   const auto merged_groups = BuildMergeWindow(s, &run->merged);
   run->num_groups = plain_groups.size();
   Marginalizer::Options mo;
   mo.merge_shared_blocks = true;
+  mo.merged_cost_constant = merged_cost_constant;
   std::string error;
   ASSERT_TRUE(Marginalizer().MarginalizeGroups(
       plain_groups, &run->plain, &run->plain_reports, &error))
@@ -861,7 +864,11 @@ void PriorSystem(const Window& w,
 // The priors of run.plain and run.merged are the same function: cost with
 // its constant, gradient and Hessian at the linearisation point and at two
 // random moves of the windows' blocks; merged has fewer Jacobian entries.
-void ExpectSameFunction(const MergeScene& s, const MergeRun& run) {
+// With `constant` set the merged cost is instead the plain one less that
+// constant (the same at every trial).
+void ExpectSameFunction(const MergeScene& s,
+                        const MergeRun& run,
+                        double constant = 0.0) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 3; ++trial) {
     // Trial 0 at the linearisation point, then random moves.
@@ -879,7 +886,7 @@ void ExpectSameFunction(const MergeScene& s, const MergeRun& run) {
     int ep, em;
     PriorSystem(run.plain, run.plain_reports, s, &cp, &Hp, &gp, &ep);
     PriorSystem(run.merged, run.merged_reports, s, &cm, &Hm, &gm, &em);
-    EXPECT_NEAR(cm, cp, 1e-10 * cp) << "trial " << trial;
+    EXPECT_NEAR(cm + constant, cp, 1e-10 * cp) << "trial " << trial;
     EXPECT_LT((Hm - Hp).norm(), 1e-10 * Hp.norm()) << "trial " << trial;
     EXPECT_LT((gm - gp).norm(), 1e-10 * (1.0 + gp.norm())) << "trial " << trial;
     EXPECT_LT(em, ep);
@@ -988,6 +995,47 @@ TEST(MarginalizeGroups, GroupsWithOnlySharedBlocksMoveWhole) {
   EXPECT_EQ(shared->jacobian().row(6).norm(), 0.0);
   EXPECT_GT(shared->r0()[6], 0.0);
   ExpectSameFunction(s, run);
+}
+
+// Options::merged_cost_constant off (the estimator's choice): the merged
+// priors have no row of zeros, each its minimum 0, and are the plain priors'
+// function less a constant: the same gradient and Hessian everywhere and the
+// same cost differences. The constant is what the constant rows of the runs
+// with it hold (the groups' moved constants beyond the shared prior's own),
+// in both scenes where that row is needed.
+TEST(MarginalizeGroups, WithoutTheMergedConstantOnlyTheCostShifts) {
+  for (bool ego_only_groups : {false, true}) {
+    SCOPED_TRACE(ego_only_groups ? "ego-only groups"
+                                 : "full-rank shared parts");
+    const MergeScene s =
+        MakeMergeScene(ego_only_groups, ego_only_groups ? 0 : 2);
+    MergeRun with, without;
+    RunMerge(s, &with);
+    RunMerge(s, &without, /*merged_cost_constant=*/false);
+    if (HasFatalFailure()) return;
+    ASSERT_EQ(with.merged_reports.size(), without.merged_reports.size());
+    const Marginalizer::Report& shared_with = with.merged_reports.back();
+    const Marginalizer::Report& shared_without = without.merged_reports.back();
+    ASSERT_NE(shared_with.prior, nullptr);
+    ASSERT_NE(shared_without.prior, nullptr);
+    const MarginalPriorFactor* a = PriorOf(with.merged, shared_with.prior);
+    const MarginalPriorFactor* b =
+        PriorOf(without.merged, shared_without.prior);
+    // With the constant: rank 6 and the constant's row; without: rank 6.
+    ASSERT_EQ(a->num_residuals(), 7);
+    EXPECT_EQ(b->num_residuals(), 6);
+    EXPECT_EQ(shared_without.prior_rank, 6);
+    const double row = a->r0()[6];
+    ASSERT_GT(row, 0.0);
+    // The groups' own rows are the same in both.
+    for (size_t g = 0; g + 1 < with.merged_reports.size(); ++g) {
+      EXPECT_EQ(with.merged_reports[g].prior_rank,
+                without.merged_reports[g].prior_rank)
+          << g;
+    }
+    // The cost is lower by what the row held (cost = |r|^2 / 2).
+    ExpectSameFunction(s, without, 0.5 * row * row);
+  }
 }
 
 }  // namespace
