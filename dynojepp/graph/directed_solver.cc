@@ -228,12 +228,12 @@ SolveReport DirectedSolver::Solve(
   if (policy_ == DirectedPolicy::kNonmonotonic) {
     solver_options.use_nonmonotonic_steps = true;
   }
+  // The residual blocks the snapshot binds among (nullptr: all of them).
+  const std::vector<ceres::ResidualBlockId>* candidates =
+      residuals != nullptr ? residuals : bind_candidates;
   if (UsesSnapshot() &&
-      !(residuals != nullptr || bind_candidates != nullptr
-            ? snapshot_.Engage(
-                  *problem,
-                  residuals != nullptr ? *residuals : *bind_candidates,
-                  &report.message)
+      !(candidates != nullptr
+            ? snapshot_.Engage(*problem, *candidates, &report.message)
             : snapshot_.Engage(*problem, &report.message))) {
     return report;
   }

@@ -162,9 +162,9 @@ class Marginalizer {
     // the merged priors are the same function of the blocks up to a constant
     // (the same gradient and Hessian everywhere), each with minimum 0 as
     // every other prior (the cost lower by sum_g s_g^T S_g^+ s_g - s^T S^+ s
-    // >= 0), without the group's 120 x 120 factorisation each; only cost
-    // values and Ceres' relative function tolerance see the constant
-    // (issue #8, README session 20).
+    // >= 0), without a factorisation of each group's S (120 x 120 on the
+    // bench); only cost values and Ceres' relative function tolerance see
+    // the constant (issue #8, README session 20).
     bool merged_cost_constant = true;
     // Eliminate the blocks of M that no factor couples to each other (the
     // points) in batches: H_RR -= W W^T, W the stacked H_Re F_e with

@@ -564,12 +564,14 @@ SolveReport DynoJeppSystem::SolveStage(
   // all of its factors (every factor of this system is added through the
   // window).
   std::vector<ceres::ResidualBlockId> directed;
+  const std::vector<ceres::ResidualBlockId>* bind_candidates = nullptr;
   if (native_subproblem) {
     stage_residuals = window.StageResiduals(variable);
   } else if (subproblem) {
     stage_problem = window.SubProblem(variable);
   } else {
     directed = window.DirectedFactors();
+    bind_candidates = &directed;
   }
   SolveReport report =
       solver_.Solve(options,
@@ -578,7 +580,7 @@ SolveReport DynoJeppSystem::SolveStage(
                     max_rounds >= 1 ? max_rounds : config_.max_rounds,
                     minimizer,
                     native_subproblem ? &stage_residuals : nullptr,
-                    subproblem ? nullptr : &directed);
+                    bind_candidates);
   for (double* data : frozen) problem.SetParameterBlockVariable(data);
   return report;
 }
