@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "ceres/autodiff_cost_function.h"
@@ -705,6 +706,192 @@ TEST(Window, FactorsOfModuleThroughManyRemovals) {
   EXPECT_TRUE(w.FactorsOfModule(Module::kPlanning).empty());
   EXPECT_EQ(w.FactorsOfModule(Module::kEstimation), expected[0]);
   EXPECT_EQ(w.NumFactors(), static_cast<int>(expected[0].size()));
+}
+
+// RemoveModules leaves the window and the problem as RemoveModule of each
+// module in turn: two windows built alike, one removing the downstream
+// modules in one pass and one in turn, through rounds that add a frame of
+// "estimation" blocks, then "prediction" and "planning" blocks and factors
+// (directed ones, one on an external block, one owned by prediction on a
+// planning block, one owned by planning on estimation blocks only), remove
+// the downstream modules and then the oldest estimation block. Compared:
+// Ceres' own order of the residuals and gradient (Problem::Evaluate), the
+// programs as the window lists them, and every list the window returns.
+// In rounds 2 and 3 something of estimation comes after the downstream
+// modules (a factor, a block), and in round 4 before the planning factor on
+// estimation blocks: the one pass does not apply and the removal is in
+// turn.
+TEST(Window, RemoveModulesIsRemoveModuleInTurn) {
+  struct Built {
+    Window w;
+    std::vector<double> external = std::vector<double>(8, 0.5);
+  };
+  Built fast, turn;
+  auto build = [](Built& b, int round) {
+    Window& w = b.w;
+    const double init = 0.1 * round;
+    const int x0 = 10 * round;
+    for (int i = 0; i < 3; ++i) {
+      const Key x{'x', x0 + i};
+      ASSERT_NE(w.AddBlock(x, Module::kEstimation, round, 1, &init), nullptr);
+      w.AddFactor(Module::kEstimation,
+                  new ceres::AutoDiffCostFunction<Offset, 1, 1>(
+                      new Offset(1.0 + x0 + i)),
+                  nullptr,
+                  std::vector<Key>{x});
+      const Key before{'x', i > 0 ? x0 + i - 1 : x0 - 8};
+      if (w.Has(before)) {
+        w.AddFactor(Module::kEstimation,
+                    MakeDifference(0.5 + i),
+                    nullptr,
+                    std::vector<Key>{before, x});
+      }
+    }
+    const Key x_last{'x', x0 + 2}, x_prev{'x', x0 + 1};
+    auto add_on_estimation = [&] {
+      w.AddFactor(Module::kPlanning,
+                  MakeDifference(0.7),
+                  nullptr,
+                  std::vector<Key>{x_prev, x_last});
+    };
+    if (round == 4) {
+      add_on_estimation();
+      w.AddFactor(
+          Module::kEstimation,
+          new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(8.0)),
+          nullptr,
+          std::vector<Key>{x_last});
+    }
+    for (int j = 0; j < 3; ++j) {
+      const Key q{'q', x0 + j};
+      ASSERT_NE(w.AddBlock(q, Module::kPrediction, round, 1, &init), nullptr);
+      w.AddFactor(
+          Module::kPrediction,
+          new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(-1.0 - j)),
+          nullptr,
+          std::vector<Key>{q});
+      w.AddFactor(Module::kPrediction,
+                  MakeDirected(MakeDifference(0.2 * j), {0}),
+                  nullptr,
+                  std::vector<Key>{j == 0 ? x_last : Key{'q', x0 + j - 1}, q});
+    }
+    for (int j = 0; j < 4; ++j) {
+      const Key p{'p', x0 + j};
+      if (j == 3) {
+        ASSERT_NE(w.AddExternalBlock(
+                      p, Module::kPlanning, round, 1, &b.external[round]),
+                  nullptr);
+      } else {
+        ASSERT_NE(w.AddBlock(p, Module::kPlanning, round, 1, &init), nullptr);
+      }
+      w.AddFactor(Module::kPlanning,
+                  MakeDirected(MakeDifference(0.3 * j), {0}),
+                  nullptr,
+                  std::vector<Key>{j < 3 ? Key{'q', x0 + j} : x_last, p});
+      if (j > 0) {
+        w.AddFactor(Module::kPlanning,
+                    MakeDifference(1.0),
+                    nullptr,
+                    std::vector<Key>{{'p', x0 + j - 1}, p});
+      }
+    }
+    // Owned by prediction on a planning block (as C-DynoJEPP's), and owned
+    // by planning on estimation blocks only.
+    w.AddFactor(Module::kPrediction,
+                MakeDifference(-0.4),
+                nullptr,
+                std::vector<Key>{{'q', x0 + 1}, {'p', x0 + 2}});
+    if (round != 4) add_on_estimation();
+    if (round == 2) {
+      w.AddFactor(
+          Module::kEstimation,
+          new ceres::AutoDiffCostFunction<Offset, 1, 1>(new Offset(9.0)),
+          nullptr,
+          std::vector<Key>{x_prev});
+    }
+    if (round == 3) {
+      ASSERT_NE(w.AddBlock({'x', x0 + 5}, Module::kEstimation, round, 1, &init),
+                nullptr);
+    }
+  };
+  const auto sequences = [](const Window& w,
+                            const std::vector<ceres::ResidualBlockId>& ids) {
+    std::vector<int64_t> out;
+    for (ceres::ResidualBlockId id : ids) {
+      const FactorInfo* f = w.Factor(id);
+      out.push_back(f == nullptr ? -1 : f->sequence);
+    }
+    return out;
+  };
+  const auto keys_of = [](const Window& w, const std::vector<double*>& data) {
+    std::vector<Key> out;
+    for (const double* d : data) {
+      const BlockInfo* info = w.FindByData(d);
+      out.push_back(info == nullptr ? Key{'?', 0, 0} : info->key);
+    }
+    return out;
+  };
+  const auto compare = [&](const std::string& phase) {
+    SCOPED_TRACE(phase);
+    double cost[2] = {0.0, 0.0};
+    std::vector<double> residuals[2], gradient[2];
+    int n = 0;
+    for (Built* b : {&fast, &turn}) {
+      ASSERT_TRUE(b->w.problem().Evaluate(ceres::Problem::EvaluateOptions(),
+                                          &cost[n],
+                                          &residuals[n],
+                                          &gradient[n],
+                                          nullptr));
+      // The window's programs are Ceres'.
+      std::vector<ceres::ResidualBlockId> ceres_order, window_order;
+      b->w.problem().GetResidualBlocks(&ceres_order);
+      window_order = ceres_order;
+      b->w.SortByProgramOrder(&window_order);
+      EXPECT_EQ(window_order, ceres_order);
+      EXPECT_EQ(b->w.ProgramOrder().size(), gradient[n].size());
+      ++n;
+    }
+    EXPECT_EQ(cost[0], cost[1]);
+    EXPECT_EQ(residuals[0], residuals[1]);
+    EXPECT_EQ(gradient[0], gradient[1]);
+    EXPECT_EQ(keys_of(fast.w, fast.w.ProgramOrder()),
+              keys_of(turn.w, turn.w.ProgramOrder()));
+    std::vector<ceres::ResidualBlockId> order[2];
+    fast.w.problem().GetResidualBlocks(&order[0]);
+    turn.w.problem().GetResidualBlocks(&order[1]);
+    EXPECT_EQ(sequences(fast.w, order[0]), sequences(turn.w, order[1]));
+    EXPECT_EQ(sequences(fast.w, fast.w.DirectedFactors()),
+              sequences(turn.w, turn.w.DirectedFactors()));
+    for (Module m :
+         {Module::kEstimation, Module::kPrediction, Module::kPlanning}) {
+      EXPECT_EQ(sequences(fast.w, fast.w.FactorsOfModule(m)),
+                sequences(turn.w, turn.w.FactorsOfModule(m)));
+      EXPECT_EQ(fast.w.KeysOfModule(m), turn.w.KeysOfModule(m));
+    }
+    EXPECT_EQ(fast.w.Keys(), turn.w.Keys());
+    EXPECT_EQ(fast.w.NumFactors(), turn.w.NumFactors());
+    EXPECT_EQ(fast.w.NumBlocks(), turn.w.NumBlocks());
+  };
+  for (int round = 0; round < 6; ++round) {
+    build(fast, round);
+    build(turn, round);
+    compare("built " + std::to_string(round));
+    EXPECT_EQ(fast.w.RemoveModules({Module::kPlanning, Module::kPrediction}),
+              round < 2 || round > 4)
+        << round;
+    turn.w.RemoveModule(Module::kPlanning);
+    turn.w.RemoveModule(Module::kPrediction);
+    EXPECT_TRUE(fast.w.FactorsOfModule(Module::kPlanning).empty());
+    EXPECT_TRUE(fast.w.KeysOfModule(Module::kPrediction).empty());
+    compare("removed " + std::to_string(round));
+    if (round >= 1) {
+      const Key oldest{'x', 10 * (round - 1)};
+      EXPECT_TRUE(fast.w.RemoveBlock(oldest));
+      EXPECT_TRUE(turn.w.RemoveBlock(oldest));
+      compare("oldest removed " + std::to_string(round));
+    }
+  }
+  EXPECT_GT(fast.w.NumFactors(), 10);
 }
 
 }  // namespace
