@@ -56,10 +56,6 @@ int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   using namespace dynojepp;
   std::string error;
-  if (!MakeDirectories(FLAGS_out_dir, &error)) {
-    std::fprintf(stderr, "%s\n", error.c_str());
-    return 1;
-  }
   const std::vector<std::string> configs = SplitList(FLAGS_configs);
 
   if (!FLAGS_job.empty()) {
@@ -79,6 +75,12 @@ int main(int argc, char** argv) {
                : 1;
   }
 
+  // (Not for a child, which writes only --job_csv: it used to leave an empty
+  // out/experiments wherever it ran.)
+  if (!MakeDirectories(FLAGS_out_dir, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
+  }
   std::vector<ResultRow> rows;
   std::string csv_path;
   if (!FLAGS_merge.empty()) {

@@ -24,6 +24,16 @@ add_test(NAME package_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/run_consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)
 
+# An app's outputs go where its flags say (test/apps).
+if(TARGET dynojepp_experiments)
+  add_test(NAME experiments_out_dir
+           COMMAND ${CMAKE_COMMAND}
+                   -DEXPERIMENTS=$<TARGET_FILE:dynojepp_experiments>
+                   -DWORK_DIR=${PROJECT_BINARY_DIR}/experiments_out_dir_work
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/experiments_out_dir.cmake)
+  set_tests_properties(experiments_out_dir PROPERTIES TIMEOUT 300)
+endif()
+
 # The fuzz targets' entry points also back the always-built replay test of
 # their seeds and regression inputs (test/fuzz/fuzz_regression_test.cc).
 if(TARGET dynojepp_fuzz_test)
