@@ -230,6 +230,37 @@ inline void BlockApply(const double* M, int t, const double* in, double* out) {
   }
 }
 
+// Zeroes p[0, n). A cell's rows or a block's tangent (mostly 1-6) without
+// a call to memset, which GCC makes of std::fill and of a zeroing loop
+// alike: the Schur product, the CG's right-hand side and back substitution
+// and the model cost change zero ~40 000 such runs per bench step (issue #8).
+inline void ZeroSmall(double* p, int n) {
+  switch (n) {
+    case 6:
+      p[5] = 0.0;
+      [[fallthrough]];
+    case 5:
+      p[4] = 0.0;
+      [[fallthrough]];
+    case 4:
+      p[3] = 0.0;
+      [[fallthrough]];
+    case 3:
+      p[2] = 0.0;
+      [[fallthrough]];
+    case 2:
+      p[1] = 0.0;
+      [[fallthrough]];
+    case 1:
+      p[0] = 0.0;
+      [[fallthrough]];
+    case 0:
+      return;
+    default:
+      std::fill(p, p + n, 0.0);
+  }
+}
+
 // Eliminated blocks up to this tangent size (larger ones stay in F).
 constexpr int kMaxTangent = 16;
 // How many factors ahead the passes over the factors prefetch their cost
@@ -1018,14 +1049,13 @@ void SchurLm::SchurProduct(const double* x, double* y) {
   const int dim_f = dim_ - dim_e_;
   for (int i = 0; i < dim_f; ++i) y[i] = damping_[dim_e_ + i] * x[i];
   double* z = rows_a_.data();
-  for (const auto& [row, rows] : generic_rows_)
-    std::fill(z + row, z + row + rows, 0.0);
+  for (const auto& [row, rows] : generic_rows_) ZeroSmall(z + row, rows);
   for (const Cell& c : f_generic_)
     MulAdd<1>(c.kind, &jac_[c.jac], c.rows, c.cols, x + c.x, z + c.row);
   double u[kMaxTangent], w[kMaxTangent];
   for (int i : e_generic_) {
     const Var& v = vars_[e_vars_[i]];
-    std::fill(u, u + v.tangent, 0.0);
+    ZeroSmall(u, v.tangent);
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
       const Cell& c = e_cells_[a];
       MulTAdd(c.kind, &jac_[c.jac], c.rows, c.cols, z + c.row, u);
@@ -1094,7 +1124,7 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
       const Cell& e = e_cells_[a];
       double* t = rows_b_.data();
-      std::fill(t, t + e.rows, 0.0);
+      ZeroSmall(t, e.rows);
       // t = -J_E w_E; reduced_rhs += J_F^T t.
       MulAdd<-1>(e.kind, &jac_[e.jac], e.rows, e.cols, &step_[v.offset], t);
       for (int c = e_f_first_[a]; c < e_f_first_[a + 1]; ++c) {
@@ -1169,11 +1199,11 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
   for (size_t i = 0; i < e_vars_.size(); ++i) {
     const Var& v = vars_[e_vars_[i]];
     double u[kMaxTangent], w[kMaxTangent];
-    std::fill(u, u + v.tangent, 0.0);
+    ZeroSmall(u, v.tangent);
     for (int a = e_first_[i]; a < e_first_[i + 1]; ++a) {
       const Cell& e = e_cells_[a];
       double* t = rows_b_.data();
-      std::fill(t, t + e.rows, 0.0);
+      ZeroSmall(t, e.rows);
       for (int c = e_f_first_[a]; c < e_f_first_[a + 1]; ++c) {
         const Cell& fc = e_f_cells_[c];
         MulAdd<1>(fc.kind, &jac_[fc.jac], fc.rows, fc.cols, x + fc.x, t);
@@ -1390,7 +1420,7 @@ void SchurLm::Solve(const std::vector<Key>& variable,
     if (valid) {
       for (const Factor& f : factors_) {
         double* m = &rows_a_[f.row];
-        std::fill(m, m + f.rows, 0.0);
+        ZeroSmall(m, f.rows);
         for (int c = f.cell; c < f.cell + f.cells; ++c) {
           const Cell& cell = cells_[c];
           MulAdd<1>(cell.kind,
