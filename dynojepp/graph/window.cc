@@ -81,7 +81,6 @@ double* Window::AddBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  ++num_blocks_of_[static_cast<int>(module)];
   block_list_valid_ = false;
   return data;
 }
@@ -111,7 +110,6 @@ double* Window::AddExternalBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  ++num_blocks_of_[static_cast<int>(module)];
   block_list_valid_ = false;
   return data;
 }
@@ -136,7 +134,6 @@ bool Window::RemoveBlock(const Key& key) {
   });
   block_of_data_.erase(data);
   block_of_key_.erase(key);
-  --num_blocks_of_[static_cast<int>(it->second.info.module)];
   blocks_.erase(it);
   block_list_valid_ = false;
   return true;
@@ -274,7 +271,6 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   owned.loss.reset(loss);
   owned.tangent = dynamic_cast<const TangentJacobians*>(cost);
   owned.blocks = std::move(owned_blocks);
-  for (const Block* b : owned.blocks) ++b->num_factors;
   owned.program_index = residual_order_.size();
   residual_order_.push_back(&owned);
   return id;
@@ -289,7 +285,6 @@ bool Window::RemoveFactor(ceres::ResidualBlockId id) {
                [](OwnedFactor* moved) { return &moved->program_index; });
   OwnerList& list = by_owner_[static_cast<int>(it->second.info.owner)];
   if (it->second.info.directed) directed_.erase(id);
-  for (const Block* b : it->second.blocks) --b->num_factors;
   factors_.erase(it);  // deletes the cost and loss
   --list.live;
   if (list.entries.size() > 64 && list.entries.size() > 2 * list.live) {
@@ -547,114 +542,6 @@ bool Window::IsLive(
 void Window::RemoveModule(Module module) {
   for (ceres::ResidualBlockId id : FactorsOfModule(module)) RemoveFactor(id);
   for (const Key& key : KeysOfModule(module)) RemoveBlock(key);
-}
-
-bool Window::RemoveModules(const std::vector<Module>& modules) {
-  if (RemoveTail(modules)) return true;
-  for (Module module : modules) RemoveModule(module);
-  return false;
-}
-
-bool Window::RemoveTail(const std::vector<Module>& modules) {
-  auto listed = [&modules](Module m) {
-    return std::find(modules.begin(), modules.end(), m) != modules.end();
-  };
-  // Factors or blocks Ceres has and the window does not: their place in the
-  // programs is unknown here.
-  if (problem_->NumResidualBlocks() != NumFactors() ||
-      problem_->NumParameterBlocks() != NumBlocks()) {
-    return false;
-  }
-  // The blocks: the modules' blocks must be the end of the program.
-  size_t nblocks = 0;
-  for (int m = 0; m < 3; ++m) {
-    if (listed(static_cast<Module>(m))) nblocks += num_blocks_of_[m];
-  }
-  if (nblocks > program_order_.size()) return false;
-  const size_t first_block = program_order_.size() - nblocks;
-  std::vector<Block*> tail_blocks;
-  tail_blocks.reserve(nblocks);
-  for (size_t i = first_block; i < program_order_.size(); ++i) {
-    Block* b = block_of_data_.at(program_order_[i]);
-    if (!listed(b->info.module)) return false;
-    b->scratch = b->num_factors;
-    tail_blocks.push_back(b);
-  }
-  auto in_tail = [&](const Block* b) {
-    return listed(b->info.module) && b->program_index >= first_block;
-  };
-  // The factors: from the end of the program back, those owned by the
-  // modules or touching one of their blocks. They must be all of them: all
-  // of the modules' factors, and for every block all its factors.
-  size_t owned = 0;
-  for (int m = 0; m < 3; ++m) {
-    if (listed(static_cast<Module>(m))) owned += by_owner_[m].live;
-  }
-  size_t first_factor = residual_order_.size();
-  size_t found_owned = 0;
-  while (first_factor > 0) {
-    const OwnedFactor* f = residual_order_[first_factor - 1];
-    const bool own = listed(f->info.owner);
-    bool touches = false;
-    for (const Block* b : f->blocks) touches = touches || in_tail(b);
-    if (!own && !touches) break;
-    --first_factor;
-    if (own) ++found_owned;
-    for (const Block* b : f->blocks) {
-      if (in_tail(b)) --b->scratch;
-    }
-  }
-  if (found_owned != owned) return false;
-  for (const Block* b : tail_blocks) {
-    if (b->scratch != 0) return false;
-  }
-
-  // Ceres: the blocks with their factors, then the factors touching none of
-  // them (all at the end of the program: in any order).
-  for (const Block* b : tail_blocks)
-    problem_->RemoveParameterBlock(b->info.data);
-  for (size_t i = first_factor; i < residual_order_.size(); ++i) {
-    const OwnedFactor* f = residual_order_[i];
-    bool touches = false;
-    for (const Block* b : f->blocks) touches = touches || in_tail(b);
-    if (!touches) problem_->RemoveResidualBlock(f->info.id);
-  }
-  // The window, as RemoveFactor and RemoveBlock leave it.
-  bool compact[3] = {false, false, false};
-  for (size_t i = first_factor; i < residual_order_.size(); ++i) {
-    const OwnedFactor* f = residual_order_[i];
-    const int owner = static_cast<int>(f->info.owner);
-    --by_owner_[owner].live;
-    compact[owner] = true;
-    if (f->info.directed) directed_.erase(f->info.id);
-    for (const Block* b : f->blocks) --b->num_factors;
-    const ceres::ResidualBlockId id = f->info.id;
-    factors_.erase(id);  // deletes the cost and loss
-  }
-  residual_order_.resize(first_factor);
-  for (int m = 0; m < 3; ++m) {
-    OwnerList& list = by_owner_[m];
-    // (RemoveFactor's rule.)
-    if (!compact[m] || list.entries.size() <= 64 ||
-        list.entries.size() <= 2 * list.live) {
-      continue;
-    }
-    list.entries.erase(
-        std::remove_if(list.entries.begin(),
-                       list.entries.end(),
-                       [this](const auto& entry) { return !IsLive(entry); }),
-        list.entries.end());
-  }
-  for (Block* b : tail_blocks) {
-    const Key key = b->info.key;
-    --num_blocks_of_[static_cast<int>(b->info.module)];
-    block_of_data_.erase(b->info.data);
-    block_of_key_.erase(key);
-    blocks_.erase(key);
-  }
-  program_order_.resize(first_block);
-  block_list_valid_ = false;
-  return true;
 }
 
 }  // namespace dynojepp

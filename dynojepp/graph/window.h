@@ -254,17 +254,6 @@ class Window {
   // Removes every factor owned by `module` and every block belonging to it
   // (e.g. to rebuild the prediction and planning graphs at each step).
   void RemoveModule(Module module);
-  // RemoveModule of each of `modules` in turn, with the same result. When
-  // what goes (the modules' factors and blocks, and every factor touching
-  // those blocks) is exactly the end of the problem's program, as the
-  // downstream modules are at the end of a joint step, it goes in one pass:
-  // the blocks by Problem::RemoveParameterBlock, which also removes their
-  // factors, and the rest of both programs is untouched whatever the order
-  // (each removal moves the program's last entry into the freed slot).
-  // That skips the error message Problem::RemoveResidualBlock formats for
-  // every call (issue #8: a third of the removal's instructions). True if
-  // removed in that one pass, false if in turn.
-  bool RemoveModules(const std::vector<Module>& modules);
 
   ceres::Problem& problem() { return *problem_; }
   const ceres::Problem& problem() const { return *problem_; }
@@ -280,10 +269,6 @@ class Window {
     mutable uint64_t stage = 0;
     mutable bool stage_variable = false;
     mutable int stage_index = -1;
-    // The window's factors touching it (RemoveModules' check), and a
-    // scratch count for that check.
-    mutable int num_factors = 0;
-    mutable int scratch = 0;
   };
   void AppendToProgramOrder(Block* block);
   // The block whose storage is `data`; nullptr if none (FindByData).
@@ -335,9 +320,6 @@ class Window {
   };
   bool IsLive(const std::pair<int64_t, ceres::ResidualBlockId>& entry) const;
   OwnerList by_owner_[3];
-  int num_blocks_of_[3] = {0, 0, 0};  // per module
-  // RemoveModules' fast path (see there); false if it does not apply.
-  bool RemoveTail(const std::vector<Module>& modules);
   // The ids of the directed factors (few: the factors between modules).
   std::unordered_set<ceres::ResidualBlockId> directed_;
   int64_t next_sequence_ = 0;

@@ -630,7 +630,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
       ToPlanar(X_odometry ? *X_odometry : SE3d::FromArray(X_k));
 
   auto finish_frame = [&]() {
-    window.RemoveModules({Module::kPlanning, Module::kPrediction});
+    window.RemoveModule(Module::kPlanning);
+    window.RemoveModule(Module::kPrediction);
     const Status s = estimator_.FinishFrame(&result.estimation);
     const Result<SE3d> X = estimator_.Pose(k);
     if (X.ok()) {
