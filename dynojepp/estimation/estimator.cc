@@ -16,6 +16,7 @@
 #include "dynojepp/factors/hybrid_motion_factor.h"
 #include "dynojepp/factors/object_smoothing_factor.h"
 #include "dynojepp/factors/odometry_factor.h"
+#include "dynojepp/factors/pooled_huber_loss.h"
 #include "dynojepp/factors/pose_prior_factor.h"
 #include "dynojepp/factors/sqrt_information.h"
 #include "dynojepp/factors/static_point_factor.h"
@@ -352,7 +353,7 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
                       k);
   }
 
-  auto huber = [&]() { return new ceres::HuberLoss(options_.huber_threshold); };
+  auto huber = [&]() { return new PooledHuberLoss(options_.huber_threshold); };
 
   std::map<int64_t, std::vector<size_t>> by_object;
   for (size_t i = 0; i < in.points.size(); ++i) {

@@ -5,12 +5,14 @@
 #include "ceres/autodiff_cost_function.h"
 #include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
-class DynamicObstacleCost final : public ceres::SizedCostFunction<1, 3, 7> {
+class DynamicObstacleCost final : public ceres::SizedCostFunction<1, 3, 7>,
+                                  public PooledAllocation {
  public:
   explicit DynamicObstacleCost(const DynamicObstacleFactor& f) : f_(f) {}
 

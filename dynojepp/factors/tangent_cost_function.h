@@ -8,13 +8,15 @@
 
 #include "ceres/sized_cost_function.h"
 #include "dynojepp/geometry/tangent_jacobians.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 
 template <typename Derived, int kNumResiduals, int... Ns>
 class TangentSizedCostFunction
     : public ceres::SizedCostFunction<kNumResiduals, Ns...>,
-      public TangentJacobians {
+      public TangentJacobians,
+      public PooledAllocation {
  public:
   bool Evaluate(double const* const* parameters,
                 double* residuals,

@@ -5,13 +5,15 @@
 #include "ceres/autodiff_cost_function.h"
 #include "ceres/sized_cost_function.h"
 #include "dynojepp/factors/jacobian_mode.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 namespace {
 
 // The factor with the analytic Jacobians of the header comment.
 class UnicycleMotionCost final
-    : public ceres::SizedCostFunction<5, 3, 3, 2, 2, 2> {
+    : public ceres::SizedCostFunction<5, 3, 3, 2, 2, 2>,
+      public PooledAllocation {
  public:
   explicit UnicycleMotionCost(const UnicycleMotionFactor& f) : f_(f) {}
 

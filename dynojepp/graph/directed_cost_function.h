@@ -27,12 +27,14 @@
 
 #include "ceres/cost_function.h"
 #include "ceres/types.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 
 class SourceSnapshot;
 
-class DirectedCostFunction final : public ceres::CostFunction {
+class DirectedCostFunction final : public ceres::CostFunction,
+                                   public PooledAllocation {
  public:
   // source_blocks are indices into inner's parameter blocks; each must be
   // valid and given at most once (checked: an invalid list aborts with a

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "dynojepp/graph/directed_cost_function.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 
@@ -41,6 +42,10 @@ void EraseAsCeres(std::vector<T>* order, size_t index, IndexOf index_of) {
 
 }  // namespace
 
+void Window::Block::FreeStorage::operator()(double* p) const noexcept {
+  SmallObjectDeallocate(p, bytes);
+}
+
 Window::Window() {
   ceres::Problem::Options options;
   options.enable_fast_removal = true;
@@ -65,7 +70,10 @@ double* Window::AddBlock(const Key& key,
   if (size <= 0 || init == nullptr || Has(key)) return nullptr;
   if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
   Block block;
-  block.storage.reset(new double[size]);
+  const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(size);
+  block.storage = std::unique_ptr<double[], Block::FreeStorage>(
+      static_cast<double*>(SmallObjectAllocate(bytes)),
+      Block::FreeStorage{bytes});
   std::copy(init, init + size, block.storage.get());
   block.info.key = key;
   block.info.module = module;

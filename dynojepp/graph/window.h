@@ -24,6 +24,7 @@
 #ifndef DYNOJEPP_GRAPH_WINDOW_H_
 #define DYNOJEPP_GRAPH_WINDOW_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -261,7 +262,13 @@ class Window {
  private:
   struct Block {
     BlockInfo info;
-    std::unique_ptr<double[]> storage;  // null for an external block
+    // From the small-object pool (graph/small_object_pool.h), so that the
+    // blocks' values lie side by side; null for an external block.
+    struct FreeStorage {
+      std::size_t bytes;
+      void operator()(double* p) const noexcept;
+    };
+    std::unique_ptr<double[], FreeStorage> storage{nullptr, FreeStorage{0}};
     size_t program_index = 0;           // in program_order_
     // BuildStage's marks: the stage it was last seen in, whether it is
     // variable there, and its index in the stage's blocks (-1: not listed
