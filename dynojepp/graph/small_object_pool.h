@@ -46,6 +46,32 @@ struct SmallObjectPoolStats {
 };
 SmallObjectPoolStats GetSmallObjectPoolStats();
 
+// A standard allocator over the pool, for containers of small nodes (the
+// window's block map and factor table; a request over kSmallObjectMaxBytes,
+// such as a hash table's bucket array, goes to operator new).
+template <typename T>
+struct PoolAllocator {
+  using value_type = T;
+  static_assert(alignof(T) <= 16, "the pool's objects are 16-byte aligned");
+  PoolAllocator() = default;
+  template <typename U>
+  PoolAllocator(const PoolAllocator<U>&) noexcept {}  // NOLINT: rebinding
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(SmallObjectAllocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    SmallObjectDeallocate(p, n * sizeof(T));
+  }
+  template <typename U>
+  bool operator==(const PoolAllocator<U>&) const noexcept {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const PoolAllocator<U>&) const noexcept {
+    return false;
+  }
+};
+
 // A base that makes `new Derived(...)` and `delete` (also through a base
 // pointer with a virtual destructor: the deleting destructor passes the
 // dynamic type's size) use the pool. Arrays and over-aligned types keep the

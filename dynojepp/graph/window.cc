@@ -239,7 +239,7 @@ ceres::ResidualBlockId Window::AddFactor(Module owner,
   bool ok =
       cost != nullptr && cost->parameter_block_sizes().size() == blocks.size();
   std::vector<Key> keys;
-  std::vector<const Block*> owned_blocks;
+  std::vector<const Block*, PoolAllocator<const Block*>> owned_blocks;
   keys.reserve(blocks.size());
   owned_blocks.reserve(blocks.size());
   for (size_t i = 0; ok && i < blocks.size(); ++i) {

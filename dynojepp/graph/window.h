@@ -40,6 +40,7 @@
 #include "ceres/problem.h"
 #include "dynojepp/geometry/tangent_jacobians.h"
 #include "dynojepp/graph/module.h"
+#include "dynojepp/graph/small_object_pool.h"
 
 namespace dynojepp {
 
@@ -286,7 +287,13 @@ class Window {
       const std::vector<Key>& keys) const;
 
   std::unique_ptr<ceres::Problem> problem_;
-  std::map<Key, Block> blocks_;
+  // The maps' nodes from the small-object pool (side by side for the stage
+  // builds' walks over the factors and their blocks).
+  std::map<Key,
+           Block,
+           std::less<Key>,
+           PoolAllocator<std::pair<const Key, Block>>>
+      blocks_;
   mutable std::vector<const BlockInfo*> block_list_;  // Blocks()
   mutable bool block_list_valid_ = false;
   std::vector<double*> program_order_;
@@ -311,9 +318,16 @@ class Window {
     // The cost's tangent-space Jacobians, if it has them (looked up once).
     const TangentJacobians* tangent = nullptr;
     size_t program_index = 0;  // in residual_order_
-    std::vector<const Block*> blocks;  // in the order of info.keys
+    // In the order of info.keys.
+    std::vector<const Block*, PoolAllocator<const Block*>> blocks;
   };
-  std::unordered_map<ceres::ResidualBlockId, OwnedFactor> factors_;
+  std::unordered_map<
+      ceres::ResidualBlockId,
+      OwnedFactor,
+      std::hash<ceres::ResidualBlockId>,
+      std::equal_to<ceres::ResidualBlockId>,
+      PoolAllocator<std::pair<const ceres::ResidualBlockId, OwnedFactor>>>
+      factors_;
   // The same factors per owner module, by insertion sequence:
   // FactorsOfModule() without a pass over every factor (RemoveModule runs
   // twice per joint step). Appended in sequence order; a removed factor's

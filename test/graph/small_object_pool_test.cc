@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <random>
 #include <thread>
@@ -116,8 +117,8 @@ TEST(SmallObjectPool, TwoThreadsShareIt) {
   EXPECT_EQ(Live(), live);
 }
 
-// The window's costs and blocks come from the pool and go back to it when
-// the window lets them go.
+// The window's costs, blocks and its tables' nodes come from the pool, and go
+// back to it when the window lets them go.
 TEST(SmallObjectPool, ServesTheWindowsCostsAndBlocks) {
   if (!GetSmallObjectPoolStats().pooling) GTEST_SKIP() << "pool bypassed";
   const size_t live = Live();
@@ -128,31 +129,60 @@ TEST(SmallObjectPool, ServesTheWindowsCostsAndBlocks) {
     window.AddBlock(
         {'x', 0}, Module::kEstimation, 0, 7, pose, SharedSE3Manifold());
     window.AddBlock({'l', 0}, Module::kEstimation, 0, 3, point);
-    EXPECT_EQ(Live(), live + 2);
+    // Per block: its storage and its node in the block map.
+    EXPECT_EQ(Live(), live + 4);
     ceres::CostFunction* cost = StaticPointFactor::Create(
         Eigen::Vector3d(1, 2, 3), Eigen::Matrix3d::Identity());
-    EXPECT_EQ(Live(), live + 3);
-    ASSERT_NE(window.AddFactor(Module::kEstimation,
-                               cost,
-                               nullptr,
-                               std::vector<Key>{{'x', 0}, {'l', 0}}),
-              nullptr);
+    EXPECT_EQ(Live(), live + 5);
     // A directed wrapper (itself pooled) around a pooled cost.
     ceres::CostFunction* directed = new DirectedCostFunction(
         StaticPointFactor::Create(Eigen::Vector3d(1, 2, 3),
                                   Eigen::Matrix3d::Identity()),
         {0});
-    EXPECT_EQ(Live(), live + 5);
+    EXPECT_EQ(Live(), live + 7);
+    size_t before = Live();
+    ASSERT_NE(window.AddFactor(Module::kEstimation,
+                               cost,
+                               nullptr,
+                               std::vector<Key>{{'x', 0}, {'l', 0}}),
+              nullptr);
+    // The factor's node and its block list (and the table's first buckets).
+    EXPECT_GE(Live(), before + 2);
     window.AddBlock({'l', 1}, Module::kEstimation, 0, 3, point);
+    before = Live();
     ASSERT_NE(window.AddFactor(Module::kEstimation,
                                directed,
                                nullptr,
                                std::vector<Key>{{'x', 0}, {'l', 1}}),
               nullptr);
-    EXPECT_EQ(Live(), live + 6);
-    // Removing a block frees it and its factor's cost.
+    EXPECT_GE(Live(), before + 2);
+    // Removing a block frees its storage and node, and its factor's cost,
+    // node and block list.
+    before = Live();
     EXPECT_TRUE(window.RemoveBlock({'l', 0}));
-    EXPECT_EQ(Live(), live + 4);
+    EXPECT_LE(Live() + 5, before);
+  }
+  EXPECT_EQ(Live(), live);
+}
+
+// Containers with PoolAllocator: small nodes from the pool, large arrays
+// from operator new.
+TEST(SmallObjectPool, PoolAllocatorServesContainers) {
+  if (!GetSmallObjectPoolStats().pooling) GTEST_SKIP() << "pool bypassed";
+  const size_t live = Live();
+  {
+    std::map<int,
+             double,
+             std::less<int>,
+             PoolAllocator<std::pair<const int, double>>>
+        map;
+    for (int i = 0; i < 100; ++i) map[i] = 0.5 * i;
+    EXPECT_EQ(Live(), live + 100);
+    std::vector<double, PoolAllocator<double>> big(kSmallObjectMaxBytes);
+    EXPECT_EQ(Live(), live + 100);  // 4 KB: not pooled
+    std::vector<double, PoolAllocator<double>> small(4, 1.0);
+    EXPECT_EQ(Live(), live + 101);
+    for (int i = 0; i < 100; ++i) EXPECT_EQ(map.at(i), 0.5 * i);
   }
   EXPECT_EQ(Live(), live);
 }
