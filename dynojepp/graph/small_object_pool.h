@@ -1,17 +1,21 @@
-// A size-class pool for the window's small, numerous objects: the cost
-// objects of the hot factors and the parameter blocks' storage (issue #8).
+// A size-class pool for the window's small, numerous objects: the hot
+// factors' cost and loss objects, the parameter blocks' storage and the
+// window's table nodes (issue #8).
 //
 // Why: a reference step adds and removes ~1000 factors, and every solve walks
 // all ~8000 of the window's factors, reading each one's cost object (its
-// vtable and measurement) and parameter blocks. From the global
-// heap these lie interleaved with everything else a step allocates (Ceres'
-// residual blocks and hash nodes, vectors, Eigen temporaries), so each read
-// is a cache miss of its own. Here objects of one size class come from the
-// same 64 KB slabs, side by side (README "Performance", session 22).
+// vtable and measurement), loss object, table node and parameter blocks.
+// From the global heap these lie interleaved with everything else a step
+// allocates (Ceres' residual blocks and hash nodes, vectors, Eigen
+// temporaries), and the walks miss the caches more often. Here objects of one
+// size class come from the same 64 KB slabs, side by side (README
+// "Performance", session 22).
 //
-// Users: TangentSizedCostFunction (the estimation factors' analytic costs),
-// DirectedCostFunction, the planning's analytic unicycle and dynamic-obstacle
-// costs (PooledAllocation), and Window's block storage.
+// Users: through PooledAllocation, TangentSizedCostFunction (the estimation
+// factors' analytic costs), DirectedCostFunction, the planning's analytic
+// unicycle and dynamic-obstacle costs and PooledHuberLoss (the point
+// factors' loss); through PoolAllocator, Window's block map, factor table and
+// the factors' block lists; and Window's block storage.
 //
 // Objects are 16-byte aligned (the default new alignment; a class needing
 // more is served by the global aligned operator new instead). Requests of
@@ -19,9 +23,9 @@
 // object's slot is reused by the next request of its size class (last freed,
 // first reused); slabs are kept for the life of the process, so the pool's
 // footprint is the peak number of live objects per size class (a reference
-// window: ~2 MB). Thread-safe (one mutex). Built with AddressSanitizer, the
-// pool passes every request to the global operator new, so that ASan still
-// sees each object's lifetime.
+// window: 1.75 MB). Thread-safe (one mutex, taken once per request). Built with
+// AddressSanitizer, the pool passes every request to the global operator new,
+// so that ASan still sees each object's lifetime.
 #ifndef DYNOJEPP_GRAPH_SMALL_OBJECT_POOL_H_
 #define DYNOJEPP_GRAPH_SMALL_OBJECT_POOL_H_
 
