@@ -95,7 +95,9 @@ DEFINE_string(
     "the estimation stage by SchurLmSolve or ceres::Solve; on is the "
     "default since session 12), ceresdown (native_downstream off: the "
     "downstream stages by ceres::Solve; SchurLm is the default since "
-    "session 13), truecost "
+    "session 13), nochain / chain (DynoJeppConfig::chain_preconditioner "
+    "off / on: JACOBI as Ceres, the default, or each object's motions "
+    "preconditioned together, session 23), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -268,6 +270,10 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->native_estimation = false;
     } else if (part == "ceresdown") {
       c->native_downstream = false;
+    } else if (part == "nochain") {
+      c->chain_preconditioner = false;
+    } else if (part == "chain") {
+      c->chain_preconditioner = true;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {

@@ -462,6 +462,9 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
     const Key motion = MotionKey(object, k);
     window_.AddBlock(
         motion, Module::kEstimation, k, 7, buffer, SharedSE3Manifold());
+    // One chain per object: its motions (SchurLmSolve's chain
+    // preconditioner; the smoothing factors couple each to its neighbours).
+    window_.SetChain(motion, object);
     if (motions_
             .insert_or_assign({object, k},
                               MotionRecord{H_init, o.L_e, o.keyframe})

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <type_traits>
+#include <unordered_map>
 #include <utility>
 
 #include "Eigen/Cholesky"
@@ -274,6 +275,48 @@ bool IsExact(ceres::LinearSolverType type) {
          type == ceres::SPARSE_SCHUR;
 }
 
+// A symmetric matrix stored over its envelope: row i holds columns
+// first[i]..i at off[i] (off[n] entries in all). In place, its Cholesky
+// factor L (A = L L^T) over the same envelope, row by row: L(i, j) = (A(i,
+// j) - sum_k L(i, k) L(j, k)) / L(j, j), k from the later of the two rows'
+// first columns. False if A is not (numerically) positive definite.
+bool EnvelopeCholesky(int n, const int* first, const size_t* off, double* L) {
+  for (int i = 0; i < n; ++i) {
+    const int fi = first[i];
+    double* Li = L + off[i] - fi;  // Li[j] = L(i, j)
+    for (int j = fi; j < i; ++j) {
+      const int fj = first[j];
+      const double* Lj = L + off[j] - fj;
+      double sum = Li[j];
+      for (int k = std::max(fi, fj); k < j; ++k) sum -= Li[k] * Lj[k];
+      Li[j] = sum / Lj[j];
+    }
+    double d = Li[i];
+    for (int k = fi; k < i; ++k) d -= Li[k] * Li[k];
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    Li[i] = std::sqrt(d);
+  }
+  return true;
+}
+
+// y <- (L L^T)^-1 y for EnvelopeCholesky's factor L.
+void EnvelopeSolve(
+    int n, const int* first, const size_t* off, const double* L, double* y) {
+  for (int i = 0; i < n; ++i) {
+    const int fi = first[i];
+    const double* Li = L + off[i] - fi;
+    double sum = y[i];
+    for (int k = fi; k < i; ++k) sum -= Li[k] * y[k];
+    y[i] = sum / Li[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const int fi = first[i];
+    const double* Li = L + off[i] - fi;
+    y[i] /= Li[i];
+    for (int k = fi; k < i; ++k) y[k] -= Li[k] * y[i];
+  }
+}
+
 class SchurLm {
  public:
   // The solve's options, window and fixed factors (SchurLmSolve); the
@@ -281,11 +324,13 @@ class SchurLm {
   void Reset(const ceres::Solver::Options& options,
              Window* window,
              bool fixed_factors,
-             bool first_candidate_jacobians) {
+             bool first_candidate_jacobians,
+             bool chain_preconditioner) {
     options_ = &options;
     window_ = window;
     fixed_factors_ = fixed_factors;
     first_candidate_jacobians_ = first_candidate_jacobians;
+    chain_preconditioner_ = chain_preconditioner;
     exact_ = IsExact(options.linear_solver_type);
   }
 
@@ -303,6 +348,9 @@ class SchurLm {
     int plus_jac = -1;   // in plus_jac_ (size x tangent), if a manifold
     int block_diag = 0;  // its (tangent x tangent) block in block_diag_
     bool e = false;
+    int64_t chain = -1;  // BlockInfo::chain
+    int64_t frame = 0;   // BlockInfo::frame
+    int pc_row = -1;     // F blocks of a chain: first row in the chain system
   };
   struct Param {
     int var = -1;  // -1: constant
@@ -354,6 +402,27 @@ class SchurLm {
   void Plus(const double* x, const double* delta, double* out) const;
   void Store(const double* x);
   void Load(double* x) const;
+
+  // The chain preconditioner (SchurLmSolve): the F blocks of every chain of
+  // two or more, stacked chain after chain, each chain in frame order (then
+  // program order), their block of J^T J + D_F stored over its envelope
+  // (pc_first_, pc_off_; no entry couples two chains) and factored in
+  // pc_l_. pc_index_[i]: row i's position in the reduced (F) vector.
+  // pc_pairs_: the off-diagonal J_a^T J_b cells, a later in the chain than
+  // b, of every factor over two blocks of one chain.
+  struct ChainPair {
+    int jac_a = 0, jac_b = 0;  // the cells in jac_
+    int rows = 0, ta = 0, tb = 0;
+    int row_a = 0, row_b = 0;  // the blocks' first rows in the chain system
+  };
+  void BuildChains();
+  bool FactorChains();
+  bool chain_preconditioner_ = false;
+  int pc_dim_ = 0;
+  std::vector<int> pc_first_, pc_index_, pc_vars_;
+  std::vector<size_t> pc_off_;
+  std::vector<double> pc_l_, pc_y_;
+  std::vector<ChainPair> pc_pairs_;
 
   const ceres::Solver::Options* options_ = nullptr;
   Window* window_ = nullptr;
@@ -438,6 +507,8 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     v.se3 = dynamic_cast<const SE3Manifold*>(info->manifold) != nullptr;
     v.size = info->size;
     v.tangent = info->tangent_size;
+    v.chain = info->chain;
+    v.frame = info->frame;
     var_of_block[b] = static_cast<int>(vars_.size());
     vars_.push_back(v);
     var_program.push_back(stage_.program_index[b]);
@@ -528,8 +599,20 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     return degree[a] < degree[b];
   });
   std::vector<char> blocked(vars_.size(), 0);
+  // With the chain preconditioner the blocks of a chain of two or more stay
+  // in F, where it sees their couplings to each other directly (an
+  // eliminated block between two would couple them only through the Schur
+  // complement).
+  std::vector<char> keep_in_f(vars_.size(), 0);
+  if (chain_preconditioner_ && !exact_) {
+    std::unordered_map<int64_t, int> chain_size;
+    for (const Var& v : vars_)
+      if (v.chain >= 0) ++chain_size[v.chain];
+    for (size_t v = 0; v < vars_.size(); ++v)
+      keep_in_f[v] = vars_[v].chain >= 0 && chain_size[vars_[v].chain] >= 2;
+  }
   for (int v : order) {
-    if (blocked[v] || exact_) continue;
+    if (blocked[v] || exact_ || keep_in_f[v]) continue;
     vars_[v].e = vars_[v].tangent <= kMaxTangent;
     for (int i = first[v]; i < first[v + 1]; ++i) {
       const Factor& f = factors_[of_var[i]];
@@ -788,7 +871,113 @@ bool SchurLm::Build(const std::vector<Key>& variable, std::string* error) {
     env_jtj_.assign(env_off_[dim_], 0.0);
     env_l_.assign(env_off_[dim_], 0.0);
   }
+  BuildChains();
   return true;
+}
+
+void SchurLm::BuildChains() {
+  pc_dim_ = 0;
+  pc_vars_.clear();
+  pc_pairs_.clear();
+  for (Var& v : vars_) v.pc_row = -1;
+  if (exact_ || !chain_preconditioner_) return;
+  // The F blocks of a chain, chain by chain, each in frame order (f_vars_
+  // is in program order, which breaks ties).
+  std::vector<int> chained;
+  for (int fv : f_vars_)
+    if (vars_[fv].chain >= 0) chained.push_back(fv);
+  std::stable_sort(chained.begin(), chained.end(), [&](int a, int b) {
+    const Var &va = vars_[a], &vb = vars_[b];
+    return va.chain != vb.chain ? va.chain < vb.chain : va.frame < vb.frame;
+  });
+  for (size_t i = 0; i < chained.size();) {
+    size_t j = i + 1;
+    while (j < chained.size() &&
+           vars_[chained[j]].chain == vars_[chained[i]].chain)
+      ++j;
+    if (j - i >= 2) {  // a chain of one block is its JACOBI block
+      for (size_t k = i; k < j; ++k) {
+        Var& v = vars_[chained[k]];
+        v.pc_row = pc_dim_;
+        pc_dim_ += v.tangent;
+        pc_vars_.push_back(chained[k]);
+      }
+    }
+    i = j;
+  }
+  if (pc_dim_ == 0) return;
+  pc_index_.resize(pc_dim_);
+  pc_first_.resize(pc_dim_);
+  for (int pv : pc_vars_) {
+    const Var& v = vars_[pv];
+    for (int i = 0; i < v.tangent; ++i) {
+      pc_index_[v.pc_row + i] = v.offset - dim_e_ + i;
+      pc_first_[v.pc_row + i] = v.pc_row;
+    }
+  }
+  // The envelope: per block the first row of the earliest block of its
+  // chain that it shares a factor with; the pairs to assemble.
+  for (const Factor& f : factors_) {
+    for (int a = f.cell; a < f.cell + f.cells; ++a) {
+      const Var& va = vars_[cells_[a].var];
+      if (va.pc_row < 0) continue;
+      for (int b = f.cell; b < f.cell + f.cells; ++b) {
+        const Var& vb = vars_[cells_[b].var];
+        if (vb.pc_row < 0 || vb.chain != va.chain || vb.pc_row >= va.pc_row)
+          continue;
+        for (int i = 0; i < va.tangent; ++i)
+          pc_first_[va.pc_row + i] =
+              std::min(pc_first_[va.pc_row + i], vb.pc_row);
+        ChainPair p;
+        p.jac_a = cells_[a].jac;
+        p.jac_b = cells_[b].jac;
+        p.rows = f.rows;
+        p.ta = va.tangent;
+        p.tb = vb.tangent;
+        p.row_a = va.pc_row;
+        p.row_b = vb.pc_row;
+        pc_pairs_.push_back(p);
+      }
+    }
+  }
+  pc_off_.assign(pc_dim_ + 1, 0);
+  for (int i = 0; i < pc_dim_; ++i)
+    pc_off_[i + 1] = pc_off_[i] + (i - pc_first_[i] + 1);
+  pc_l_.assign(pc_off_[pc_dim_], 0.0);
+  pc_y_.assign(pc_dim_, 0.0);
+}
+
+bool SchurLm::FactorChains() {
+  if (pc_dim_ == 0) return true;
+  std::fill(pc_l_.begin(), pc_l_.end(), 0.0);
+  double* L = pc_l_.data();
+  // The blocks' own J^T J + D (lower triangles), then the pairs' J_a^T J_b.
+  for (int pv : pc_vars_) {
+    const Var& v = vars_[pv];
+    const int t = v.tangent;
+    const double* M = &block_diag_[v.block_diag];
+    for (int i = 0; i < t; ++i) {
+      const int row = v.pc_row + i;
+      double* dst = L + pc_off_[row] + (v.pc_row - pc_first_[row]);
+      for (int j = 0; j <= i; ++j) dst[j] = M[i * t + j];
+      dst[i] += damping_[v.offset + i];
+    }
+  }
+  for (const ChainPair& p : pc_pairs_) {
+    const double* Ja = &jac_[p.jac_a];
+    const double* Jb = &jac_[p.jac_b];
+    for (int i = 0; i < p.ta; ++i) {
+      const int row = p.row_a + i;
+      double* dst = L + pc_off_[row] + (p.row_b - pc_first_[row]);
+      for (int j = 0; j < p.tb; ++j) {
+        double sum = 0.0;
+        for (int r = 0; r < p.rows; ++r)
+          sum += Ja[r * p.ta + i] * Jb[r * p.tb + j];
+        dst[j] += sum;
+      }
+    }
+  }
+  return EnvelopeCholesky(pc_dim_, pc_first_.data(), pc_off_.data(), L);
 }
 
 bool SchurLm::EvaluateFixed(double* cost) {
@@ -1003,37 +1192,11 @@ bool SchurLm::ExactStep() {
   std::copy(env_jtj_.begin(), env_jtj_.end(), env_l_.begin());
   double* L = env_l_.data();
   for (int i = 0; i < dim_; ++i) L[env_off_[i + 1] - 1] += damping_[i];
-  for (int i = 0; i < dim_; ++i) {
-    const int fi = env_first_[i];
-    double* Li = L + env_off_[i] - fi;  // Li[j] = L(i, j)
-    for (int j = fi; j < i; ++j) {
-      const int fj = env_first_[j];
-      const double* Lj = L + env_off_[j] - fj;
-      double sum = Li[j];
-      for (int k = std::max(fi, fj); k < j; ++k) sum -= Li[k] * Lj[k];
-      Li[j] = sum / Lj[j];
-    }
-    double d = Li[i];
-    for (int k = fi; k < i; ++k) d -= Li[k] * Li[k];
-    if (!(d > 0.0) || !std::isfinite(d)) return false;
-    Li[i] = std::sqrt(d);
-  }
+  if (!EnvelopeCholesky(dim_, env_first_.data(), env_off_.data(), L))
+    return false;
   // L L^T y = g, step = -y.
   std::copy(gradient_.begin(), gradient_.end(), step_.begin());
-  double* y = step_.data();
-  for (int i = 0; i < dim_; ++i) {
-    const int fi = env_first_[i];
-    const double* Li = L + env_off_[i] - fi;
-    double sum = y[i];
-    for (int k = fi; k < i; ++k) sum -= Li[k] * y[k];
-    y[i] = sum / Li[i];
-  }
-  for (int i = dim_ - 1; i >= 0; --i) {
-    const int fi = env_first_[i];
-    const double* Li = L + env_off_[i] - fi;
-    y[i] /= Li[i];
-    for (int k = fi; k < i; ++k) y[k] -= Li[k] * y[i];
-  }
+  EnvelopeSolve(dim_, env_first_.data(), env_off_.data(), L, step_.data());
   for (double& d : step_) {
     d = -d;
     if (!std::isfinite(d)) return false;
@@ -1103,7 +1266,9 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
   }
   // (J^T J + D) blocks inverted: the E blocks' for the elimination, the F
   // blocks' as the preconditioner (Ceres' JACOBI for ITERATIVE_SCHUR).
+  // A chain's F blocks are preconditioned by the chain's factor instead.
   for (const Var& v : vars_) {
+    if (v.pc_row >= 0) continue;
     const int t = v.tangent;
     double* m = &inverse_[v.block_diag];
     std::copy(
@@ -1111,6 +1276,7 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
     for (int i = 0; i < t; ++i) m[i * t + i] += damping_[v.offset + i];
     if (!InvertSpd(m, t)) return false;
   }
+  if (!FactorChains()) return false;
   // Solve (J^T J + D) y = J^T r = g, then step = -y. With w_E = (E^T E +
   // D_E)^-1 g_E the reduced right-hand side is g_F - F^T E w_E.
   const int dim_f = dim_ - dim_e_;
@@ -1155,9 +1321,19 @@ bool SchurLm::ComputeStep(double radius, int* iterations) {
         *iterations = it;
         for (int fv : f_vars_) {
           const Var& v = vars_[fv];
+          if (v.pc_row >= 0) continue;
           const int o = v.offset - dim_e_;
           BlockApply<false>(
               &inverse_[v.block_diag], v.tangent, &cg_r_[o], &cg_z_[o]);
+        }
+        if (pc_dim_ > 0) {
+          for (int i = 0; i < pc_dim_; ++i) pc_y_[i] = cg_r_[pc_index_[i]];
+          EnvelopeSolve(pc_dim_,
+                        pc_first_.data(),
+                        pc_off_.data(),
+                        pc_l_.data(),
+                        pc_y_.data());
+          for (int i = 0; i < pc_dim_; ++i) cg_z_[pc_index_[i]] = pc_y_[i];
         }
         const double last_rho = rho;
         rho = r.dot(z);
@@ -1596,7 +1772,8 @@ void SchurLmSolve(const ceres::Solver::Options& options,
                   ceres::Solver::Summary* summary,
                   bool fixed_factors,
                   SchurLmWorkspace* workspace,
-                  bool first_candidate_jacobians) {
+                  bool first_candidate_jacobians,
+                  bool chain_preconditioner) {
   // Buffers of this solve alone only when the caller passes none.
   std::unique_ptr<SchurLmWorkspace> local;
   if (workspace == nullptr) {
@@ -1604,7 +1781,11 @@ void SchurLmSolve(const ceres::Solver::Options& options,
     workspace = local.get();
   }
   SchurLm& lm = workspace->impl_->lm;
-  lm.Reset(options, window, fixed_factors, first_candidate_jacobians);
+  lm.Reset(options,
+           window,
+           fixed_factors,
+           first_candidate_jacobians,
+           chain_preconditioner);
   lm.Solve(variable, summary);
 }
 

@@ -109,6 +109,7 @@ class SchurLmWorkspace {
                            ceres::Solver::Summary*,
                            bool,
                            SchurLmWorkspace*,
+                           bool,
                            bool);
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -129,13 +130,31 @@ class SchurLmWorkspace {
 // differentiation of the ESDF's interpolation (the planning stage's
 // obstacle factors) differs from its plain evaluation by ~1e-14, which
 // the trust-region radius and the closed loop carry on.
+//
+// chain_preconditioner: CG's preconditioner takes the F blocks of each
+// chain of two or more (BlockInfo::chain, Window::SetChain: e.g. one
+// object's motions) together: their whole block of F^T F + D_F, not its
+// diagonal blocks alone, ordered by frame and factored by Cholesky over its
+// envelope (a chain's blocks couple mostly to their neighbours in the
+// chain: a band, and a dense corner where a prior spans several). Every
+// other F block keeps its JACOBI block. A block of a chain of two or more
+// is then never eliminated (it stays in F even where the independent set
+// above would take it), so that the chain's couplings are in F^T F. This is no
+// longer Ceres' JACOBI or its elimination, so the CG iterates, and hence the
+// solve up to CG's tolerance, differ from Ceres'; the step CG converges to
+// is the same. Measured on the reference scene (README "Performance",
+// session 23): the estimation stage's CG iterations per frame 14 -> 7; in
+// the closed loop it is not better for it (DynoJeppConfig::
+// chain_preconditioner, off by default). Without chains in the stage it
+// changes nothing.
 void SchurLmSolve(const ceres::Solver::Options& options,
                   Window* window,
                   const std::vector<Key>& variable,
                   ceres::Solver::Summary* summary,
                   bool fixed_factors = true,
                   SchurLmWorkspace* workspace = nullptr,
-                  bool first_candidate_jacobians = false);
+                  bool first_candidate_jacobians = false,
+                  bool chain_preconditioner = false);
 
 }  // namespace dynojepp
 

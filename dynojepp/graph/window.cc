@@ -211,6 +211,13 @@ void Window::SetConstant(const Key& key) {
   if (double* d = Data(key)) problem_->SetParameterBlockConstant(d);
 }
 
+bool Window::SetChain(const Key& key, int64_t chain) {
+  auto it = block_of_key_.find(key);
+  if (it == block_of_key_.end() || chain < -1) return false;
+  it->second->info.chain = chain;
+  return true;
+}
+
 void Window::SetVariable(const Key& key) {
   if (double* d = Data(key)) problem_->SetParameterBlockVariable(d);
 }

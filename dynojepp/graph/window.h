@@ -84,6 +84,11 @@ struct BlockInfo {
   int tangent_size = 0;  // manifold tangent size (= size when Euclidean)
   const ceres::Manifold* manifold = nullptr;  // nullptr: Euclidean
   double* data = nullptr;                     // owned by the window
+  // Blocks with one chain id (>= 0) form a chain, in the order of their
+  // frames (e.g. one object's motions, Estimator): SchurLm's CG can
+  // precondition a chain's blocks together (SchurLmSolve,
+  // chain_preconditioner). -1: in no chain. Set by SetChain.
+  int64_t chain = -1;
 };
 
 struct FactorInfo {
@@ -212,6 +217,9 @@ class Window {
 
   void SetConstant(const Key& key);
   void SetVariable(const Key& key);
+  // Puts the block in chain `chain` (>= 0; -1 takes it out; BlockInfo::
+  // chain). False (nothing changed) if the key is unknown or chain < -1.
+  bool SetChain(const Key& key, int64_t chain);
   bool IsConstant(const Key& key) const;
 
   // ---- Factors -------------------------------------------------------------

@@ -534,7 +534,8 @@ SolveReport DynoJeppSystem::SolveStage(
                    summary,
                    fixed_factors,
                    schur_lm_workspace_.get(),
-                   first_candidate_jacobians);
+                   first_candidate_jacobians,
+                   config_.chain_preconditioner);
     };
   };
   // A sub-problem stage that SchurLm solves is solved on its own factors,

@@ -274,6 +274,16 @@ struct DynoJeppConfig {
   // the steps are Ceres' up to round-off (README "Performance", session
   // 13). False: Ceres (bench ablation "ceresdown").
   bool native_downstream = true;
+  // The native estimation stage's CG preconditions each object's motions
+  // (one chain per object, Estimator) together instead of block by block
+  // (SchurLmSolve's chain_preconditioner). Off by default: measured (README
+  // "Performance", session 23) it halves the estimation stage's CG
+  // iterations on the reference scene (14 -> 7 per frame; the step 0.89-0.91
+  // in a quiet phase), but the closed loop loses: 195 -> 187 of 200 runs
+  // reach the goal, as with a tighter JACOBI CG (eta 0.01: 186), while a
+  // round-off perturbation of the default keeps 194. True: bench ablation
+  // "chain".
+  bool chain_preconditioner = false;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").

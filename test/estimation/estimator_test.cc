@@ -119,6 +119,29 @@ TEST(Estimator, RecoversTheTruthWithoutNoise) {
   EXPECT_EQ(est.WindowFrames().size(), 10u);
 }
 
+// Each object's motions form one chain (Window::SetChain, the chain id the
+// object id): SchurLmSolve's chain preconditioner takes them together. No
+// other block is in a chain.
+TEST(Estimator, MotionsOfAnObjectAreOneChain) {
+  SyntheticSceneOptions so;
+  so.frames = 12;
+  const SyntheticScene scene = MakeSyntheticScene(so);
+  EstimatorOptions options;
+  options.window_size = 10;
+  Estimator est(options);
+  for (const FrameInput& in : scene.frames) ASSERT_TRUE(est.AddFrame(in).ok());
+  int motions = 0;
+  for (const BlockInfo* info : est.window().Blocks()) {
+    if (info->key.symbol == 'h') {
+      EXPECT_EQ(info->chain, info->key.i);
+      ++motions;
+    } else {
+      EXPECT_EQ(info->chain, -1) << info->key.symbol;
+    }
+  }
+  EXPECT_GT(motions, 10);
+}
+
 TEST(Estimator, ObjectReappearingAfterAGapStartsANewKeyframe) {
   SyntheticSceneOptions so;
   so.frames = 30;

@@ -589,6 +589,9 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
     return ReplayDefaultSolver(
         rec, kFrames, lm_diagonal, [=](DynoJeppConfig* c) {
           c->native_estimation = native;
+          // Ceres' JACOBI (the default; ChainPreconditionerSolvesAsJacobi:
+          // the chains').
+          c->chain_preconditioner = false;
         });
   };
   const std::vector<StepResult> ceres_run = run(false, 0.0);
@@ -626,6 +629,58 @@ TEST(DynoJeppSystemTest, NativeEstimationSolvesAsCeres) {
   EXPECT_GE(close_cg, static_cast<int>(kFrames) - 2);
   EXPECT_LT(equivalent, 1e-7);
   EXPECT_GT(different, 100.0 * equivalent);
+}
+
+// DynoJeppConfig::chain_preconditioner (SchurLmSolve): the native
+// estimation stage's CG with each object's motions preconditioned together
+// takes fewer CG iterations than with JACOBI and lands as close to the
+// truth. Open loop on the recorded frames with the default (inexact)
+// estimation stage; the two runs differ by CG's tolerance, not round-off.
+TEST(DynoJeppSystemTest, ChainPreconditionerSolvesAsJacobi) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 60;
+  EXPECT_FALSE(DynoJeppConfig().chain_preconditioner);
+  const auto run = [&](bool chains) {
+    return ReplayDefaultSolver(rec, kFrames, 0.0, [=](DynoJeppConfig* c) {
+      c->chain_preconditioner = chains;
+    });
+  };
+  const std::vector<StepResult> jacobi = run(false);
+  const std::vector<StepResult> chained = run(true);
+  ASSERT_EQ(jacobi.size(), kFrames);
+  ASSERT_EQ(chained.size(), kFrames);
+  int cg_jacobi = 0, cg_chained = 0, lm_jacobi = 0, lm_chained = 0;
+  double error_jacobi = 0.0, error_chained = 0.0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(chained[k].ok) << k << ": " << chained[k].reason;
+    ASSERT_TRUE(jacobi[k].ok) << k << ": " << jacobi[k].reason;
+    ASSERT_FALSE(chained[k].stages.empty()) << k;
+    ASSERT_FALSE(jacobi[k].stages.empty()) << k;
+    cg_jacobi += jacobi[k].stages[0].linear_solver_iterations;
+    cg_chained += chained[k].stages[0].linear_solver_iterations;
+    lm_jacobi += jacobi[k].stages[0].iterations;
+    lm_chained += chained[k].stages[0].iterations;
+    const Eigen::Vector3d truth =
+        rec.ground_truth[k].T_world_body.translation();
+    error_jacobi += (jacobi[k].ego_pose.translation() - truth).norm();
+    error_chained += (chained[k].ego_pose.translation() - truth).norm();
+  }
+  error_jacobi /= kFrames;
+  error_chained /= kFrames;
+  const double apart = MaxRunDifference(jacobi, chained, kFrames);
+  std::cout << "estimation CG iterations " << cg_jacobi << " -> " << cg_chained
+            << ", LM iterations " << lm_jacobi << " -> " << lm_chained
+            << ", mean position error " << error_jacobi << " -> "
+            << error_chained << ", largest pose difference " << apart << "\n";
+  // Measured: 1010 -> 918 CG iterations (this recording has one object at
+  // a time; the reference scene's three objects: 14 -> 7 per frame), 185 ->
+  // 184 LM iterations, the mean position error 6.4748 -> 6.4731 mm, 5.0 mm
+  // apart at most (an object's pose; the marginalisations linearise at
+  // slightly different points, as in the CG cap test above).
+  EXPECT_LT(cg_chained, 0.95 * cg_jacobi);
+  EXPECT_LE(lm_chained, lm_jacobi + static_cast<int>(kFrames) / 20);
+  EXPECT_LT(error_chained, 1.05 * error_jacobi);
+  EXPECT_LT(apart, 1e-2);
 }
 
 // native_estimation with estimation-stage options SchurLm does not
