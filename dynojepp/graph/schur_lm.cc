@@ -299,6 +299,32 @@ bool EnvelopeCholesky(int n, const int* first, const size_t* off, double* L) {
   return true;
 }
 
+// Adds J_a^T J_b (J_a rows x ta, J_b rows x tb, row-major) to the
+// envelope-stored matrix M (EnvelopeCholesky's layout) at rows row_a...,
+// columns col_b...; a diagonal block (row_a == col_b) only on and below the
+// diagonal.
+void AddCellProductToEnvelope(const double* Ja,
+                              int ta,
+                              const double* Jb,
+                              int tb,
+                              int rows,
+                              int row_a,
+                              int col_b,
+                              const int* first,
+                              const size_t* off,
+                              double* M) {
+  for (int i = 0; i < ta; ++i) {
+    const int row = row_a + i;
+    double* dst = M + off[row] + (col_b - first[row]);
+    const int n = col_b == row_a ? i + 1 : tb;
+    for (int j = 0; j < n; ++j) {
+      double sum = 0.0;
+      for (int r = 0; r < rows; ++r) sum += Ja[r * ta + i] * Jb[r * tb + j];
+      dst[j] += sum;
+    }
+  }
+}
+
 // y <- (L L^T)^-1 y for EnvelopeCholesky's factor L.
 void EnvelopeSolve(
     int n, const int* first, const size_t* off, const double* L, double* y) {
@@ -964,18 +990,16 @@ bool SchurLm::FactorChains() {
     }
   }
   for (const ChainPair& p : pc_pairs_) {
-    const double* Ja = &jac_[p.jac_a];
-    const double* Jb = &jac_[p.jac_b];
-    for (int i = 0; i < p.ta; ++i) {
-      const int row = p.row_a + i;
-      double* dst = L + pc_off_[row] + (p.row_b - pc_first_[row]);
-      for (int j = 0; j < p.tb; ++j) {
-        double sum = 0.0;
-        for (int r = 0; r < p.rows; ++r)
-          sum += Ja[r * p.ta + i] * Jb[r * p.tb + j];
-        dst[j] += sum;
-      }
-    }
+    AddCellProductToEnvelope(&jac_[p.jac_a],
+                             p.ta,
+                             &jac_[p.jac_b],
+                             p.tb,
+                             p.rows,
+                             p.row_a,
+                             p.row_b,
+                             pc_first_.data(),
+                             pc_off_.data(),
+                             L);
   }
   return EnvelopeCholesky(pc_dim_, pc_first_.data(), pc_off_.data(), L);
 }
@@ -1159,27 +1183,20 @@ void SchurLm::AssembleEnvelope() {
     for (int a = f.cell; a < f.cell + f.cells; ++a) {
       const Cell& ca = cells_[a];
       const int oa = vars_[ca.var].offset;
-      const int ta = ca.cols;
-      const double* Ja = &jac_[ca.jac];
       for (int b = f.cell; b < f.cell + f.cells; ++b) {
         const Cell& cb = cells_[b];
         const int ob = vars_[cb.var].offset;
         if (ob > oa) continue;  // the lower triangle only
-        const int tb = cb.cols;
-        const double* Jb = &jac_[cb.jac];
-        // (J_a^T J_b)(i, j) added to row oa + i, whose envelope columns are
-        // contiguous.
-        for (int i = 0; i < ta; ++i) {
-          const int row = oa + i;
-          double* dst = &env_jtj_[env_off_[row] + (ob - env_first_[row])];
-          const int n = ob == oa ? i + 1 : tb;
-          for (int j = 0; j < n; ++j) {
-            double sum = 0.0;
-            for (int r = 0; r < rows; ++r)
-              sum += Ja[r * ta + i] * Jb[r * tb + j];
-            dst[j] += sum;
-          }
-        }
+        AddCellProductToEnvelope(&jac_[ca.jac],
+                                 ca.cols,
+                                 &jac_[cb.jac],
+                                 cb.cols,
+                                 rows,
+                                 oa,
+                                 ob,
+                                 env_first_.data(),
+                                 env_off_.data(),
+                                 env_jtj_.data());
       }
     }
   }

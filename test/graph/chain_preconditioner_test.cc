@@ -11,6 +11,7 @@
 #include "dynojepp/graph/schur_lm.h"
 #include "dynojepp/graph/window.h"
 #include "gtest/gtest.h"
+#include "window_values.h"
 
 namespace dynojepp {
 namespace {
@@ -127,14 +128,7 @@ int CgIterations(const ceres::Solver::Summary& s) {
   return total;
 }
 
-std::vector<double> Values(const Window& w, const std::vector<Key>& keys) {
-  std::vector<double> v;
-  for (const Key& key : keys) {
-    const double* d = w.Data(key);
-    v.insert(v.end(), d, d + 3);
-  }
-  return v;
-}
+using testing_util::WindowValues;
 
 // The chains' CG needs a fraction of JACOBI's iterations, and both reach
 // the minimum of the exact solver (the envelope Cholesky of the whole
@@ -177,9 +171,9 @@ TEST(ChainPreconditioner, FewerCgIterationsToTheExactMinimum) {
             << it_jacobi << "\n";
   EXPECT_LT(4 * it_chained, it_jacobi)
       << "chained " << it_chained << ", JACOBI " << it_jacobi;
-  const std::vector<double> x = Values(exact, v_exact);
-  const std::vector<double> xj = Values(jacobi, v_jacobi);
-  const std::vector<double> xc = Values(chained, v_chained);
+  const std::vector<double> x = WindowValues(exact, v_exact);
+  const std::vector<double> xj = WindowValues(jacobi, v_jacobi);
+  const std::vector<double> xc = WindowValues(chained, v_chained);
   for (size_t i = 0; i < x.size(); ++i) {
     EXPECT_NEAR(xj[i], x[i], 1e-8) << i;
     EXPECT_NEAR(xc[i], x[i], 1e-8) << i;
@@ -214,7 +208,7 @@ TEST(ChainPreconditioner, WithoutChainsIsJacobiBitForBit) {
                 sb.iterations[i].linear_solver_iterations);
       EXPECT_EQ(sa.iterations[i].cost, sb.iterations[i].cost);
     }
-    EXPECT_EQ(Values(a, va), Values(b, vb));
+    EXPECT_EQ(WindowValues(a, va), WindowValues(b, vb));
   }
 }
 

@@ -13,6 +13,7 @@
 #include "dynojepp/factors/static_point_factor.h"
 #include "gtest/gtest.h"
 #include "pose_chain.h"
+#include "window_values.h"
 
 namespace dynojepp {
 namespace {
@@ -363,12 +364,7 @@ void AddOnL3AndHold(ceres::CostFunction* extra, Window* w) {
 }
 
 // The values of the blocks `keys`, concatenated.
-std::vector<double> Values(const Window& w, const std::vector<Key>& keys) {
-  std::vector<double> out;
-  for (const Key& key : keys)
-    out.insert(out.end(), w.Data(key), w.Data(key) + w.Find(key)->size);
-  return out;
-}
+using testing_util::WindowValues;
 
 // A cost that cannot be evaluated at the start, or whose Jacobian is not
 // finite: FAILURE (as Ceres), the blocks as they were.
@@ -396,7 +392,7 @@ TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
       std::vector<Key> variable;
       BuildScene(&a, &variable);
       AddOnL3AndHold(new Bad(nan_jacobian), &a);
-      const std::vector<double> before = Values(a, variable);
+      const std::vector<double> before = WindowValues(a, variable);
       ceres::Solver::Summary s;
       if (use_ceres) {
         ceres::Solve(Options(), &a.problem(), &s);
@@ -409,7 +405,7 @@ TEST(SchurLm, FailedEvaluationLeavesTheBlocks) {
       EXPECT_NE(s.message.find("evaluation failed"), std::string::npos)
           << s.message;
       EXPECT_EQ(s.iterations.size(), 0u) << s.message;
-      EXPECT_EQ(before, Values(a, variable)) << nan_jacobian << use_ceres;
+      EXPECT_EQ(before, WindowValues(a, variable)) << nan_jacobian << use_ceres;
     }
   }
 }
@@ -481,7 +477,7 @@ TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
     std::vector<Key> variable;
     BuildScene(&a, &variable);
     AddOnL3AndHold(new FailsAway(a.Data({'l', 3})[0]), &a);
-    const std::vector<double> before = Values(a, variable);
+    const std::vector<double> before = WindowValues(a, variable);
     ceres::Solver::Summary s;
     if (use_ceres) {
       ceres::Solve(Options(), &a.problem(), &s);
@@ -500,7 +496,7 @@ TEST(SchurLm, JacobianFailureAtTheFirstCandidateFailsAsCeres) {
     // The first step was taken, not retried.
     EXPECT_EQ(s.num_unsuccessful_steps, 0) << use_ceres;
     EXPECT_GE(s.iterations.size(), 1u) << use_ceres;
-    EXPECT_EQ(before, Values(a, variable)) << use_ceres;
+    EXPECT_EQ(before, WindowValues(a, variable)) << use_ceres;
   }
 }
 
