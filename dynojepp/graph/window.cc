@@ -1,6 +1,8 @@
 #include "dynojepp/graph/window.h"
 
 #include <algorithm>
+#include <functional>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <type_traits>
@@ -89,6 +91,7 @@ double* Window::AddBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
+  extent_.emplace(data, size);
   block_list_valid_ = false;
   return data;
 }
@@ -99,8 +102,7 @@ double* Window::AddExternalBlock(const Key& key,
                                  int size,
                                  double* data,
                                  const ceres::Manifold* manifold) {
-  if (size <= 0 || data == nullptr || Has(key) ||
-      block_of_data_.count(data) > 0) {
+  if (size <= 0 || data == nullptr || Has(key) || OverlapsABlock(data, size)) {
     return nullptr;
   }
   if (manifold != nullptr && manifold->AmbientSize() != size) return nullptr;
@@ -118,6 +120,7 @@ double* Window::AddExternalBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
+  extent_.emplace(data, size);
   block_list_valid_ = false;
   return data;
 }
@@ -142,6 +145,7 @@ bool Window::RemoveBlock(const Key& key) {
   });
   block_of_data_.erase(data);
   block_of_key_.erase(key);
+  extent_.erase(data);
   blocks_.erase(it);
   block_list_valid_ = false;
   return true;
@@ -150,6 +154,18 @@ bool Window::RemoveBlock(const Key& key) {
 void Window::AppendToProgramOrder(Block* block) {
   block->program_index = program_order_.size();
   program_order_.push_back(block->info.data);
+}
+
+bool Window::OverlapsABlock(const double* data, int size) const {
+  // The first block at or after `data` must start after it ends, and the
+  // last one before it must end before it starts (std::less: a total order
+  // on pointers into different arrays, as the map's).
+  const std::less<const double*> before;
+  auto next = extent_.lower_bound(data);
+  if (next != extent_.end() && before(next->first, data + size)) return true;
+  if (next == extent_.begin()) return false;
+  const auto& [begin, n] = *std::prev(next);
+  return before(data, begin + n);
 }
 
 bool Window::Has(const Key& key) const { return block_of_key_.count(key) > 0; }

@@ -124,7 +124,8 @@ class Window {
                    const ceres::Manifold* manifold = nullptr);
   // The same for a block whose storage (`size` doubles at `data`, holding the
   // initial value) stays owned by the caller and must outlive its use here,
-  // e.g. the arrays of an MpcHorizon. nullptr if the key or data is known.
+  // e.g. the arrays of an MpcHorizon. nullptr if the key is known or the
+  // storage overlaps a block's.
   double* AddExternalBlock(const Key& key,
                            Module module,
                            int64_t frame,
@@ -319,6 +320,15 @@ class Window {
   // The block of each key (Find, Has: a hash lookup instead of the tree's
   // walk, issue #8).
   std::unordered_map<Key, Block*, KeyHash> block_of_key_;
+  // Every block's storage by address, to its size (OverlapsABlock): caller
+  // storage that overlaps a block is refused instead of reaching Ceres'
+  // aliasing check, which aborts.
+  std::map<const double*,
+           int,
+           std::less<const double*>,
+           PoolAllocator<std::pair<const double* const, int>>>
+      extent_;
+  bool OverlapsABlock(const double* data, int size) const;
   struct OwnedFactor {
     FactorInfo info;
     std::unique_ptr<ceres::CostFunction> cost;

@@ -578,6 +578,36 @@ TEST(Window, ExternalBlocksStayOwnedByTheCaller) {
   EXPECT_EQ(storage[1], 2.0);
 }
 
+// Overlapping storage is refused as the same storage is (Ceres would abort
+// on the alias), whichever block came first and whichever is external.
+TEST(Window, OverlappingExternalStorageIsRefused) {
+  Window w;
+  double storage[4] = {1.0, 2.0, 3.0, 4.0};
+  ASSERT_EQ(w.AddExternalBlock({'p', 1}, Module::kPlanning, 1, 2, storage + 1),
+            storage + 1);
+  EXPECT_EQ(w.AddExternalBlock({'p', 2}, Module::kPlanning, 1, 2, storage),
+            nullptr);  // its second entry is the first block's first
+  EXPECT_EQ(w.AddExternalBlock({'p', 3}, Module::kPlanning, 1, 1, storage + 2),
+            nullptr);  // inside the first block
+  EXPECT_EQ(w.AddExternalBlock({'p', 4}, Module::kPlanning, 1, 1, storage),
+            storage);  // adjacent, not overlapping
+  EXPECT_EQ(w.AddExternalBlock({'p', 5}, Module::kPlanning, 1, 1, storage + 3),
+            storage + 3);
+  const double init[3] = {0.0, 0.0, 0.0};
+  double* owned = w.AddBlock({'x', 1}, Module::kEstimation, 1, 3, init);
+  ASSERT_NE(owned, nullptr);
+  EXPECT_EQ(w.AddExternalBlock({'p', 6}, Module::kPlanning, 1, 1, owned + 2),
+            nullptr);  // inside a block the window owns
+  EXPECT_EQ(w.problem().NumParameterBlocks(), 4);
+  EXPECT_FALSE(w.Has({'p', 2}));
+  EXPECT_FALSE(w.Has({'p', 3}));
+  EXPECT_FALSE(w.Has({'p', 6}));
+  // Once a block leaves, its storage may be used again.
+  w.RemoveModule(Module::kPlanning);
+  EXPECT_EQ(w.AddExternalBlock({'p', 2}, Module::kPlanning, 1, 2, storage),
+            storage);
+}
+
 // The window owns its factors' costs and losses: each is deleted exactly
 // once, when its factor is removed (alone, with a block or with a module)
 // or with the window, and a rejected factor's at once.
