@@ -97,7 +97,10 @@ DEFINE_string(
     "downstream stages by ceres::Solve; SchurLm is the default since "
     "session 13), nochain / chain (DynoJeppConfig::chain_preconditioner "
     "off / on: JACOBI as Ceres, the default, or each object's motions "
-    "preconditioned together, session 23), truecost "
+    "preconditioned together, session 23), defer "
+    "(DynoJeppConfig::defer_marginalization: the marginalisation after the "
+    "command, by FinishPendingWork; the step is then the whole cycle and the "
+    "command latency Step alone, session 24), truecost "
     "(Problem::Evaluate for every stage's "
     "initial and final cost), nocaps (no stage overrides), old (dense + "
     "nocaps: the defaults before session 3), refmarg (the "
@@ -274,6 +277,8 @@ bool ApplyVariant(const std::string& variant, dynojepp::DynoJeppConfig* c) {
       c->chain_preconditioner = false;
     } else if (part == "chain") {
       c->chain_preconditioner = true;
+    } else if (part == "defer") {
+      c->defer_marginalization = true;
     } else if (part.rfind("rounds", 0) == 0) {
       c->max_rounds = std::stoi(part.substr(6));
     } else if (part.rfind("ftol", 0) == 0) {
@@ -407,8 +412,8 @@ std::string ProfileHeader() {
   return "| run | flow | step ms | estimation ms (iters) | prediction ms "
          "(iters) | planning ms (iters) | Ceres preprocess ms | evaluate ms | "
          "linear solver ms (estimation CG iters) | marginalise ms | rest of "
-         "step ms |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "step ms | command latency ms |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
 }
 
 // Medians per step of the profile (wall clock).
@@ -429,7 +434,7 @@ std::string ProfileRow(const Row& row) {
       buf,
       sizeof(buf),
       "| %s | %s | %.2f | %.2f (%.0f) | %.2f (%.0f) | %.2f (%.0f) | "
-      "%.2f | %.2f | %.2f (%.0f) | %.2f | %.2f |\n",
+      "%.2f | %.2f | %.2f (%.0f) | %.2f | %.2f | %.2f |\n",
       row.label.c_str(),
       row.flow.c_str(),
       dynojepp::Percentile(row.r.step_ms, 0.5),
@@ -444,7 +449,8 @@ std::string ProfileRow(const Row& row) {
       med([](const P& p) { return p.linear_solver_ms; }),
       med([](const P& p) { return double(p.estimation_linear_iterations); }),
       dynojepp::Percentile(row.r.marginalize_ms, 0.5),
-      dynojepp::Percentile(rest, 0.5));
+      dynojepp::Percentile(rest, 0.5),
+      dynojepp::Percentile(row.r.latency_ms, 0.5));
   return buf;
 }
 
@@ -453,7 +459,8 @@ std::string CsvHeader() {
          "object_points,steps,failed,median_ms,p95_ms,p99_ms,max_ms,mean_ms,"
          "cpu_median_ms,cpu_p99_ms,"
          "solve_median_ms,marginalize_median_ms,mean_iterations,mean_rejected,"
-         "mean_rounds,peak_rss_mb,start_rss_mb,in_child\n";
+         "mean_rounds,peak_rss_mb,start_rss_mb,in_child,latency_median_ms,"
+         "latency_p99_ms\n";
 }
 
 std::string CsvRow(const Row& row) {
@@ -462,7 +469,8 @@ std::string CsvRow(const Row& row) {
   std::snprintf(buf,
                 sizeof(buf),
                 "%s,%s,%s,%d,%d,%d,%.3f,%.1f,%.1f,%d,%d,%.3f,%.3f,%.3f,%.3f,"
-                "%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.1f,%.1f,%d\n",
+                "%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.1f,%.1f,%d,%.3f,"
+                "%.3f\n",
                 row.group.c_str(),
                 row.label.c_str(),
                 row.flow.c_str(),
@@ -488,7 +496,9 @@ std::string CsvRow(const Row& row) {
                 Mean(row.r.rounds),
                 row.r.peak_rss_mb,
                 row.r.start_rss_mb,
-                row.r.in_child ? 1 : 0);
+                row.r.in_child ? 1 : 0,
+                dynojepp::Percentile(row.r.latency_ms, 0.5),
+                dynojepp::Percentile(row.r.latency_ms, 0.99));
   return buf;
 }
 
@@ -751,7 +761,7 @@ int main(int argc, char** argv) {
     csv << "group,label,flow,step,wall_ms,cpu_ms,solve_ms,marginalize_ms,"
            "iterations,rejected,rounds,estimation_ms,estimation_iterations,"
            "prediction_ms,planning_ms,preprocess_ms,evaluate_ms,"
-           "linear_solver_ms,estimation_linear_iterations\n";
+           "linear_solver_ms,estimation_linear_iterations,latency_ms\n";
     for (const Row& row : rows) {
       const BenchRunResult& r = row.r;
       for (size_t i = 0; i < r.step_ms.size(); ++i) {
@@ -763,7 +773,7 @@ int main(int argc, char** argv) {
             << "," << p.stage_iterations[0] << "," << p.stage_ms[1] << ","
             << p.stage_ms[2] << "," << p.preprocessor_ms << ","
             << p.evaluation_ms << "," << p.linear_solver_ms << ","
-            << p.estimation_linear_iterations << "\n";
+            << p.estimation_linear_iterations << "," << r.latency_ms[i] << "\n";
       }
     }
   }

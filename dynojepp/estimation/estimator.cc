@@ -519,12 +519,25 @@ Status Estimator::AddMeasurements(const FrameInput& in) {
 }
 
 Status Estimator::FinishFrame(FrameSummary* summary) {
+  return FinishFrame(summary, true);
+}
+
+Status Estimator::FinishFrame(FrameSummary* summary, bool marginalize) {
   FrameSummary local;
   FrameSummary& sum = summary ? *summary : local;
   if (!frames_.empty()) sum.frame = frames_.back();
   UpdateFromWindow();
   UpdateSurfaces();
-  if (static_cast<int>(window_frames_.size()) > options_.window_size) {
+  if (marginalize) return FinishMarginalization(&sum);
+  sum.num_parameter_blocks = window_.problem().NumParameterBlocks();
+  sum.num_residual_blocks = window_.problem().NumResidualBlocks();
+  return Status::Ok();
+}
+
+Status Estimator::FinishMarginalization(FrameSummary* summary) {
+  FrameSummary local;
+  FrameSummary& sum = summary ? *summary : local;
+  if (MarginalizationPending()) {
     Status m = MarginalizeOldest(&sum);
     if (!m.ok()) return m;
   }

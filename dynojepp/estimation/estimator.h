@@ -293,6 +293,16 @@ class Estimator {
   // touching a marginalised block).
   Status AddMeasurements(const FrameInput& input);
   Status FinishFrame(FrameSummary* summary = nullptr);
+  // FinishFrame in two parts, for a caller that acts on the estimates before
+  // the marginalisation: FinishFrame(summary, false) reads the estimates
+  // back only, and FinishMarginalization marginalises the oldest frame if
+  // the window holds more than window_size frames (a no-op otherwise: call
+  // it before the next AddMeasurements). The two in a row are FinishFrame.
+  Status FinishFrame(FrameSummary* summary, bool marginalize);
+  Status FinishMarginalization(FrameSummary* summary = nullptr);
+  bool MarginalizationPending() const {
+    return static_cast<int>(window_frames_.size()) > options_.window_size;
+  }
 
   // ---- Queries (latest estimates; frames that left the window keep the
   // estimate they had when they were marginalised) ----------------------------

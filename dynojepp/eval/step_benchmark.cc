@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -59,9 +60,9 @@ std::string SerializeBenchRunResult(const BenchRunResult& r) {
   os << r.steps << ' ' << r.failed_steps << ' ' << r.peak_rss_mb << ' '
      << r.start_rss_mb << ' ' << r.step_ms.size() << '\n';
   for (size_t i = 0; i < r.step_ms.size(); ++i) {
-    os << r.step_ms[i] << ' ' << r.cpu_ms[i] << ' ' << r.solve_ms[i] << ' '
-       << r.marginalize_ms[i] << ' ' << r.iterations[i] << ' ' << r.rejected[i]
-       << ' ' << r.rounds[i] << '\n';
+    os << r.step_ms[i] << ' ' << r.latency_ms[i] << ' ' << r.cpu_ms[i] << ' '
+       << r.solve_ms[i] << ' ' << r.marginalize_ms[i] << ' ' << r.iterations[i]
+       << ' ' << r.rejected[i] << ' ' << r.rounds[i] << '\n';
   }
   os << r.profile.size() << '\n';
   for (const StepProfile& p : r.profile) {
@@ -81,11 +82,12 @@ bool ParseBenchRunResult(const std::string& text, BenchRunResult* r) {
         r->start_rss_mb >> n))
     return false;
   for (size_t i = 0; i < n; ++i) {
-    double step, cpu, solve, marg;
+    double step, latency, cpu, solve, marg;
     int it, rej, rounds;
-    if (!(is >> step >> cpu >> solve >> marg >> it >> rej >> rounds))
+    if (!(is >> step >> latency >> cpu >> solve >> marg >> it >> rej >> rounds))
       return false;
     r->step_ms.push_back(step);
+    r->latency_ms.push_back(latency);
     r->cpu_ms.push_back(cpu);
     r->solve_ms.push_back(solve);
     r->marginalize_ms.push_back(marg);
@@ -311,20 +313,30 @@ BenchRunResult RunBench(const BenchScene& scene,
     timespec c0, c1;
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     const StepResult r = system.Step(input);
+    // What a robot runs after sending the command (defer_marginalization).
+    FrameSummary pending;
+    const auto p0 = std::chrono::steady_clock::now();
+    const Status finished = system.FinishPendingWork(&pending);
+    const double pending_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - p0)
+            .count();
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
     if (static_cast<int>(i) < warmup) continue;
     ++result.steps;
-    if (!r.ok) {
+    if (!r.ok || !finished.ok()) {
       ++result.failed_steps;
       if (result.first_failure.empty())
         result.first_failure =
-            "step " + std::to_string(r.frame) + ": " + r.reason;
+            "step " + std::to_string(r.frame) + ": " +
+            (r.ok ? "FinishPendingWork: " + finished.message() : r.reason);
     }
-    result.step_ms.push_back(1e3 * r.step_seconds);
+    result.step_ms.push_back(1e3 * (r.step_seconds + pending_seconds));
+    result.latency_ms.push_back(1e3 * r.step_seconds);
     result.cpu_ms.push_back(1e3 * (c1.tv_sec - c0.tv_sec) +
                             1e-6 * (c1.tv_nsec - c0.tv_nsec));
     result.solve_ms.push_back(1e3 * r.solve_seconds);
-    result.marginalize_ms.push_back(1e3 * r.estimation.marginalize_seconds);
+    result.marginalize_ms.push_back(
+        1e3 * (r.estimation.marginalize_seconds + pending.marginalize_seconds));
     result.iterations.push_back(r.iterations);
     result.rejected.push_back(r.rejected_steps);
     result.rounds.push_back(

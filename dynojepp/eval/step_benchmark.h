@@ -92,7 +92,12 @@ struct BenchRunResult {
   int steps = 0;  // timed steps
   int failed_steps = 0;
   std::string first_failure;
-  std::vector<double> step_ms;         // timed steps, in order
+  // Timed steps, in order: the whole cycle, Step and then
+  // DynoJeppSystem::FinishPendingWork (a no-op without
+  // DynoJeppConfig::defer_marginalization).
+  std::vector<double> step_ms;
+  // The same steps' Step alone: the command's latency.
+  std::vector<double> latency_ms;
   std::vector<double> cpu_ms;          // the same steps' thread CPU time
   std::vector<double> solve_ms;        // the solve(s) within the step
   std::vector<double> marginalize_ms;  // the estimator's marginalisation

@@ -586,6 +586,11 @@ SolveReport DynoJeppSystem::SolveStage(
   return report;
 }
 
+Status DynoJeppSystem::FinishPendingWork(FrameSummary* summary) {
+  if (!config_.defer_marginalization) return Status::Ok();
+  return estimator_.FinishMarginalization(summary);
+}
+
 StepResult DynoJeppSystem::Step(const StepInput& input) {
   const auto t0 = std::chrono::steady_clock::now();
   const MpcConfig& mpc = config_.mpc;
@@ -609,6 +614,12 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
     r.step_seconds = Seconds(t0);
     return r;
   };
+  // The marginalisation the last Step deferred (defer_marginalization) comes
+  // first: the window is then as the last Step would have left it.
+  if (config_.defer_marginalization && estimator_.MarginalizationPending()) {
+    const Status s = estimator_.FinishMarginalization(&result.estimation);
+    if (!s.ok()) return fail(last_pose, "estimation: " + s.message());
+  }
   if (!input.velocity.allFinite()) {
     return fail(last_pose, "non-finite current velocity");
   }
@@ -633,7 +644,8 @@ StepResult DynoJeppSystem::Step(const StepInput& input) {
   auto finish_frame = [&]() {
     window.RemoveModule(Module::kPlanning);
     window.RemoveModule(Module::kPrediction);
-    const Status s = estimator_.FinishFrame(&result.estimation);
+    const Status s = estimator_.FinishFrame(&result.estimation,
+                                            !config_.defer_marginalization);
     const Result<SE3d> X = estimator_.Pose(k);
     if (X.ok()) {
       result.ego_pose = X.value();

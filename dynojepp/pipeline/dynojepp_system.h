@@ -35,7 +35,8 @@
 //  7. the results are read, the prediction and planning blocks and factors
 //     are removed (they never enter the marginalisation prior), and the
 //     Estimator reads back its estimates and marginalises
-//     (Estimator::FinishFrame).
+//     (Estimator::FinishFrame; with defer_marginalization, after the
+//     command: FinishPendingWork or the next Step's first act).
 // The command is a_k (and v_{k+1} = v_k + a_k dt), clamped to the limits as
 // MpcPlanner does. Any failure (bad input, estimator error, no global path,
 // failed or empty solve, non-finite plan, plan entering an obstacle, plan
@@ -284,6 +285,16 @@ struct DynoJeppConfig {
   // round-off perturbation of the default keeps 194. True: bench ablation
   // "chain".
   bool chain_preconditioner = false;
+  // Step returns the command before the sliding window's marginalisation of
+  // its oldest frame, which waits for DynoJeppSystem::FinishPendingWork (the
+  // caller's idle time after sending the command) or, if that was not
+  // called, runs at the start of the next Step. The window at every solve,
+  // and so every estimate and command, is the same as without it: only
+  // when the marginalisation runs changes, and with it the command's
+  // latency (README "Performance", session 24). A marginalisation that
+  // fails fails the Step it runs in (or FinishPendingWork), not the one
+  // whose frame it marginalises.
+  bool defer_marginalization = false;
   // DirectedSolver::set_evaluate_true_costs: re-evaluate every stage's
   // initial and final cost with Problem::Evaluate instead of taking them from
   // Ceres where they are the same (bench ablation "truecost").
@@ -371,7 +382,10 @@ struct StepResult {
   int rejected_steps = 0;  // over both stages
   double solve_seconds = 0.0;
   double step_seconds = 0.0;  // the whole Step
-  FrameSummary estimation;    // marginalisation etc.
+  // This frame's summary; with DynoJeppConfig::defer_marginalization, the
+  // marginalisation fields are those of the deferred marginalisation this
+  // Step ran first, if any.
+  FrameSummary estimation;
   int num_prediction_factors = 0;
   int num_planning_factors = 0;
   int num_cooperative_factors = 0;
@@ -391,6 +405,10 @@ class DynoJeppSystem {
   Status SetGoal(const Eigen::Vector2d& start, const Eigen::Vector3d& goal);
 
   StepResult Step(const StepInput& input);
+  // With DynoJeppConfig::defer_marginalization: the marginalisation the last
+  // Step left, if any; the summary gets its marginalisation fields. A no-op
+  // if there is none or without the option.
+  Status FinishPendingWork(FrameSummary* summary = nullptr);
 
   void set_cooperation_weight(double w) { config_.cooperation_weight = w; }
   // The joint solve's Ceres options from the next Step on (fault injection

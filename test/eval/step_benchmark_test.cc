@@ -124,13 +124,17 @@ std::string CompareChildAndInProcessRuns() {
          "child.failed_steps == here.failed_steps");
   for (const BenchRunResult* r : {&here, &child}) {
     const std::string who = r == &here ? "here" : "child";
-    if (r->step_ms.size() != 4u || r->cpu_ms.size() != 4u ||
-        r->iterations.size() != 4u || r->rounds.size() != 4u) {
+    if (r->step_ms.size() != 4u || r->latency_ms.size() != 4u ||
+        r->cpu_ms.size() != 4u || r->iterations.size() != 4u ||
+        r->rounds.size() != 4u) {
       expect(false, who + ": 4 entries per per-step series");
       continue;
     }
     for (size_t i = 0; i < 4; ++i) {
       expect(r->step_ms[i] > 0.0, who + ": step_ms > 0");
+      // The cycle is Step and then FinishPendingWork.
+      expect(r->latency_ms[i] > 0.0 && r->latency_ms[i] <= r->step_ms[i],
+             who + ": 0 < latency_ms <= step_ms");
       expect(r->iterations[i] > 0, who + ": iterations > 0");
       expect(r->rounds[i] >= 1, who + ": rounds >= 1");
     }
@@ -165,6 +169,7 @@ TEST(StepBenchmark, ResultRoundTripIsExact) {
   r.failed_steps = 1;
   r.first_failure = "step 7: no global path\nsecond line";
   r.step_ms = {1.0 / 3.0, 2.5};
+  r.latency_ms = {0.25, 1.0 / 7.0};
   r.cpu_ms = {0.1, 1e-9};
   r.solve_ms = {0.2, 2.0};
   r.marginalize_ms = {0.0, 0.3};
@@ -179,6 +184,7 @@ TEST(StepBenchmark, ResultRoundTripIsExact) {
   EXPECT_EQ(back.failed_steps, r.failed_steps);
   EXPECT_EQ(back.first_failure, r.first_failure);
   EXPECT_EQ(back.step_ms, r.step_ms);
+  EXPECT_EQ(back.latency_ms, r.latency_ms);
   EXPECT_EQ(back.cpu_ms, r.cpu_ms);
   EXPECT_EQ(back.solve_ms, r.solve_ms);
   EXPECT_EQ(back.marginalize_ms, r.marginalize_ms);

@@ -683,6 +683,92 @@ TEST(DynoJeppSystemTest, ChainPreconditionerSolvesAsJacobi) {
   EXPECT_LT(apart, 1e-2);
 }
 
+// The pose's 7 parameters, for bit-for-bit comparisons.
+std::vector<double> Params(const SE3d& X) {
+  std::vector<double> p(kPoseSize);
+  X.ToArray(p.data());
+  return p;
+}
+
+// defer_marginalization moves the marginalisation after the command, to
+// FinishPendingWork or the start of the next Step, and changes nothing else:
+// every step's command, plan, estimates and iterations are those of the
+// marginalisation at the end of the Step, bit for bit (the library's default
+// solver; the window of 10 frames is full from frame 10 on).
+TEST(DynoJeppSystemTest, DeferredMarginalizationStepsAsImmediate) {
+  const Recording& rec = DirectedRun();
+  constexpr size_t kFrames = 40;
+  EXPECT_FALSE(DynoJeppConfig().defer_marginalization);
+  const auto defaults = [](DynoJeppConfig* c) {
+    const DynoJeppConfig d;
+    c->solver = d.solver;
+    c->estimation_stage = d.estimation_stage;
+  };
+  const std::vector<StepResult> immediate =
+      Replay(rec, FlowConfig::kDirected, false, defaults, kFrames);
+  ASSERT_EQ(immediate.size(), kFrames);
+
+  DynoJeppConfig config = TestConfig(
+      rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
+  defaults(&config);
+  config.defer_marginalization = true;
+  DynoJeppSystem system(config, rec.esdf.get());
+  const auto& c = rec.scenario.config;
+  ASSERT_TRUE(system
+                  .SetGoal(Eigen::Vector2d(c.ego_start.x, c.ego_start.y),
+                           Eigen::Vector3d(c.ego_goal.x, c.ego_goal.y, 0.0))
+                  .ok());
+  int by_step = 0, by_call = 0, immediate_count = 0;
+  for (size_t k = 0; k < kFrames; ++k) {
+    StepInput in = StepInputFromSim(rec.frames[k]);
+    in.object_radii = rec.radii;
+    const StepResult d = system.Step(in);
+    const StepResult& i = immediate[k];
+    ASSERT_TRUE(i.ok) << k << ": " << i.reason;
+    ASSERT_TRUE(d.ok) << k << ": " << d.reason;
+    EXPECT_EQ(Params(d.ego_pose), Params(i.ego_pose)) << k;
+    EXPECT_EQ(d.acceleration, i.acceleration) << k;
+    EXPECT_EQ(d.velocity, i.velocity) << k;
+    EXPECT_EQ(d.plan_poses, i.plan_poses) << k;
+    EXPECT_EQ(d.iterations, i.iterations) << k;
+    EXPECT_EQ(d.solve.final_cost, i.solve.final_cost) << k;
+    ASSERT_EQ(d.objects.size(), i.objects.size()) << k;
+    for (size_t j = 0; j < d.objects.size(); ++j) {
+      EXPECT_EQ(Params(d.objects[j].L), Params(i.objects[j].L)) << k;
+      EXPECT_EQ(Params(d.objects[j].H), Params(i.objects[j].H)) << k;
+    }
+    ASSERT_EQ(d.predictions.size(), i.predictions.size()) << k;
+    for (size_t j = 0; j < d.predictions.size(); ++j) {
+      ASSERT_EQ(d.predictions[j].poses.size(), i.predictions[j].poses.size());
+      for (size_t t = 0; t < d.predictions[j].poses.size(); ++t) {
+        EXPECT_EQ(Params(d.predictions[j].poses[t]),
+                  Params(i.predictions[j].poses[t]))
+            << k;
+      }
+    }
+    immediate_count += i.estimation.marginalized;
+    by_step += d.estimation.marginalized;  // the one the last Step left
+    // The command is out before this frame's marginalisation.
+    EXPECT_EQ(system.estimator().MarginalizationPending(), k >= 10) << k;
+    // Every other frame the caller runs it; otherwise the next Step does.
+    if (k % 2 == 0) {
+      FrameSummary pending;
+      ASSERT_TRUE(system.FinishPendingWork(&pending).ok()) << k;
+      EXPECT_EQ(pending.marginalized, k >= 10) << k;
+      by_call += pending.marginalized;
+      EXPECT_FALSE(system.estimator().MarginalizationPending()) << k;
+      FrameSummary again;  // nothing left: a no-op
+      ASSERT_TRUE(system.FinishPendingWork(&again).ok()) << k;
+      EXPECT_FALSE(again.marginalized) << k;
+    }
+  }
+  EXPECT_EQ(immediate_count, static_cast<int>(kFrames) - 10);
+  // The frames 11, 13, ... are marginalised by the next Step, the others by
+  // FinishPendingWork; frame 39's is still pending.
+  EXPECT_EQ(by_step, 14);
+  EXPECT_EQ(by_call, 15);
+}
+
 // native_estimation with estimation-stage options SchurLm does not
 // implement (here SPARSE_SCHUR) is Ceres' solve, bit for bit: the stage's
 // held blocks are frozen for Ceres as without the option.
