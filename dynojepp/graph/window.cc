@@ -1,6 +1,7 @@
 #include "dynojepp/graph/window.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <iterator>
 #include <limits>
@@ -91,7 +92,7 @@ double* Window::AddBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  extent_.emplace(data, size);
+  max_owned_size_ = std::max(max_owned_size_, size);
   block_list_valid_ = false;
   return data;
 }
@@ -120,7 +121,7 @@ double* Window::AddExternalBlock(const Key& key,
   Block* added = &blocks_.emplace(key, std::move(block)).first->second;
   block_of_data_[data] = added;
   block_of_key_[key] = added;
-  extent_.emplace(data, size);
+  external_extent_.emplace(data, size);
   block_list_valid_ = false;
   return data;
 }
@@ -145,7 +146,7 @@ bool Window::RemoveBlock(const Key& key) {
   });
   block_of_data_.erase(data);
   block_of_key_.erase(key);
-  extent_.erase(data);
+  if (!it->second.storage) external_extent_.erase(data);
   blocks_.erase(it);
   block_list_valid_ = false;
   return true;
@@ -157,15 +158,29 @@ void Window::AppendToProgramOrder(Block* block) {
 }
 
 bool Window::OverlapsABlock(const double* data, int size) const {
-  // The first block at or after `data` must start after it ends, and the
-  // last one before it must end before it starts (std::less: a total order
-  // on pointers into different arrays, as the map's).
+  // Another external block: the first at or after `data` must start after
+  // the range ends, and the last one before it must end before it starts
+  // (std::less: a total order on pointers into different arrays, as the
+  // map's).
   const std::less<const double*> before;
-  auto next = extent_.lower_bound(data);
-  if (next != extent_.end() && before(next->first, data + size)) return true;
-  if (next == extent_.begin()) return false;
-  const auto& [begin, n] = *std::prev(next);
-  return before(data, begin + n);
+  auto next = external_extent_.lower_bound(data);
+  if (next != external_extent_.end() && before(next->first, data + size))
+    return true;
+  if (next != external_extent_.begin()) {
+    const auto& [begin, n] = *std::prev(next);
+    if (before(data, begin + n)) return true;
+  }
+  // A block the window owns: its storage starts at one of these addresses
+  // (doubles are 8-byte aligned), looked up as keys only.
+  const std::uintptr_t origin = reinterpret_cast<std::uintptr_t>(data);
+  for (int i = 1 - max_owned_size_; i < size; ++i) {
+    const auto* at = reinterpret_cast<const double*>(
+        origin + static_cast<std::uintptr_t>(static_cast<std::intptr_t>(i) *
+                                             sizeof(double)));
+    const Block* b = BlockOfData(at);
+    if (b != nullptr && b->storage && i + b->info.size > 0) return true;
+  }
+  return false;
 }
 
 bool Window::Has(const Key& key) const { return block_of_key_.count(key) > 0; }

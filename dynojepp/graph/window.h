@@ -320,14 +320,13 @@ class Window {
   // The block of each key (Find, Has: a hash lookup instead of the tree's
   // walk, issue #8).
   std::unordered_map<Key, Block*, KeyHash> block_of_key_;
-  // Every block's storage by address, to its size (OverlapsABlock): caller
-  // storage that overlaps a block is refused instead of reaching Ceres'
-  // aliasing check, which aborts.
-  std::map<const double*,
-           int,
-           std::less<const double*>,
-           PoolAllocator<std::pair<const double* const, int>>>
-      extent_;
+  // Caller storage that overlaps a block's is refused (OverlapsABlock)
+  // instead of reaching Ceres' aliasing check, which aborts: the external
+  // blocks' storage by address, to its size, and the largest block the
+  // window owns (a window block overlapping [data, data + size) starts fewer
+  // than that many doubles before data, or inside the range).
+  std::map<const double*, int> external_extent_;
+  int max_owned_size_ = 0;
   bool OverlapsABlock(const double* data, int size) const;
   struct OwnedFactor {
     FactorInfo info;

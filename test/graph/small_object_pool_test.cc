@@ -129,18 +129,17 @@ TEST(SmallObjectPool, ServesTheWindowsCostsAndBlocks) {
     window.AddBlock(
         {'x', 0}, Module::kEstimation, 0, 7, pose, SharedSE3Manifold());
     window.AddBlock({'l', 0}, Module::kEstimation, 0, 3, point);
-    // Per block: its storage and its nodes in the block map and the address
-    // map.
-    EXPECT_EQ(Live(), live + 6);
+    // Per block: its storage and its node in the block map.
+    EXPECT_EQ(Live(), live + 4);
     ceres::CostFunction* cost = StaticPointFactor::Create(
         Eigen::Vector3d(1, 2, 3), Eigen::Matrix3d::Identity());
-    EXPECT_EQ(Live(), live + 7);
+    EXPECT_EQ(Live(), live + 5);
     // A directed wrapper (itself pooled) around a pooled cost.
     ceres::CostFunction* directed = new DirectedCostFunction(
         StaticPointFactor::Create(Eigen::Vector3d(1, 2, 3),
                                   Eigen::Matrix3d::Identity()),
         {0});
-    EXPECT_EQ(Live(), live + 9);
+    EXPECT_EQ(Live(), live + 7);
     size_t before = Live();
     ASSERT_NE(window.AddFactor(Module::kEstimation,
                                cost,
@@ -157,11 +156,11 @@ TEST(SmallObjectPool, ServesTheWindowsCostsAndBlocks) {
                                std::vector<Key>{{'x', 0}, {'l', 1}}),
               nullptr);
     EXPECT_GE(Live(), before + 2);
-    // Removing a block frees its storage and nodes, and its factor's cost,
+    // Removing a block frees its storage and node, and its factor's cost,
     // node and block list.
     before = Live();
     EXPECT_TRUE(window.RemoveBlock({'l', 0}));
-    EXPECT_LE(Live() + 6, before);
+    EXPECT_LE(Live() + 5, before);
   }
   EXPECT_EQ(Live(), live);
 }

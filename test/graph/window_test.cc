@@ -598,10 +598,13 @@ TEST(Window, OverlappingExternalStorageIsRefused) {
   ASSERT_NE(owned, nullptr);
   EXPECT_EQ(w.AddExternalBlock({'p', 6}, Module::kPlanning, 1, 1, owned + 2),
             nullptr);  // inside a block the window owns
+  EXPECT_EQ(w.AddExternalBlock({'p', 7}, Module::kPlanning, 1, 2, owned - 1),
+            nullptr);  // over the start of one
   EXPECT_EQ(w.problem().NumParameterBlocks(), 4);
   EXPECT_FALSE(w.Has({'p', 2}));
   EXPECT_FALSE(w.Has({'p', 3}));
   EXPECT_FALSE(w.Has({'p', 6}));
+  EXPECT_FALSE(w.Has({'p', 7}));
   // Once a block leaves, its storage may be used again.
   w.RemoveModule(Module::kPlanning);
   EXPECT_EQ(w.AddExternalBlock({'p', 2}, Module::kPlanning, 1, 2, storage),
