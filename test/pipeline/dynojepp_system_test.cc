@@ -5,6 +5,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -95,29 +96,44 @@ const Recording& DirectedRun() {
 
 // The same measurements through another config (open loop: its commands are
 // not executed).
+// A system for the recording's scenario (TestConfig, then `tweak`), its goal
+// set.
+std::unique_ptr<DynoJeppSystem> SystemFor(
+    const Recording& rec,
+    FlowConfig flow,
+    bool evaluate_true_costs,
+    const std::function<void(DynoJeppConfig*)>& tweak) {
+  DynoJeppConfig config =
+      TestConfig(rec.scenario.config, rec.map.resolution, flow);
+  config.evaluate_true_costs = evaluate_true_costs;
+  if (tweak) tweak(&config);
+  auto system = std::make_unique<DynoJeppSystem>(config, rec.esdf.get());
+  const auto& c = rec.scenario.config;
+  EXPECT_TRUE(system
+                  ->SetGoal(Eigen::Vector2d(c.ego_start.x, c.ego_start.y),
+                            Eigen::Vector3d(c.ego_goal.x, c.ego_goal.y, 0.0))
+                  .ok());
+  return system;
+}
+
+// The recording's frame k as the system's input.
+StepInput InputOf(const Recording& rec, size_t k) {
+  StepInput in = StepInputFromSim(rec.frames[k]);
+  in.object_radii = rec.radii;
+  return in;
+}
+
 std::vector<StepResult> Replay(
     const Recording& rec,
     FlowConfig flow,
     bool evaluate_true_costs = false,
     const std::function<void(DynoJeppConfig*)>& tweak = nullptr,
     size_t max_frames = std::numeric_limits<size_t>::max()) {
-  DynoJeppConfig config =
-      TestConfig(rec.scenario.config, rec.map.resolution, flow);
-  config.evaluate_true_costs = evaluate_true_costs;
-  if (tweak) tweak(&config);
-  DynoJeppSystem system(config, rec.esdf.get());
-  const auto& c = rec.scenario.config;
-  EXPECT_TRUE(system
-                  .SetGoal(Eigen::Vector2d(c.ego_start.x, c.ego_start.y),
-                           Eigen::Vector3d(c.ego_goal.x, c.ego_goal.y, 0.0))
-                  .ok());
+  const std::unique_ptr<DynoJeppSystem> system =
+      SystemFor(rec, flow, evaluate_true_costs, tweak);
   std::vector<StepResult> out;
-  for (const sim::Frame& f : rec.frames) {
-    if (out.size() >= max_frames) break;
-    StepInput in = StepInputFromSim(f);
-    in.object_radii = rec.radii;
-    out.push_back(system.Step(in));
-  }
+  for (size_t k = 0; k < rec.frames.size() && k < max_frames; ++k)
+    out.push_back(system->Step(InputOf(rec, k)));
   return out;
 }
 
@@ -708,21 +724,15 @@ TEST(DynoJeppSystemTest, DeferredMarginalizationStepsAsImmediate) {
       Replay(rec, FlowConfig::kDirected, false, defaults, kFrames);
   ASSERT_EQ(immediate.size(), kFrames);
 
-  DynoJeppConfig config = TestConfig(
-      rec.scenario.config, rec.map.resolution, FlowConfig::kDirected);
-  defaults(&config);
-  config.defer_marginalization = true;
-  DynoJeppSystem system(config, rec.esdf.get());
-  const auto& c = rec.scenario.config;
-  ASSERT_TRUE(system
-                  .SetGoal(Eigen::Vector2d(c.ego_start.x, c.ego_start.y),
-                           Eigen::Vector3d(c.ego_goal.x, c.ego_goal.y, 0.0))
-                  .ok());
+  const std::unique_ptr<DynoJeppSystem> deferred =
+      SystemFor(rec, FlowConfig::kDirected, false, [&](DynoJeppConfig* c) {
+        defaults(c);
+        c->defer_marginalization = true;
+      });
+  DynoJeppSystem& system = *deferred;
   int by_step = 0, by_call = 0, immediate_count = 0;
   for (size_t k = 0; k < kFrames; ++k) {
-    StepInput in = StepInputFromSim(rec.frames[k]);
-    in.object_radii = rec.radii;
-    const StepResult d = system.Step(in);
+    const StepResult d = system.Step(InputOf(rec, k));
     const StepResult& i = immediate[k];
     ASSERT_TRUE(i.ok) << k << ": " << i.reason;
     ASSERT_TRUE(d.ok) << k << ": " << d.reason;
