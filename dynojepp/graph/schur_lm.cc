@@ -905,7 +905,7 @@ void SchurLm::BuildChains() {
   pc_dim_ = 0;
   pc_vars_.clear();
   pc_pairs_.clear();
-  for (Var& v : vars_) v.pc_row = -1;
+  // (Build has just made vars_: every pc_row is -1.)
   if (exact_ || !chain_preconditioner_) return;
   // The F blocks of a chain, chain by chain, each in frame order (f_vars_
   // is in program order, which breaks ties).

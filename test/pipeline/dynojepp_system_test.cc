@@ -216,6 +216,20 @@ double MaxRunDifference(const std::vector<StepResult>& a,
   return worst;
 }
 
+// A run's mean ego position error against the recording's ground truth over
+// its first `frames` steps.
+double MeanPositionError(const Recording& rec,
+                         const std::vector<StepResult>& run,
+                         size_t frames) {
+  double sum = 0.0;
+  for (size_t k = 0; k < frames; ++k) {
+    sum += (run[k].ego_pose.translation() -
+            rec.ground_truth[k].T_world_body.translation())
+               .norm();
+  }
+  return sum / static_cast<double>(frames);
+}
+
 // Largest difference between a run's per-step estimates (ego and in-view
 // objects) and the estimation-only reference, over the steps before `end`.
 double MaxEstimateDifference(const std::vector<StepResult>& results,
@@ -428,7 +442,7 @@ TEST(DynoJeppSystemTest, RemainingDecreaseEndsOnlyTheEstimationStage) {
   ASSERT_EQ(base.size(), kFrames);
   ASSERT_EQ(off.size(), kFrames);
   int ended = 0, base_iterations = 0, off_iterations = 0;
-  double max_pose_difference = 0.0, base_error = 0.0, off_error = 0.0;
+  double max_pose_difference = 0.0;
   for (size_t k = 0; k < kFrames; ++k) {
     ASSERT_TRUE(base[k].ok) << k << ": " << base[k].reason;
     ASSERT_TRUE(off[k].ok) << k << ": " << off[k].reason;
@@ -445,13 +459,9 @@ TEST(DynoJeppSystemTest, RemainingDecreaseEndsOnlyTheEstimationStage) {
     off_iterations += off[k].stages[0].iterations;
     max_pose_difference = std::max(
         max_pose_difference, PoseDistance(base[k].ego_pose, off[k].ego_pose));
-    const Eigen::Vector3d truth =
-        rec.ground_truth[k].T_world_body.translation();
-    base_error += (base[k].ego_pose.translation() - truth).norm();
-    off_error += (off[k].ego_pose.translation() - truth).norm();
   }
-  base_error /= kFrames;
-  off_error /= kFrames;
+  const double base_error = MeanPositionError(rec, base, kFrames);
+  const double off_error = MeanPositionError(rec, off, kFrames);
   std::cout << "mean position error " << off_error << " -> " << base_error
             << "\n";
   std::cout << "estimation stages ended early " << ended << "/" << kFrames
@@ -499,7 +509,7 @@ TEST(DynoJeppSystemTest, LinearSolverCapBoundsTheEstimationStage) {
   ASSERT_EQ(capped.size(), kFrames);
   ASSERT_EQ(free.size(), kFrames);
   int binding = 0, capped_cg = 0, free_cg = 0;
-  double max_pose_difference = 0.0, capped_error = 0.0, free_error = 0.0;
+  double max_pose_difference = 0.0;
   for (size_t k = 0; k < kFrames; ++k) {
     ASSERT_TRUE(capped[k].ok) << k << ": " << capped[k].reason;
     ASSERT_TRUE(free[k].ok) << k << ": " << free[k].reason;
@@ -514,13 +524,9 @@ TEST(DynoJeppSystemTest, LinearSolverCapBoundsTheEstimationStage) {
     max_pose_difference =
         std::max(max_pose_difference,
                  PoseDistance(capped[k].ego_pose, free[k].ego_pose));
-    const Eigen::Vector3d truth =
-        rec.ground_truth[k].T_world_body.translation();
-    capped_error += (capped[k].ego_pose.translation() - truth).norm();
-    free_error += (free[k].ego_pose.translation() - truth).norm();
   }
-  capped_error /= kFrames;
-  free_error /= kFrames;
+  const double capped_error = MeanPositionError(rec, capped, kFrames);
+  const double free_error = MeanPositionError(rec, free, kFrames);
   std::cout << "estimation CG iterations " << free_cg << " -> " << capped_cg
             << " (cap binding in " << binding << "/" << kFrames
             << " uncapped stages), max pose difference " << max_pose_difference
@@ -666,7 +672,6 @@ TEST(DynoJeppSystemTest, ChainPreconditionerSolvesAsJacobi) {
   ASSERT_EQ(jacobi.size(), kFrames);
   ASSERT_EQ(chained.size(), kFrames);
   int cg_jacobi = 0, cg_chained = 0, lm_jacobi = 0, lm_chained = 0;
-  double error_jacobi = 0.0, error_chained = 0.0;
   for (size_t k = 0; k < kFrames; ++k) {
     ASSERT_TRUE(chained[k].ok) << k << ": " << chained[k].reason;
     ASSERT_TRUE(jacobi[k].ok) << k << ": " << jacobi[k].reason;
@@ -676,13 +681,9 @@ TEST(DynoJeppSystemTest, ChainPreconditionerSolvesAsJacobi) {
     cg_chained += chained[k].stages[0].linear_solver_iterations;
     lm_jacobi += jacobi[k].stages[0].iterations;
     lm_chained += chained[k].stages[0].iterations;
-    const Eigen::Vector3d truth =
-        rec.ground_truth[k].T_world_body.translation();
-    error_jacobi += (jacobi[k].ego_pose.translation() - truth).norm();
-    error_chained += (chained[k].ego_pose.translation() - truth).norm();
   }
-  error_jacobi /= kFrames;
-  error_chained /= kFrames;
+  const double error_jacobi = MeanPositionError(rec, jacobi, kFrames);
+  const double error_chained = MeanPositionError(rec, chained, kFrames);
   const double apart = MaxRunDifference(jacobi, chained, kFrames);
   std::cout << "estimation CG iterations " << cg_jacobi << " -> " << cg_chained
             << ", LM iterations " << lm_jacobi << " -> " << lm_chained
